@@ -1,0 +1,221 @@
+"""Configuration files: TOML, one table per part of the satellite, values with units.
+
+Example (every key optional; what a file does not give comes from :func:`reactionboom.nominal`)::
+
+    [boom]
+    length = "150 ft"            # or a bare number in SI (m)
+    diameter = "0.5 in"
+    thickness = "0.002 in"
+    density = "0.9225e-2 slug/in^3"
+    modulus = "1.9e7 psi"
+    # or, instead of the tube: mass_per_length = "0.0167 kg/m" and bending_stiffness = "5.35 N*m^2"
+
+    [tip]
+    mass = "0.465 slug"
+
+    [vehicle]
+    mass = "42.88 slug"
+    pitch_inertia = "1930 slug*ft^2"
+    roll_inertia = "2820 slug*ft^2"
+    yaw_inertia = "2820 slug*ft^2"
+    gimbal_offset = ["3 ft", "5 ft"]
+
+    [wheel]
+    inertia = "0.05 kg*m^2"
+
+    [orbit]
+    rate = "7.2921e-5 rad/s"     # 0 turns orbital and gravity-gradient terms off
+
+    [damping]
+    ratio = 0.005
+
+Rules: a ``[boom]`` table gives either tube keys (merged with the nominal tube) or both
+``mass_per_length`` and ``bending_stiffness`` (and then no tube key).  Unknown tables or keys, values
+of the wrong dimension, non-positive or non-finite values raise :class:`ConfigError` naming the file,
+the key, the value and what is accepted.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+from pathlib import Path
+
+from . import units
+from .errors import ConfigError, ParameterError
+from .params import Boom, Config, Section, StemTube, nominal
+
+#: Accepted keys of each table and their physical dimension.
+SCHEMA: dict[str, dict[str, tuple[int, int, int]]] = {
+    "boom": {
+        "length": units.LENGTH,
+        "diameter": units.LENGTH,
+        "thickness": units.LENGTH,
+        "density": units.DENSITY,
+        "modulus": units.PRESSURE,
+        "mass_per_length": units.LINEAR_DENSITY,
+        "bending_stiffness": units.BENDING_STIFFNESS,
+    },
+    "tip": {"mass": units.MASS},
+    "vehicle": {
+        "mass": units.MASS,
+        "pitch_inertia": units.INERTIA,
+        "roll_inertia": units.INERTIA,
+        "yaw_inertia": units.INERTIA,
+        "gimbal_offset": units.LENGTH,
+    },
+    "wheel": {"inertia": units.INERTIA},
+    "orbit": {"rate": units.RATE},
+    "damping": {"ratio": units.DIMENSIONLESS},
+}
+
+#: Tables read by other parts of the toolbox (control loops); accepted here and left to them.
+OTHER_TABLES: tuple[str, ...] = ("gimbal_loop", "wheel_loop")
+
+_TUBE_KEYS = ("diameter", "thickness", "density", "modulus")
+_DIRECT_KEYS = ("mass_per_length", "bending_stiffness")
+
+
+def read_toml(path) -> dict:
+    """Parse a TOML file, turning I/O and syntax errors into :class:`ConfigError`."""
+    path = Path(path)
+    try:
+        with path.open("rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such configuration file") from None
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read: {exc.strerror}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+
+
+def _quantity(source: str, table: str, key: str, value, dimension) -> float:
+    accepted = units.DIMENSION_NAMES[dimension]
+    where = f"{source}: [{table}] {key} = {value!r}"
+    if isinstance(value, bool) or not isinstance(value, str | int | float):
+        raise ConfigError(f"{where}: expected a {accepted} as a number or a quantity string")
+    try:
+        return units.parse_quantity(value, dimension)
+    except ParameterError as exc:
+        message = str(exc) if "expected" in str(exc) else f"{exc}; expected a {accepted}"
+        raise ConfigError(f"{where}: {message}") from None
+
+
+def _table_values(source: str, table: str, entries) -> dict:
+    if not isinstance(entries, dict):
+        raise ConfigError(f"{source}: [{table}] must be a table, got {entries!r}")
+    schema = SCHEMA[table]
+    out = {}
+    for key, value in entries.items():
+        if key not in schema:
+            raise ConfigError(
+                f"{source}: unknown key {key!r} in [{table}]; accepted keys: {', '.join(schema)}"
+            )
+        if key == "gimbal_offset":
+            if not isinstance(value, list) or len(value) != 2:
+                raise ConfigError(
+                    f"{source}: [{table}] gimbal_offset = {value!r}: expected a list of two lengths "
+                    f'[g1, g2], e.g. ["3 ft", "5 ft"]'
+                )
+            out[key] = tuple(
+                _quantity(source, table, f"gimbal_offset[{i}]", v, schema[key]) for i, v in enumerate(value)
+            )
+        else:
+            out[key] = _quantity(source, table, key, value, schema[key])
+    return out
+
+
+def _build(source: str, table: str, builder, *args, **kwargs):
+    """Call a parameter constructor, prefixing its validation error with the file name."""
+    try:
+        return builder(*args, **kwargs)
+    except ParameterError as exc:
+        raise ConfigError(f"{source}: [{table}] {exc}") from None
+
+
+def _boom(source: str, values: dict, base: Boom) -> Boom:
+    length = values.get("length", base.length)
+    direct = [k for k in _DIRECT_KEYS if k in values]
+    tube = [k for k in _TUBE_KEYS if k in values]
+    if direct:
+        if tube:
+            raise ConfigError(
+                f"{source}: [boom] gives both tube keys ({', '.join(tube)}) and section keys "
+                f"({', '.join(direct)}); give either the tube (diameter, thickness, density, modulus) "
+                "or both mass_per_length and bending_stiffness"
+            )
+        if len(direct) != 2:
+            raise ConfigError(
+                f"{source}: [boom] gives {direct[0]} alone; give both mass_per_length and "
+                "bending_stiffness (or the tube keys instead)"
+            )
+        section = _build(
+            source, "boom", Section, mass_per_length=values["mass_per_length"], EI=values["bending_stiffness"]
+        )
+    elif tube:
+        if not isinstance(base.section, StemTube):
+            raise ConfigError(
+                f"{source}: [boom] gives tube keys ({', '.join(tube)}) but the base boom has no tube "
+                "to merge them with; give all of diameter, thickness, density and modulus"
+            )
+        section = _build(
+            source, "boom", dataclasses.replace, base.section, **{k: values[k] for k in tube}
+        )
+    else:
+        section = base.section
+    return _build(source, "boom", Boom, length=length, section=section)
+
+
+def config_from_dict(data: dict, *, source: str = "<config>", base: Config | None = None) -> Config:
+    """Build a :class:`Config` from parsed TOML, filling what is missing from ``base`` (nominal).
+
+    Parameters
+    ----------
+    data : dict
+        Parsed TOML (tables of key -> number or quantity string).
+    source : str
+        Name used in error messages (the file name).
+    base : Config, optional
+        Where missing values come from; :func:`reactionboom.nominal` by default.
+    """
+    base = nominal() if base is None else base
+    if not isinstance(data, dict):
+        raise ConfigError(f"{source}: expected tables, got {data!r}")
+    for table, entries in data.items():
+        if table not in SCHEMA and table not in OTHER_TABLES:
+            raise ConfigError(
+                f"{source}: unknown table [{table}]; accepted tables: "
+                f"{', '.join([f'[{t}]' for t in (*SCHEMA, *OTHER_TABLES)])}"
+            )
+        if table in SCHEMA and not isinstance(entries, dict):
+            raise ConfigError(f"{source}: {table} must be a table [{table}], got {entries!r}")
+    values = {table: _table_values(source, table, data.get(table, {})) for table in SCHEMA}
+
+    def part(table, current):
+        if not values[table]:
+            return current
+        return _build(source, table, dataclasses.replace, current, **values[table])
+
+    boom = _boom(source, values["boom"], base.boom) if values["boom"] else base.boom
+    return Config(
+        boom=boom,
+        tip=part("tip", base.tip),
+        vehicle=part("vehicle", base.vehicle),
+        wheel=part("wheel", base.wheel),
+        orbit=part("orbit", base.orbit),
+        damping=part("damping", base.damping),
+    )
+
+
+def load_config(path=None) -> Config:
+    """Read a configuration file; ``None`` gives the nominal satellite.
+
+    Raises
+    ------
+    ConfigError
+        Naming the file, the key, the value and what is accepted.
+    """
+    if path is None:
+        return nominal()
+    return config_from_dict(read_toml(path), source=str(path))
