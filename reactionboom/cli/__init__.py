@@ -11,10 +11,10 @@ import sys
 
 from .. import __version__
 from ..errors import ReactionBoomError
-from . import _params
+from . import _params, _spin
 
 #: Sub-command modules, in the order ``--help`` lists them.
-COMMANDS = (_params,)
+COMMANDS = (_params, _spin)
 
 
 class UsageError(ReactionBoomError):
@@ -24,7 +24,7 @@ class UsageError(ReactionBoomError):
 class _Parser(argparse.ArgumentParser):
     """An argument parser whose errors are exceptions (printed as one line by :func:`main`)."""
 
-    def error(self, message):  # noqa: D401 - argparse API
+    def error(self, message):
         raise UsageError(f"{self.prog}: {message}")
 
 

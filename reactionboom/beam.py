@@ -1,0 +1,370 @@
+"""Boom mode library: uniform Euler-Bernoulli beam modes, with or without a tip mass.
+
+Pure numpy/scipy.  Everything here is nondimensional: ``xi = x / L`` in ``[0, 1]``, frequency
+parameter ``lambda = beta L`` with ``omega = lambda^2 sqrt(EI / (m L^4))``, tip-mass ratio
+``mu = M_T / (m L)``.  Mode shapes are normalised to 1 at the tip (``F_i(1) = 1``), as in the paper,
+so a modal amplitude is that mode's share of the tip deflection.
+
+Boundary conditions (the root is at ``xi = 0``, the free end with the tip mass at ``xi = 1``)
+
+``"pinned-free"``
+    ``F(0) = F''(0) = 0``, ``F''(1) = 0``, ``F'''(1) = -mu lambda^4 F(1)``.  The rigid rotation about
+    the pin (``lambda = 0``) is excluded from the flexible modes.  Scaled characteristic equation
+    (the textbook one divided by ``cosh lambda``)::
+
+        sin(l) - cos(l) tanh(l) + 2 mu l sin(l) tanh(l) = 0
+
+``"clamped-free"``
+    ``F(0) = F'(0) = 0``, same free end.  Characteristic equation divided by ``cosh lambda``::
+
+        sech(l) + cos(l) + mu l (cos(l) tanh(l) - sin(l)) = 0
+
+The tip condition is the point mass's equation of motion, ``EI w'''(L) = M_T w_tt(L)``; with
+``mu = 1`` it reproduces the published clamped-free ``lambda^2 = 1.557298, 16.25009, 50.89584``.
+
+Numerical traps avoided (DESIGN.md section 1): shapes are written in the bounded basis
+``cos(l xi), sin(l xi), exp(-l xi), exp(-l (1 - xi))`` with coefficients in closed form, so there is
+no ``cosh - cos`` cancellation and no overflow at mode 100 (``l ~ 315``); the characteristic
+equations are divided by ``cosh`` and solved by Brent's method in brackets that interlacing makes
+exact: adding a tip mass lowers every eigenvalue toward those of the problem with the tip pinned, so
+``lambda_n(mu)`` lies in ``(lambda_n(inf), lambda_n(0)]`` (pinned-free) and
+``(lambda_{n-1}(inf), lambda_n(0)]`` (clamped-free).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .errors import ParameterError, check_finite
+
+#: Boundary conditions of the root (the free end carries the tip mass).
+BOUNDARY_CONDITIONS = ("pinned-free", "clamped-free")
+
+_GAUSS_POINTS = 20
+
+
+def _check_bc(bc) -> str:
+    if bc not in BOUNDARY_CONDITIONS:
+        raise ParameterError(
+            f"bc must be one of {', '.join(repr(b) for b in BOUNDARY_CONDITIONS)}, got {bc!r}"
+        )
+    return bc
+
+
+def _check_n(n) -> int:
+    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
+        raise ParameterError(f"n (number of modes) must be a positive integer, got {n!r}")
+    return int(n)
+
+
+def _tanh_sech(lam: float) -> tuple[float, float]:
+    e2 = math.exp(-2.0 * lam)
+    return (1.0 - e2) / (1.0 + e2), 2.0 * math.exp(-lam) / (1.0 + e2)
+
+
+# A frequency parameter is held as ``lambda = k pi + delta`` (k an integer, delta a float in
+# (0, pi)): near a multiple of pi, sin(lambda) is then known to full relative precision, which the
+# tip normalisation of heavy-tip modes needs (their tip value is ~ 1 / (mu lambda) of their scale).
+def _sin_cos(k: int, delta: float) -> tuple[float, float]:
+    sign = -1.0 if k % 2 else 1.0
+    return sign * math.sin(delta), sign * math.cos(delta)
+
+
+def _pinned_free_equation(delta: float, k: int, mu: float) -> float:
+    lam = k * math.pi + delta
+    th, _ = _tanh_sech(lam)
+    s, c = _sin_cos(k, delta)
+    return s - c * th + 2.0 * mu * lam * s * th
+
+
+def _clamped_free_equation(delta: float, k: int, mu: float) -> float:
+    lam = k * math.pi + delta
+    th, sech = _tanh_sech(lam)
+    s, c = _sin_cos(k, delta)
+    return sech + c + mu * lam * (c * th - s)
+
+
+def _root(fun, k: int, lo: float, hi: float, mu: float) -> float:
+    """Root ``delta`` in ``[lo, hi]`` of ``fun(delta, k, mu)``."""
+    flo, fhi = fun(lo, k, mu), fun(hi, k, mu)
+    if flo == 0.0:
+        return lo
+    if fhi == 0.0:
+        return hi
+    if flo * fhi > 0:  # pragma: no cover - the brackets are exact by interlacing
+        raise RuntimeError(f"no sign change of the frequency equation in [{lo}, {hi}] + {k} pi")
+    return brentq(fun, lo, hi, args=(k, mu), xtol=1e-300, rtol=4 * np.finfo(float).eps, maxiter=200)
+
+
+@functools.lru_cache(maxsize=64)
+def _tip_pinned_roots(n: int) -> tuple[float, ...]:
+    """``delta_k`` of the roots ``k pi + delta_k`` of ``tan l = tanh l`` (pinned-free with mu = 0,
+    or clamped-pinned), k = 1..n, one in each ``(k pi, k pi + pi/2)``."""
+    return tuple(_root(_pinned_free_equation, k, 0.0, math.pi / 2, 0.0) for k in range(1, n + 1))
+
+
+@functools.lru_cache(maxsize=64)
+def _clamped_free_uniform_roots(n: int) -> tuple[float, ...]:
+    """``delta`` of the roots ``(k - 1) pi + delta`` of ``1 + cos l cosh l = 0``, k = 1..n, one in
+    each ``((k - 1) pi, k pi)``."""
+    return tuple(_root(_clamped_free_equation, k - 1, 0.0, math.pi, 0.0) for k in range(1, n + 1))
+
+
+def _roots(bc: str, n: int, mu: float) -> tuple[np.ndarray, np.ndarray]:
+    """Integer shifts k and offsets delta of the first n flexible roots ``k pi + delta``."""
+    if bc == "pinned-free":
+        shift = np.arange(1, n + 1)
+        upper = _tip_pinned_roots(n)
+        if mu == 0.0:
+            return shift, np.array(upper)
+        # bracket (k pi, upper]: the tip held gives pinned-pinned, k pi
+        delta = [_root(_pinned_free_equation, k, 0.0, hi, mu) for k, hi in zip(shift, upper, strict=True)]
+        return shift, np.array(delta)
+    shift = np.arange(0, n)
+    upper = _clamped_free_uniform_roots(n)
+    if mu == 0.0:
+        return shift, np.array(upper)
+    # bracket (clamped-pinned root of the mode below, upper]: the tip held gives clamped-pinned
+    lower = (0.0, *_tip_pinned_roots(n - 1)) if n > 1 else (0.0,)
+    delta = [
+        _root(_clamped_free_equation, k, lo, hi, mu) for k, lo, hi in zip(shift, lower, upper, strict=True)
+    ]
+    return shift, np.array(delta)
+
+
+def frequency_parameters(bc: str, n: int, mass_ratio: float = 0.0) -> np.ndarray:
+    """First ``n`` flexible frequency parameters ``lambda_i = beta_i L``, ascending.
+
+    Parameters
+    ----------
+    bc : {"pinned-free", "clamped-free"}
+        Root condition; the free end carries the tip mass.
+    n : int
+        Number of flexible modes (the pinned-free rigid rotation is not counted).
+    mass_ratio : float
+        Tip-mass ratio ``mu = M_T / (m L)`` (0: uniform boom).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``lambda_1 < ... < lambda_n``; ``omega_i = lambda_i^2 sqrt(EI / (m L^4))``.
+    """
+    return mode_set(bc, n, mass_ratio).lambdas.copy()
+
+
+def _coefficients(bc: str, shift: np.ndarray, delta: np.ndarray, mu: float) -> np.ndarray:
+    """Coefficients (n, 4) of ``cos(l xi), sin(l xi), exp(-l xi), exp(-l (1 - xi))``, tip value 1.
+
+    Both shapes follow from the root condition and ``F''(1) = 0`` alone, so they hold for any tip
+    mass; ``lambda`` carries the tip mass.  The tip value is written without cancellation: for
+    heavy tips it is ~ 1 / (mu lambda) of the shape's scale.
+    """
+    lam = shift * np.pi + delta
+    sign = np.where(shift % 2, -1.0, 1.0)
+    s, c = sign * np.sin(delta), sign * np.cos(delta)
+    e = np.exp(-lam)
+    if bc == "pinned-free":
+        # sin(l xi) + sin(l) sinh(l xi) / sinh(l); tip value 2 sin(l)
+        k = s / (1.0 - e * e)
+        coef = np.stack([np.zeros_like(lam), np.ones_like(lam), -k * e, k], axis=1)
+        tip = 2.0 * s
+    else:
+        # cosh(l xi) - cos(l xi) + b (sinh(l xi) - sin(l xi)), b = -(cosh l + cos l)/(sinh l + sin l);
+        # tip value 2 (cosh l sin l - cos l sinh l) / (sinh l + sin l), where on a root with mu > 0
+        # sin l - cos l tanh l = (sech l + cos l) / (mu l)
+        den = 1.0 - e * e + 2.0 * s * e
+        coef = np.stack(
+            [-np.ones_like(lam), (1.0 + e * e + 2.0 * c * e) / den, (1.0 + (s + c) * e) / den, (s - c - e) / den],
+            axis=1,
+        )
+        if mu > 0.0:
+            sech = 2.0 * e / (1.0 + e * e)
+            tip = 2.0 * (1.0 + e * e) * (sech + c) / (mu * lam * den)
+        else:
+            tip = 2.0 * (s * (1.0 + e * e) - c * (1.0 - e * e)) / den
+    return coef / tip[:, None]
+
+
+def _basis(shift: np.ndarray, delta: np.ndarray, xi: np.ndarray, derivative: int) -> np.ndarray:
+    """Scaled basis functions ``d^k/dxi^k / lambda^k``: array (n, 4, len(xi)).
+
+    The phase ``lambda xi = k pi xi + delta xi`` is reduced exactly: with ``k xi = m + r`` (m an
+    integer), ``cos(lambda xi) = (-1)^m cos(pi r + delta xi)``.
+    """
+    lam = shift * np.pi + delta
+    kxi = shift[:, None] * xi[None, :]
+    whole = np.floor(kxi)
+    phase = np.pi * (kxi - whole) + delta[:, None] * xi[None, :] + derivative * math.pi / 2
+    sign = np.where(whole % 2, -1.0, 1.0)
+    dsign = -1.0 if derivative % 2 else 1.0
+    return np.stack(
+        [
+            sign * np.cos(phase),
+            sign * np.sin(phase),
+            dsign * np.exp(-lam[:, None] * xi[None, :]),
+            np.exp(-lam[:, None] * (1.0 - xi[None, :])),
+        ],
+        axis=1,
+    )
+
+
+@functools.lru_cache(maxsize=8)
+def _gauss_legendre(panels: int) -> tuple[np.ndarray, np.ndarray]:
+    x, w = np.polynomial.legendre.leggauss(_GAUSS_POINTS)
+    edges = np.linspace(0.0, 1.0, panels + 1)
+    half = 0.5 * np.diff(edges)
+    mid = 0.5 * (edges[1:] + edges[:-1])
+    nodes = (mid[:, None] + half[:, None] * x[None, :]).ravel()
+    weights = (half[:, None] * w[None, :]).ravel()
+    return nodes, weights
+
+
+@dataclass(frozen=True, eq=False)
+class ModeSet:
+    """The first ``n`` flexible modes of a uniform boom with a tip-mass ratio, tip-normalised.
+
+    Build with :func:`mode_set`.  Shapes and integrals are nondimensional (``xi = x / L``); in
+    dimensional form ``f_i(x) = F_i(x / L)``, ``f_i'(x) = F_i'(xi) / L``, ``int_0^L f dx = L int F``.
+
+    Attributes
+    ----------
+    bc : str
+        ``"pinned-free"`` or ``"clamped-free"``.
+    mass_ratio : float
+        Tip-mass ratio ``mu`` the modes were computed with.
+    lambdas : numpy.ndarray
+        Frequency parameters ``lambda_i = beta_i L``.
+    """
+
+    bc: str
+    mass_ratio: float
+    lambdas: np.ndarray
+    _shift: np.ndarray
+    _delta: np.ndarray
+    _coef: np.ndarray
+
+    @property
+    def n(self) -> int:
+        """Number of modes."""
+        return len(self.lambdas)
+
+    def shapes(self, xi, derivative: int = 0) -> np.ndarray:
+        """``d^k F_i / dxi^k`` at the points ``xi`` (array of shape (n, len(xi))).
+
+        Parameters
+        ----------
+        xi : array_like
+            Points ``x / L`` in ``[0, 1]``.
+        derivative : {0, 1, 2, 3}
+            Order k: shape, slope, curvature, third derivative (with respect to ``xi``).
+        """
+        if derivative not in (0, 1, 2, 3):
+            raise ParameterError(f"derivative must be 0, 1, 2 or 3, got {derivative!r}")
+        xi = np.atleast_1d(np.asarray(xi, dtype=float))
+        if np.any(~np.isfinite(xi)) or np.any(xi < 0) or np.any(xi > 1):
+            raise ParameterError("xi must lie in [0, 1] (x / L)")
+        basis = _basis(self._shift, self._delta, xi, derivative)
+        return np.einsum("nk,nkq->nq", self._coef, basis) * (self.lambdas**derivative)[:, None]
+
+    # --- quadrature -------------------------------------------------------------------------
+    @functools.cached_property
+    def _quadrature(self) -> tuple[np.ndarray, np.ndarray]:
+        return _gauss_legendre(math.ceil(self.lambdas[-1] / 4.0) + 4)
+
+    def _gram(self, derivative: int) -> np.ndarray:
+        nodes, weights = self._quadrature
+        f = self.shapes(nodes, derivative)
+        return (f * weights) @ f.T
+
+    @functools.cached_property
+    def integral(self) -> np.ndarray:
+        """``int_0^1 F_i dxi`` (n,)."""
+        nodes, weights = self._quadrature
+        return self.shapes(nodes) @ weights
+
+    @functools.cached_property
+    def moment(self) -> np.ndarray:
+        """``int_0^1 xi F_i dxi`` (n,)."""
+        nodes, weights = self._quadrature
+        return self.shapes(nodes) @ (weights * nodes)
+
+    @functools.cached_property
+    def mass(self) -> np.ndarray:
+        """``int_0^1 F_i F_j dxi`` (n, n), boom only (add ``mu`` for the tip mass)."""
+        return self._gram(0)
+
+    @functools.cached_property
+    def stiffness(self) -> np.ndarray:
+        """``int_0^1 F_i'' F_j'' dxi`` (n, n)."""
+        return self._gram(2)
+
+    @functools.cached_property
+    def slope_product(self) -> np.ndarray:
+        """``int_0^1 F_i' F_j' dxi`` (n, n)."""
+        return self._gram(1)
+
+    @functools.cached_property
+    def root_slope(self) -> np.ndarray:
+        """``F_i'(0)`` (n,): zero for clamped-free modes."""
+        return self.shapes([0.0], 1)[:, 0]
+
+    @functools.cached_property
+    def tip_slope(self) -> np.ndarray:
+        """``F_i'(1)`` (n,)."""
+        return self.shapes([1.0], 1)[:, 0]
+
+
+@functools.lru_cache(maxsize=64)
+def _mode_set(bc: str, n: int, mu: float) -> ModeSet:
+    shift, delta = _roots(bc, n, mu)
+    lam = shift * np.pi + delta
+    coef = _coefficients(bc, shift, delta, mu)
+    for a in (shift, delta, lam, coef):
+        a.setflags(write=False)
+    return ModeSet(bc=bc, mass_ratio=mu, lambdas=lam, _shift=shift, _delta=delta, _coef=coef)
+
+
+def mode_set(bc: str, n: int, mass_ratio: float = 0.0) -> ModeSet:
+    """The first ``n`` flexible modes for ``bc`` and tip-mass ratio ``mass_ratio`` (cached).
+
+    Examples
+    --------
+    >>> modes = mode_set("clamped-free", 3)
+    >>> [round(x, 6) for x in modes.lambdas]
+    [1.875104, 4.694091, 7.854757]
+    """
+    return _mode_set(_check_bc(bc), _check_n(n), check_finite("mass_ratio", mass_ratio, nonnegative=True))
+
+
+def natural_frequencies(bc: str, n: int, *, length: float, mass_per_length: float, EI: float,
+                        tip_mass: float = 0.0) -> np.ndarray:
+    """Fixed-base natural frequencies (rad/s) of a uniform boom with a point tip mass.
+
+    The classical comparison of the paper: ``"pinned-free"`` (fixed pivot) and ``"clamped-free"``
+    (cantilever).  ``omega_i = lambda_i^2 sqrt(EI / (m L^4))`` with ``mu = tip_mass / (m L)``.
+
+    Parameters
+    ----------
+    bc : {"pinned-free", "clamped-free"}
+    n : int
+        Number of flexible modes.
+    length : float
+        Boom length L (m).
+    mass_per_length : float
+        m (kg/m).
+    EI : float
+        Bending stiffness (N m^2).
+    tip_mass : float
+        Point tip mass (kg).
+    """
+    length = check_finite("length", length, positive=True)
+    m = check_finite("mass_per_length", mass_per_length, positive=True)
+    EI = check_finite("EI", EI, positive=True)
+    mu = check_finite("tip_mass", tip_mass, nonnegative=True) / (m * length)
+    lam = frequency_parameters(bc, n, mu)
+    return lam**2 * math.sqrt(EI / (m * length**4))
