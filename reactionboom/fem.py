@@ -1,0 +1,805 @@
+"""Finite-element reference model of the reaction-boom satellite (the independent referee).
+
+Every natural frequency the assumed-modes model reports is checked against this module, so it is
+written from first principles and shares nothing with the modal formulation (no mode shapes, no
+frequency equations): the boom is a chain of Euler-Bernoulli Hermite cubic elements with consistent
+mass, the vehicle a rigid body, the tip a point mass.  numpy and scipy only (DESIGN.md section 3).
+
+Model
+-----
+Planar, linear, in free space (no orbit, no gravity gradient, no damping).
+
+* Vehicle frame: ``x`` across the boom, ``z`` along the boom's nominal direction; positive angles
+  rotate ``+z`` toward ``+x``, so a direction at angle ``phi`` is ``(sin phi, cos phi)`` in
+  ``(x, z)`` and a small rotation ``theta`` moves the point ``r = (x, z)`` by ``theta (z, -x)``.
+* Degrees of freedom (the *root parameters* first, then the boom nodes ``1..n``):
+  the vehicle's mass-centre translations ``ux``, ``uz`` (m) and rotation ``theta`` (rad); gimbal
+  free only, the boom's root section rotation ``psi0`` (rad); then per node the transverse
+  displacement ``v_i`` (m) and section rotation ``psi_i`` (rad).  Transverse displacements are
+  measured normal to the undeformed boom, positive along ``e_t = (cos beta0, -sin beta0)`` (the
+  direction of increasing angle); the boom leaves the joint along ``e_a = (sin beta0, cos beta0)``;
+  node ``i`` sits at arc length ``s_i = i L / n`` from the joint.
+* The joint (a pin at ``g = (g1, g2)`` = ``config.vehicle.gimbal_offset`` from the vehicle's mass
+  centre) moves with the vehicle: ``d = (ux + theta g2, uz - theta g1)``.  The root node's
+  transverse displacement is ``v_0 = e_t . d``.  The boom is axially inextensible: every boom point
+  and the tip mass move axially by ``a = e_a . d`` (their axial mass ``m L + M_T`` is carried).
+* Gimbal ``"free"``: ``psi0`` is independent (frictionless pin, zero gimbal torque): the resonances
+  of gimbal rate over gimbal torque.  Gimbal ``"locked"``: ``psi0 = theta`` (the nominal angle
+  ``beta0`` is the constant): the antiresonances.
+* The vehicle's pitch inertia is about its own mass centre; the reaction-wheel rotor spins freely
+  and is not part of it (``config.wheel``, ``config.orbit`` and ``config.damping`` are ignored).
+* Fixed base (classical comparison): the joint is held, pinned (``v_0 = 0``, root parameter
+  ``psi0``) or clamped (``v_0 = psi0 = 0``, no root parameter); the tip mass is kept.
+
+Rigid-body modes
+----------------
+Never found with an eigenvalue threshold.  Their basis ``N_r`` is built analytically
+(translations ``x`` and ``z``; the rigid rotation of the whole assembly about the vehicle's mass
+centre; gimbal free, the rigid rotation of the boom about the joint; pinned, the rotation about the
+pin), ``K N_r = 0`` is checked, and the flexible modes are solved on the M-orthogonal complement of
+``span(N_r)``.
+
+Solution method
+---------------
+Each element's bending energy is ``(EI / 2l) [(psi_b - psi_a)^2 + 12 ((psi_a + psi_b)/2 -
+(v_b - v_a)/l)^2]``, a sum of two squares, so ``K = G^T G`` with ``G`` the (scaled) element
+*strain* matrix (:func:`element_strain`; ``G^T G`` is checked against the assembled textbook
+``K``).  Every configuration is ``q = N_r c + H y``, where ``H`` integrates the element strains
+``y`` outward from a motionless root (:class:`StrainBasis`; ``G H = I`` is checked).  With ``P``
+the M-orthogonal projector off ``span(N_r)`` and ``M = R^T R`` (banded Cholesky), the flexible
+modes are the singular triplets of ``W = R P H``: ``omega_k = 1 / sigma_k``, mode shape
+``P H y_k / sigma_k`` (momentum-free and mass-normalised).  This flexibility form computes every
+frequency to about ``eps omega_k / omega_1`` relative (first mode ~1e-14), whereas the stiffness
+form ``eigh(Z^T K Z, Z^T M Z)``, ``Z = null((M N_r)^T)``, loses ``eps omega_max^2 / omega^2`` on
+the low modes (``omega_max`` grows as ``n^2``: ~1e-6 on the first mode at 320 elements) and the
+form ``eigh(W^T W)`` loses ``eps (omega_k / omega_1)^2`` on the high ones.  ``H``, ``H^T``,
+``P`` and ``R`` cost ``O(n)`` each; a few modes (``n_modes`` up to 40 and below a quarter of the
+flexible ones) are found by Lanczos iteration, more by a dense SVD (``O(n^3)``).
+
+Limits: linear (small motions about the undeformed state), planar, free space, axially
+inextensible, Euler-Bernoulli (no shear deformation, no section rotary inertia), no geometric
+stiffness or foreshortening, uniform boom, point tip mass without rotary inertia.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+from scipy import linalg, sparse
+from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigsh
+from scipy.sparse.linalg import norm as sparse_norm
+
+from .errors import ParameterError
+from .params import Config
+
+#: Default number of boom elements, from ``benchmarks/fem_mesh_convergence.py`` (nominal satellite).
+#: Hermite elements converge as ``h^4`` (observed order 4.00) and the flexibility-form solution
+#: adds only ~1e-14 of round-off, so the mesh alone sets the accuracy.  Worst relative error of
+#: the first 8 free and 8 locked frequencies against the h^4 extrapolation of the 640- and
+#: 1280-element meshes: 160 elements 4.2e-7, 320 elements 2.6e-8, 640 elements 1.7e-9 (first 4
+#: of both: 1.0e-10); exactly 1e-9 on all 8 would take ~730.  640 is the smallest mesh of the
+#: benchmark's sequence at the ~1e-9 target.  Cost: up to 40 modes (``n_modes``, Lanczos)
+#: 0.03-0.2 s for both gimbal conditions; all 1280 flexible modes per condition
+#: (``n_modes=None``, dense SVD, O(n^3)) ~1.8 s with single-threaded BLAS (0.15 s at 320).
+DEFAULT_ELEMENTS = 640
+
+#: Accepted joint conditions of :func:`assemble` and :func:`system_frequencies`.
+GIMBAL_CONDITIONS = ("free", "locked")
+#: Accepted root conditions of :func:`fixed_base_frequencies`.
+FIXED_BASE_CONDITIONS = ("pinned-free", "clamped-free")
+#: All four conditions (:func:`natural_modes`, :func:`strain_coordinates`).
+CONDITIONS = GIMBAL_CONDITIONS + FIXED_BASE_CONDITIONS
+
+# Consistency checks of the reduction (round-off only; a failure is a bug, not bad input).
+_NULL_TOLERANCE = 1e-10  # |K N_r| / (|K| |N_r|)
+_FACTOR_TOLERANCE = 1e-12  # |G^T G - K| / |K|
+_INVERSE_TOLERANCE = 1e-8  # |G H y - y| / |y| on random strains
+# Lanczos iteration for at most this many modes (and a quarter of the flexible ones); beyond it
+# ARPACK's restarts cost more than the dense SVD (measured at 640 elements).
+_LANCZOS_MAX_MODES = 40
+
+
+@dataclass(frozen=True)
+class FEFrequencies:
+    """Flexible natural frequencies of the whole satellite from :func:`system_frequencies`.
+
+    Attributes
+    ----------
+    free : numpy.ndarray
+        Flexible natural frequencies (rad/s), ascending, gimbal free (resonances of gimbal rate
+        over gimbal torque).
+    locked : numpy.ndarray
+        Flexible natural frequencies (rad/s), ascending, gimbal locked (antiresonances).
+    n_rigid_free : int
+        Number of rigid-body modes removed structurally, gimbal free (4).
+    n_rigid_locked : int
+        Number of rigid-body modes removed structurally, gimbal locked (3).
+    n_elements : int
+        Number of boom elements used.
+    """
+
+    free: np.ndarray
+    locked: np.ndarray
+    n_rigid_free: int
+    n_rigid_locked: int
+    n_elements: int
+
+
+class FEModel(NamedTuple):
+    """Assembled matrices (unpacks as ``M, K, rigid_basis, dof_names``).
+
+    Attributes
+    ----------
+    mass : numpy.ndarray
+        Mass matrix M (kg, kg m or kg m^2 by DOF kind), symmetric positive definite.
+    stiffness : numpy.ndarray
+        Stiffness matrix K (N/m, N or N m by DOF kind), symmetric positive semidefinite.
+    rigid_basis : numpy.ndarray
+        Columns spanning the null space of K, built analytically, shape ``(n_dof, n_rigid)``.
+    dof_names : tuple of str
+        Name of each degree of freedom (``"ux"``, ``"uz"``, ``"theta"``, ``"psi0"``, ``"v1"``,
+        ``"psi1"``, ...).
+    """
+
+    mass: np.ndarray
+    stiffness: np.ndarray
+    rigid_basis: np.ndarray
+    dof_names: tuple[str, ...]
+
+
+# --- input checks -------------------------------------------------------------------------------
+def _check_count(name: str, value, *, allow_none: bool = False) -> int | None:
+    if allow_none and value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+        accepted = "None or a positive integer" if allow_none else "a positive integer"
+        raise ParameterError(f"{name} must be {accepted}, got {value!r}")
+    return int(value)
+
+
+def _check_choice(name: str, value, accepted: tuple[str, ...]) -> str:
+    if not isinstance(value, str) or value not in accepted:
+        options = ", ".join(repr(a) for a in accepted[:-1]) + f" or {accepted[-1]!r}"
+        raise ParameterError(f"{name} must be {options}, got {value!r}")
+    return value
+
+
+def _check_beta0(beta0) -> float:
+    real = isinstance(beta0, int | float | np.integer | np.floating) and not isinstance(beta0, bool)
+    if not real or not math.isfinite(beta0):
+        raise ParameterError(f"beta0 must be a finite real angle (rad), got {beta0!r}")
+    return float(beta0)
+
+
+# --- element matrices ---------------------------------------------------------------------------
+def element_mass(mass_per_length: float, length: float) -> np.ndarray:
+    """Consistent mass matrix of a uniform Hermite cubic beam element.
+
+    Parameters
+    ----------
+    mass_per_length : float
+        Mass per unit length m (kg/m).
+    length : float
+        Element length l (m).
+
+    Returns
+    -------
+    numpy.ndarray
+        4x4 matrix on ``(v_a, psi_a, v_b, psi_b)`` (transverse displacement, m; rotation, rad):
+        ``m l / 420 [[156, 22l, 54, -13l], [22l, 4l^2, 13l, -3l^2], [54, 13l, 156, -22l],
+        [-13l, -3l^2, -22l, 4l^2]]`` (Przemieniecki, Theory of Matrix Structural Analysis, 1968).
+    """
+    h = length
+    return (mass_per_length * h / 420.0) * np.array(
+        [
+            [156.0, 22.0 * h, 54.0, -13.0 * h],
+            [22.0 * h, 4.0 * h * h, 13.0 * h, -3.0 * h * h],
+            [54.0, 13.0 * h, 156.0, -22.0 * h],
+            [-13.0 * h, -3.0 * h * h, -22.0 * h, 4.0 * h * h],
+        ]
+    )
+
+
+def element_stiffness(bending_stiffness: float, length: float) -> np.ndarray:
+    """Bending stiffness matrix of a uniform Hermite cubic (Euler-Bernoulli) beam element.
+
+    Parameters
+    ----------
+    bending_stiffness : float
+        EI (N m^2).
+    length : float
+        Element length l (m).
+
+    Returns
+    -------
+    numpy.ndarray
+        4x4 matrix on ``(v_a, psi_a, v_b, psi_b)``: ``EI / l^3 [[12, 6l, -12, 6l],
+        [6l, 4l^2, -6l, 2l^2], [-12, -6l, 12, -6l], [6l, 2l^2, -6l, 4l^2]]`` (Przemieniecki).
+    """
+    h = length
+    return (bending_stiffness / h**3) * np.array(
+        [
+            [12.0, 6.0 * h, -12.0, 6.0 * h],
+            [6.0 * h, 4.0 * h * h, -6.0 * h, 2.0 * h * h],
+            [-12.0, -6.0 * h, 12.0, -6.0 * h],
+            [6.0 * h, 2.0 * h * h, -6.0 * h, 4.0 * h * h],
+        ]
+    )
+
+
+def element_strain(bending_stiffness: float, length: float) -> np.ndarray:
+    """Scaled strain matrix ``G_e`` of a Hermite element, with ``G_e^T G_e = element_stiffness``.
+
+    Row 1 is ``sqrt(EI / l)`` times the relative rotation ``psi_b - psi_a``; row 2 is
+    ``sqrt(12 EI / l)`` times ``(psi_a + psi_b) / 2 - (v_b - v_a) / l`` (mean section rotation less
+    chord rotation).  Both vanish for a rigid motion; the element's strain energy is
+    ``|G_e q_e|^2 / 2`` (units sqrt(J)).
+
+    Parameters
+    ----------
+    bending_stiffness : float
+        EI (N m^2).
+    length : float
+        Element length l (m).
+
+    Returns
+    -------
+    numpy.ndarray
+        2x4 matrix on ``(v_a, psi_a, v_b, psi_b)``.
+    """
+    h = length
+    return np.array(
+        [
+            [0.0, -1.0, 0.0, 1.0],
+            [math.sqrt(12.0) / h, math.sqrt(3.0), -math.sqrt(12.0) / h, math.sqrt(3.0)],
+        ]
+    ) * math.sqrt(bending_stiffness / h)
+
+
+# --- strain coordinates -------------------------------------------------------------------------
+def _reverse_cumsum(a: np.ndarray) -> np.ndarray:
+    return np.cumsum(a[::-1], axis=0)[::-1]
+
+
+@dataclass(frozen=True)
+class StrainBasis:
+    """The map ``H`` from element strains ``y`` to the configuration with a motionless root.
+
+    ``H y`` has zero root parameters and boom nodes obtained by integrating the strains of
+    :func:`element_strain` outward from ``v_0 = psi_0 = 0``:
+    ``psi_{e+1} = psi_e + k1_e`` and ``v_{e+1} = v_e + l (psi_e + k1_e / 2 - k2_e)``, with
+    ``k1_e = y_{2e} / sqrt(EI / l)`` and ``k2_e = y_{2e+1} / sqrt(12 EI / l)``.  Then ``G H = I``
+    and every configuration is ``N_r c + H y``.
+
+    Attributes
+    ----------
+    n_root : int
+        Number of root parameters (leading DOFs, zero in ``H y``).
+    n_elements : int
+        Number of boom elements n.
+    element_length : float
+        l (m).
+    bending_stiffness : float
+        EI (N m^2).
+    """
+
+    n_root: int
+    n_elements: int
+    element_length: float
+    bending_stiffness: float
+
+    @property
+    def n_dof(self) -> int:
+        """Number of DOFs of the model, ``n_root + 2 n``."""
+        return self.n_root + 2 * self.n_elements
+
+    def _scales(self) -> tuple[float, float]:
+        flexibility = self.element_length / self.bending_stiffness
+        return math.sqrt(flexibility), math.sqrt(flexibility / 12.0)
+
+    def apply(self, y: np.ndarray) -> np.ndarray:
+        """``H y`` for strains ``y`` of shape ``(2n,)`` or ``(2n, p)``; result ``(n_dof, ...)``."""
+        y = np.asarray(y, dtype=float)
+        c1, c2 = self._scales()
+        h = self.element_length
+        k1, k2 = c1 * y[0::2], c2 * y[1::2]
+        psi = np.cumsum(k1, axis=0)  # psi at nodes 1..n
+        psi_start = np.concatenate([np.zeros_like(psi[:1]), psi[:-1]])  # psi at nodes 0..n-1
+        v = np.cumsum(h * (psi_start + 0.5 * k1 - k2), axis=0)
+        x = np.zeros((self.n_dof, *y.shape[1:]))
+        x[self.n_root :: 2] = v
+        x[self.n_root + 1 :: 2] = psi
+        return x
+
+    def adjoint(self, x: np.ndarray) -> np.ndarray:
+        """``H^T x`` for ``x`` of shape ``(n_dof,)`` or ``(n_dof, p)``; result ``(2n, ...)``."""
+        x = np.asarray(x, dtype=float)
+        c1, c2 = self._scales()
+        h = self.element_length
+        sum_v = _reverse_cumsum(x[self.n_root :: 2])  # sum over nodes j > e of x_v
+        moment_v = h * _reverse_cumsum(sum_v)  # sum over j > e of (s_j - s_e) x_v
+        y = np.empty((2 * self.n_elements, *x.shape[1:]))
+        y[0::2] = c1 * (_reverse_cumsum(x[self.n_root + 1 :: 2]) + moment_v - 0.5 * h * sum_v)
+        y[1::2] = -h * c2 * sum_v
+        return y
+
+    def matrix(self) -> np.ndarray:
+        """``H`` as a dense ``(n_dof, 2n)`` array."""
+        return self.apply(np.eye(2 * self.n_elements))
+
+
+@dataclass(frozen=True)
+class StrainCoordinates:
+    """Strain matrix ``G`` (``K = G^T G``) and its right inverse ``H`` of one model.
+
+    Attributes
+    ----------
+    strain_matrix : scipy.sparse.csr_matrix
+        ``G``, shape ``(2n, n_dof)``: the scaled element strains of the configuration.
+    basis : StrainBasis
+        ``H``, with ``G H = I``.
+    """
+
+    strain_matrix: sparse.csr_matrix
+    basis: StrainBasis
+
+
+# --- assembly -----------------------------------------------------------------------------------
+def node_positions(config, n_elements: int) -> np.ndarray:
+    """Arc lengths ``s_i = i L / n`` (m) of the boom nodes ``0..n`` from the joint."""
+    n = _check_count("n_elements", n_elements)
+    return np.linspace(0.0, config.boom.length, n + 1)
+
+
+def _assemble_elements(n: int, element: np.ndarray) -> sparse.csr_matrix:
+    """Chain assembly of one element matrix on the nodal DOFs ``(v_0, psi_0, ..., v_n, psi_n)``.
+
+    Element ``e`` acts on columns ``2e .. 2e+3``; a 4x4 matrix (mass, stiffness) is added on rows
+    ``2e .. 2e+3`` (overlapping at the shared node), a 2x4 strain matrix fills rows ``2e, 2e+1``.
+    """
+    n_rows = element.shape[0]
+    start = 2 * np.arange(n)[:, None, None]
+    rows = np.broadcast_to(start + np.arange(n_rows)[None, :, None], (n, n_rows, 4))
+    cols = np.broadcast_to(start + np.arange(4)[None, None, :], (n, n_rows, 4))
+    data = np.broadcast_to(element, (n, n_rows, 4))
+    shape = (2 * n + n_rows - 2, 2 * (n + 1))
+    return sparse.coo_matrix((data.ravel(), (rows.ravel(), cols.ravel())), shape=shape).tocsr()
+
+
+def _root_map(config, condition: str, beta0: float) -> tuple[np.ndarray, tuple[str, ...]]:
+    """Rows ``(a, v_0, psi_0)`` as linear functions of the root parameters, and their names."""
+    g1, g2 = config.vehicle.gimbal_offset
+    sb, cb = math.sin(beta0), math.cos(beta0)
+    joint = np.array(
+        [[sb, cb, sb * g2 - cb * g1], [cb, -sb, cb * g2 + sb * g1]]
+    )  # (a, v_0) = (e_a . d, e_t . d), d = (ux + theta g2, uz - theta g1)
+    if condition == "free":
+        return np.vstack([np.hstack([joint, np.zeros((2, 1))]), [0, 0, 0, 1]]), (
+            "ux", "uz", "theta", "psi0")
+    if condition == "locked":
+        return np.vstack([joint, [0, 0, 1]]), ("ux", "uz", "theta")
+    if condition == "pinned-free":
+        return np.array([[0.0], [0.0], [1.0]]), ("psi0",)
+    return np.zeros((3, 0)), ()
+
+
+def _transformation(root: np.ndarray, n: int) -> sparse.csr_matrix:
+    """``T`` with ``(a, v_0, psi_0, v_1, ..., psi_n) = T q``."""
+    return sparse.block_diag([sparse.csr_matrix(root), sparse.identity(2 * n)], format="csr")
+
+
+def _rigid_basis(config, condition: str, n: int, beta0: float) -> np.ndarray:
+    """Analytical null space of K (columns) in the model's DOFs: the boom moves as a rigid line.
+
+    A rigid mode moves the boom nodes by ``v_i = v_0 + psi s_i``, ``psi_i = psi`` (no bending).
+    Translation along ``x``: ``v_0 = e_t . (1, 0) = cos beta0``; along ``z``: ``-sin beta0``;
+    rotation of the whole assembly about the vehicle's mass centre (``theta = psi = 1``):
+    ``v_0 = e_t . (g2, -g1)``; gimbal free, rotation of the boom about the joint (``psi0 = 1``).
+    """
+    g1, g2 = config.vehicle.gimbal_offset
+    sb, cb = math.sin(beta0), math.cos(beta0)
+    s = node_positions(config, n)[1:]
+    # (root parameters, v_0, psi) of each rigid mode
+    if condition == "free":  # root parameters (ux, uz, theta, psi0)
+        modes = [((1, 0, 0, 0), cb, 0), ((0, 1, 0, 0), -sb, 0),
+                 ((0, 0, 1, 1), cb * g2 + sb * g1, 1), ((0, 0, 0, 1), 0, 1)]
+    elif condition == "locked":  # (ux, uz, theta), psi0 = theta
+        modes = [((1, 0, 0), cb, 0), ((0, 1, 0), -sb, 0), ((0, 0, 1), cb * g2 + sb * g1, 1)]
+    elif condition == "pinned-free":  # (psi0,): rotation about the pin
+        modes = [((1,), 0, 1)]
+    else:
+        return np.zeros((2 * n, 0))
+    columns = []
+    for root, v0, psi in modes:
+        nodes = np.column_stack([v0 + psi * s, np.full(n, float(psi))]).ravel()
+        columns.append(np.concatenate([np.asarray(root, float), nodes]))
+    return np.column_stack(columns)
+
+
+def _model(config, condition: str, n: int, beta0: float) -> tuple[FEModel, StrainCoordinates]:
+    """The model with sparse (CSR) mass and stiffness, and its strain coordinates."""
+    if not isinstance(config, Config):
+        raise ParameterError(f"config must be a reactionboom.params.Config, got {type(config).__name__}")
+    boom, tip = config.boom, config.tip
+    h = boom.length / n
+    root, root_names = _root_map(config, condition, beta0)
+    t = _transformation(root, n)
+    transverse_mass = _assemble_elements(n, element_mass(boom.mass_per_length, h)).tolil()
+    transverse_mass[2 * n, 2 * n] += tip.mass
+    axial_mass = sparse.csr_matrix(([boom.mass + tip.mass], ([0], [0])), shape=(1, 1))
+    full_mass = sparse.block_diag([axial_mass, transverse_mass.tocsr()], format="csr")
+    bending = _assemble_elements(n, element_stiffness(boom.EI, h))
+    full_stiffness = sparse.block_diag([sparse.csr_matrix((1, 1)), bending], format="csr")
+    mass = (t.T @ full_mass @ t).tolil()
+    if condition in GIMBAL_CONDITIONS:
+        v = config.vehicle
+        for k, value in enumerate((v.mass, v.mass, v.pitch_inertia)):
+            mass[k, k] += value
+    stiffness = t.T @ full_stiffness @ t
+    strains = _assemble_elements(n, element_strain(boom.EI, h))
+    strain = sparse.hstack([sparse.csr_matrix((2 * n, 1)), strains], format="csr") @ t
+    names = root_names + tuple(f"{k}{i}" for i in range(1, n + 1) for k in ("v", "psi"))
+    model = FEModel(
+        _symmetric(mass.tocsr()), _symmetric(stiffness.tocsr()),
+        _rigid_basis(config, condition, n, beta0), names,
+    )
+    return model, StrainCoordinates(strain.tocsr(), StrainBasis(len(root_names), n, h, boom.EI))
+
+
+def _symmetric(a):
+    return 0.5 * (a + a.T)
+
+
+def _dense(model: FEModel) -> FEModel:
+    return model._replace(mass=model.mass.toarray(), stiffness=model.stiffness.toarray())
+
+
+def assemble(config, *, n_elements: int, gimbal: str, beta0: float = 0.0) -> FEModel:
+    """Mass and stiffness matrices of the whole satellite (vehicle + boom elements + tip mass).
+
+    Parameters
+    ----------
+    config : reactionboom.params.Config
+        The satellite; ``config.wheel``, ``config.orbit`` and ``config.damping`` are not used.
+    n_elements : int
+        Number of equal boom elements (positive).
+    gimbal : {"free", "locked"}
+        Joint condition: frictionless pin, or root rotation tied to the vehicle rotation.
+    beta0 : float, optional
+        Nominal boom angle from the vehicle's ``+z`` axis (rad), positive toward ``+x``.
+
+    Returns
+    -------
+    FEModel
+        ``(M, K, rigid_basis, dof_names)`` as dense arrays; DOFs as in the module docstring.
+    """
+    n = _check_count("n_elements", n_elements)
+    gimbal = _check_choice("gimbal", gimbal, GIMBAL_CONDITIONS)
+    return _dense(_model(config, gimbal, n, _check_beta0(beta0))[0])
+
+
+def assemble_fixed_base(config, bc: str, *, n_elements: int) -> FEModel:
+    """Matrices of the boom with its tip mass on a fixed root.
+
+    Parameters
+    ----------
+    config : reactionboom.params.Config
+        The satellite (only the boom and the tip mass are used).
+    bc : {"pinned-free", "clamped-free"}
+        Root condition: ``v_0 = 0`` (rotation ``psi0`` free: one rigid mode, the rotation about the
+        pin) or ``v_0 = psi0 = 0`` (no rigid mode).
+    n_elements : int
+        Number of equal boom elements.
+
+    Returns
+    -------
+    FEModel
+        Dense arrays; DOFs ``("psi0", "v1", "psi1", ...)`` pinned, ``("v1", "psi1", ...)`` clamped.
+    """
+    n = _check_count("n_elements", n_elements)
+    bc = _check_choice("bc", bc, FIXED_BASE_CONDITIONS)
+    return _dense(_model(config, bc, n, 0.0)[0])
+
+
+def strain_coordinates(
+    config, *, n_elements: int, condition: str, beta0: float = 0.0
+) -> StrainCoordinates:
+    """``G`` and ``H`` of the model :func:`assemble` (or :func:`assemble_fixed_base`) builds.
+
+    Parameters
+    ----------
+    config : reactionboom.params.Config
+        The satellite.
+    n_elements : int
+        Number of boom elements.
+    condition : {"free", "locked", "pinned-free", "clamped-free"}
+        Gimbal condition or fixed-base root condition.
+    beta0 : float, optional
+        Nominal boom angle (rad); ignored on a fixed base.
+    """
+    n = _check_count("n_elements", n_elements)
+    condition = _check_choice("condition", condition, CONDITIONS)
+    return _model(config, condition, n, _check_beta0(beta0))[1]
+
+
+# --- the eigenproblem ---------------------------------------------------------------------------
+def _norm(a) -> float:
+    return float(sparse_norm(a) if sparse.issparse(a) else np.linalg.norm(a))
+
+
+def check_rigid_basis(stiffness, rigid_basis: np.ndarray) -> float:
+    """Return ``|K N_r| / (|K| |N_r|)`` (Frobenius norms) after checking it is round-off.
+
+    Parameters
+    ----------
+    stiffness : numpy.ndarray or scipy.sparse matrix
+        K.
+    rigid_basis : numpy.ndarray
+        ``N_r`` (columns).
+
+    Raises
+    ------
+    RuntimeError
+        If ``K N_r`` is not zero to round-off (the analytical rigid basis is wrong: a bug).
+    """
+    if rigid_basis.shape[1] == 0:
+        return 0.0
+    residual = _norm(stiffness @ rigid_basis) / (_norm(stiffness) * _norm(rigid_basis))
+    if not residual < _NULL_TOLERANCE:
+        raise RuntimeError(f"K @ rigid_basis is not zero: relative residual {residual:.3e}")
+    return residual
+
+
+def _check_reduction(stiffness, rigid: np.ndarray, coords: StrainCoordinates) -> None:
+    """Check that ``q = N_r c + H y`` parametrises every configuration and ``K = G^T G``."""
+    g, basis = coords.strain_matrix, coords.basis
+    check_rigid_basis(stiffness, rigid)
+    n_dof, n_strain = stiffness.shape[0], g.shape[0]
+    if g.shape[1] != n_dof or basis.n_dof != n_dof or rigid.shape[1] != n_dof - n_strain:
+        raise RuntimeError(
+            f"{rigid.shape[1]} rigid modes and {n_strain} strains do not make {n_dof} DOFs"
+        )
+    factor_error = _norm(g.T @ g - stiffness) / _norm(stiffness)
+    if not factor_error < _FACTOR_TOLERANCE:
+        raise RuntimeError(f"G^T G differs from K: relative error {factor_error:.3e}")
+    probe = np.random.default_rng(1).standard_normal((n_strain, 3))  # G H = I on random strains
+    inverse_error = _norm(g @ basis.apply(probe) - probe) / _norm(probe)
+    if not inverse_error < _INVERSE_TOLERANCE:
+        raise RuntimeError(f"G H differs from the identity: relative error {inverse_error:.3e}")
+
+
+def _banded_cholesky(mass) -> sparse.csr_matrix:
+    """Upper triangular ``R`` with ``R^T R = M`` for the banded, positive definite ``M``."""
+    mass = sparse.csr_matrix(mass)
+    rows, cols = mass.nonzero()
+    width = int(np.max(np.abs(rows - cols))) if rows.size else 0
+    size = mass.shape[0]
+    band = np.zeros((width + 1, size))
+    for offset in range(width + 1):
+        band[width - offset, offset:] = mass.diagonal(offset)
+    factor = linalg.cholesky_banded(band, lower=False)
+    diagonals = [factor[width - offset, offset:] for offset in range(width + 1)]
+    r = sparse.diags(diagonals, list(range(width + 1)), shape=(size, size), format="csr")
+    if not _norm(r.T @ r - mass) < 1e-13 * _norm(mass):
+        raise RuntimeError("banded Cholesky factor of M is inaccurate")
+    return r
+
+
+class _ReducedProblem:
+    """``W = R P H``: strains to mass-weighted flexible configurations; ``omega = 1 / sigma(W)``.
+
+    ``P = I - N_r (N_r^T M N_r)^{-1} N_r^T M`` is the M-orthogonal projector off the rigid modes
+    and ``M = R^T R``, so ``|W y|^2`` is the kinetic-energy norm of the momentum-free
+    configuration ``P H y`` whose strain energy is ``|y|^2 / 2``: the singular values of ``W`` are
+    ``1 / omega``.  Working with ``W`` rather than ``S = W^T W`` keeps the error of every mode at
+    about ``eps omega_k / omega_1`` relative (``eps (omega_k / omega_1)^2`` with ``S``, which
+    would spoil the highest modes).
+    """
+
+    def __init__(self, mass, rigid: np.ndarray, basis: StrainBasis):
+        mass = sparse.csr_matrix(mass)
+        self.factor, self.rigid, self.basis = _banded_cholesky(mass), rigid, basis
+        self.shape = (basis.n_dof, 2 * basis.n_elements)
+        if rigid.shape[1]:
+            self.mass_rigid = mass @ rigid
+            self.chol = linalg.cho_factor(rigid.T @ self.mass_rigid)
+            self.momentum = basis.adjoint(self.mass_rigid).T  # N_r^T M H
+
+    def shapes(self, y: np.ndarray) -> np.ndarray:
+        """``P H y``: the momentum-free configurations (columns) of strain vectors ``y``."""
+        x = self.basis.apply(y)
+        if self.rigid.shape[1]:
+            x -= self.rigid @ linalg.cho_solve(self.chol, self.momentum @ y)
+        return x
+
+    def matvec(self, y: np.ndarray) -> np.ndarray:
+        """``W y``."""
+        return self.factor @ self.shapes(y)
+
+    def rmatvec(self, u: np.ndarray) -> np.ndarray:
+        """``W^T u = H^T P^T R^T u``."""
+        z = self.factor.T @ u
+        if self.rigid.shape[1]:
+            z -= self.mass_rigid @ linalg.cho_solve(self.chol, self.rigid.T @ z)
+        return self.basis.adjoint(z)
+
+    def dense(self) -> np.ndarray:
+        return self.matvec(np.eye(self.shape[1]))
+
+
+def _largest_singular(problem: _ReducedProblem, n_modes: int | None, vectors: bool):
+    """Largest singular values of W (descending) and their right singular vectors (or None).
+
+    A few are found by Lanczos iteration on the symmetric ``[[0, W], [W^T, 0]]`` (eigenvalues
+    ``+-sigma``; this keeps the square-root accuracy), more of them by a dense SVD.
+    """
+    rows, cols = problem.shape
+    if n_modes is not None and n_modes <= _LANCZOS_MAX_MODES and n_modes < cols // 4:
+        def augmented(z):
+            return np.concatenate([problem.matvec(z[rows:]), problem.rmatvec(z[:rows])])
+
+        operator = LinearOperator((rows + cols, rows + cols), matvec=augmented, dtype=float)
+        start = np.random.default_rng(0).standard_normal(rows + cols)
+        try:
+            sigma, z = eigsh(operator, k=n_modes, which="LA", tol=0.0, v0=start)
+        except ArpackNoConvergence:
+            pass  # fall back on the dense SVD below
+        else:
+            order = np.argsort(sigma)[::-1]
+            y = z[rows:, order]
+            return sigma[order], (y / np.linalg.norm(y, axis=0) if vectors else None)
+    if vectors:
+        _, sigma, vt = linalg.svd(problem.dense(), full_matrices=False)
+        return sigma[:n_modes], vt[:n_modes].T
+    return linalg.svd(problem.dense(), compute_uv=False)[:n_modes], None
+
+
+def _flexible_eigen(model: FEModel, coords: StrainCoordinates, n_modes: int | None, vectors: bool):
+    _check_reduction(model.stiffness, model.rigid_basis, coords)
+    n_flexible = coords.strain_matrix.shape[0]
+    if n_modes is not None and n_modes > n_flexible:
+        raise ParameterError(
+            f"n_modes must be at most {n_flexible} (the flexible modes of this mesh), "
+            f"got {n_modes!r}"
+        )
+    problem = _ReducedProblem(model.mass, model.rigid_basis, coords.basis)
+    sigma, y = _largest_singular(problem, n_modes, vectors)
+    if not sigma[-1] > 0:
+        raise RuntimeError("the reduced flexibility matrix is not positive definite")
+    omega = 1.0 / sigma
+    return omega, (None if y is None else problem.shapes(y) * omega)  # |W y| = sigma: M-normalised
+
+
+def flexible_frequencies(
+    model: FEModel, coords: StrainCoordinates, *, n_modes: int | None = None
+) -> np.ndarray:
+    """Flexible natural frequencies (rad/s, ascending) on the M-orthogonal complement of ``N_r``.
+
+    Parameters
+    ----------
+    model : FEModel
+        ``(M, K, N_r, dof_names)``.
+    coords : StrainCoordinates
+        ``G`` and ``H`` of the same model (:func:`strain_coordinates`).
+    n_modes : int or None, optional
+        Number of lowest modes wanted (default: all ``n_dof - n_rigid``).
+    """
+    n_modes = _check_count("n_modes", n_modes, allow_none=True)
+    return _flexible_eigen(model, coords, n_modes, False)[0]
+
+
+def flexible_modes(
+    model: FEModel, coords: StrainCoordinates, *, n_modes: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Flexible natural frequencies (rad/s, ascending) and mode shapes.
+
+    Parameters
+    ----------
+    model, coords, n_modes
+        As :func:`flexible_frequencies`.
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        ``omega`` and the mode shapes as columns (DOFs of ``model``), mass-normalised
+        (``Phi^T M Phi = I``) and M-orthogonal to the rigid basis (no linear or angular momentum).
+        The low modes' shapes are accurate to round-off; the highest, closely spaced in
+        ``1 / omega``, have a normwise backward error up to ~1e-9.
+    """
+    return _flexible_eigen(model, coords, _check_count("n_modes", n_modes, allow_none=True), True)
+
+
+def natural_modes(
+    config, condition: str, *, n_elements: int = DEFAULT_ELEMENTS, n_modes: int | None = None,
+    beta0: float = 0.0,
+) -> tuple[np.ndarray, np.ndarray, FEModel]:
+    """Flexible frequencies (rad/s), mass-normalised mode shapes and the model, for one condition.
+
+    Parameters
+    ----------
+    config : reactionboom.params.Config
+        The satellite.
+    condition : {"free", "locked", "pinned-free", "clamped-free"}
+        Gimbal condition of the whole satellite, or fixed-base root condition.
+    n_elements : int, optional
+        Number of boom elements (default :data:`DEFAULT_ELEMENTS`).
+    n_modes : int or None, optional
+        Number of lowest modes wanted (default: all).
+    beta0 : float, optional
+        Nominal boom angle (rad); ignored on a fixed base.
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray, FEModel)
+        ``omega`` (ascending), the mode shapes as columns (as :func:`flexible_modes`) and the
+        model's dense ``(M, K, rigid_basis, dof_names)``.
+    """
+    n = _check_count("n_elements", n_elements)
+    condition = _check_choice("condition", condition, CONDITIONS)
+    model, coords = _model(config, condition, n, _check_beta0(beta0))
+    omega, shapes = flexible_modes(model, coords, n_modes=n_modes)
+    return omega, shapes, _dense(model)
+
+
+def _frequencies(config, condition: str, n: int, n_modes: int | None, beta0: float):
+    model, coords = _model(config, condition, n, beta0)
+    return _flexible_eigen(model, coords, n_modes, False)[0], model.rigid_basis.shape[1]
+
+
+def system_frequencies(
+    config, *, n_elements: int = DEFAULT_ELEMENTS, n_modes: int | None = None, beta0: float = 0.0
+) -> FEFrequencies:
+    """Flexible natural frequencies of the whole satellite, gimbal free and gimbal locked.
+
+    Parameters
+    ----------
+    config : reactionboom.params.Config
+        The satellite.
+    n_elements : int, optional
+        Number of boom elements (default :data:`DEFAULT_ELEMENTS`).
+    n_modes : int or None, optional
+        Return only the first ``n_modes`` flexible frequencies of each condition (default: all).
+    beta0 : float, optional
+        Nominal boom angle from the vehicle's ``+z`` axis (rad).
+
+    Returns
+    -------
+    FEFrequencies
+        Frequencies in rad/s and the numbers of rigid modes removed (4 free, 3 locked).
+    """
+    n = _check_count("n_elements", n_elements)
+    n_modes = _check_count("n_modes", n_modes, allow_none=True)
+    beta0 = _check_beta0(beta0)
+    free, n_free = _frequencies(config, "free", n, n_modes, beta0)
+    locked, n_locked = _frequencies(config, "locked", n, n_modes, beta0)
+    return FEFrequencies(free, locked, n_free, n_locked, n)
+
+
+def fixed_base_frequencies(
+    config, bc: str, *, n_elements: int = DEFAULT_ELEMENTS, n_modes: int | None = None
+) -> np.ndarray:
+    """Flexible natural frequencies (rad/s, ascending) of the boom with tip mass on a fixed root.
+
+    Parameters
+    ----------
+    config : reactionboom.params.Config
+        The satellite (only the boom and the tip mass are used).
+    bc : {"pinned-free", "clamped-free"}
+        Root condition.
+    n_elements : int, optional
+        Number of boom elements (default :data:`DEFAULT_ELEMENTS`).
+    n_modes : int or None, optional
+        Return only the first ``n_modes`` frequencies (default: all).
+
+    Returns
+    -------
+    numpy.ndarray
+        Flexible frequencies (rad/s); the pinned-free rigid rotation is removed structurally.
+    """
+    n = _check_count("n_elements", n_elements)
+    bc = _check_choice("bc", bc, FIXED_BASE_CONDITIONS)
+    n_modes = _check_count("n_modes", n_modes, allow_none=True)
+    return _frequencies(config, bc, n, n_modes, 0.0)[0]
