@@ -1,0 +1,1 @@
+"""Plots: the only matplotlib importer of reactionboom."""
