@@ -279,7 +279,8 @@ class ModeSet:
     def _gram(self, derivative: int) -> np.ndarray:
         nodes, weights = self._quadrature
         f = self.shapes(nodes, derivative)
-        return (f * weights) @ f.T
+        gram = (f * weights) @ f.T
+        return 0.5 * (gram + gram.T)
 
     @functools.cached_property
     def integral(self) -> np.ndarray:
@@ -305,8 +306,13 @@ class ModeSet:
 
     @functools.cached_property
     def slope_product(self) -> np.ndarray:
-        """``int_0^1 F_i' F_j' dxi`` (n, n)."""
-        return self._gram(1)
+        """``int_0^1 xi^p F_i' F_j' dxi`` for p = 0, 1, 2: array (3, n, n).
+
+        The weights of the axial foreshortening of the bent boom (geometric stiffness)."""
+        nodes, weights = self._quadrature
+        f = self.shapes(nodes, 1)
+        out = np.stack([(f * (weights * nodes**p)) @ f.T for p in range(3)])
+        return 0.5 * (out + out.transpose(0, 2, 1))
 
     @functools.cached_property
     def root_slope(self) -> np.ndarray:

@@ -7,14 +7,15 @@ Each sub-command lives in its own module of this package with a ``register(subpa
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from .. import __version__
 from ..errors import ReactionBoomError
-from . import _params, _spin
+from . import _modes, _params, _spin
 
 #: Sub-command modules, in the order ``--help`` lists them.
-COMMANDS = (_params, _spin)
+COMMANDS = (_params, _modes, _spin)
 
 
 class UsageError(ReactionBoomError):
@@ -52,6 +53,9 @@ def main(argv=None) -> int:
     except ReactionBoomError as exc:
         print(f"reactionboom: error: {exc}".replace("\n", " "), file=sys.stderr)
         return 2
+    except BrokenPipeError:  # output piped into `head` and the like
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - silence the flush at exit
+        return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -1,0 +1,103 @@
+"""``reactionboom modes`` and ``reactionboom poles``: open-loop modal analysis."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._common import add_model_options, build_model, print_json
+
+HZ = 1.0 / (2.0 * math.pi)
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "modes",
+        help="resonances and antiresonances of gimbal rate over gimbal torque beside the classical boom",
+        description="Per flexible mode: the resonance of eps_dot/T_B (gimbal free), the classical "
+        "pinned-free boom-with-tip frequency and their relative gap; the antiresonance (gimbal "
+        "locked), the classical clamped-free frequency and their gap. Undamped natural frequencies, Hz.",
+    )
+    add_model_options(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run_modes)
+    p = sub.add_parser(
+        "poles",
+        help="open-loop poles with mode labels",
+        description="Open-loop poles of the linear model: real and imaginary parts (1/s), natural "
+        "frequency (Hz) and damping ratio, labelled by mode (wheel, rigid, libration, flexible k).",
+    )
+    add_model_options(p)
+    p.add_argument("--json", action="store_true", help="print one JSON list")
+    p.set_defaults(func=run_poles)
+
+
+def modes_table(model) -> dict:
+    """The ``modes`` report as a dict of lists (Hz)."""
+    res, anti = model.resonances(), model.antiresonances()
+    classical = model.classical_frequencies()
+    return {
+        "basis": model.basis,
+        "n_modes": model.n_modes,
+        "orbit_rate": model.config.orbit.rate,
+        "damping_ratio": model.config.damping.ratio,
+        "resonances_hz": list(res.flexible * HZ),
+        "antiresonances_hz": list(anti.flexible * HZ),
+        "pin_free_hz": list(classical["pinned-free"] * HZ),
+        "cantilever_hz": list(classical["clamped-free"] * HZ),
+        "librations_free_hz": list(res.librations * HZ),
+        "librations_locked_hz": list(anti.librations * HZ),
+    }
+
+
+def run_modes(args) -> int:
+    table = modes_table(build_model(args))
+    if args.json:
+        print_json(table)
+        return 0
+    print(
+        f"basis {table['basis']}, {table['n_modes']} modes, orbit rate {table['orbit_rate']:.6g} rad/s, "
+        f"damping ratio {table['damping_ratio']:g}; undamped natural frequencies in Hz"
+    )
+    print(f"{'mode':>4}  {'resonance':>12} {'pinned-free':>12} {'gap':>10}   "
+          f"{'antiresonance':>13} {'clamped-free':>12} {'gap':>10}")
+    rows = zip(table["resonances_hz"], table["pin_free_hz"], table["antiresonances_hz"], table["cantilever_hz"],
+               strict=True)
+    for k, (r, pf, a, cf) in enumerate(rows, 1):
+        print(f"{k:>4}  {r:>12.6g} {pf:>12.6g} {r / pf - 1:>+10.3e}   {a:>13.6g} {cf:>12.6g} {a / cf - 1:>+10.3e}")
+    if table["librations_free_hz"]:
+        print("gravity-gradient librations (Hz): gimbal free "
+              + ", ".join(f"{x:.4g}" for x in table["librations_free_hz"])
+              + "; gimbal locked " + ", ".join(f"{x:.4g}" for x in table["librations_locked_hz"]))
+    return 0
+
+
+def poles_rows(poles) -> list[dict]:
+    rows = []
+    for p in poles:
+        zeta = p.damping_ratio
+        rows.append({
+            "label": p.label,
+            "real": p.value.real,
+            "imag": p.value.imag,
+            "natural_frequency_hz": p.natural_frequency * HZ,
+            "damping_ratio": None if not np.isfinite(zeta) else zeta,
+        })
+    return rows
+
+
+def print_poles(rows) -> None:
+    print(f"{'mode':<14}{'real (1/s)':>14}{'imag (1/s)':>14}{'f_n (Hz)':>13}{'zeta':>11}")
+    for r in rows:
+        zeta = "-" if r["damping_ratio"] is None else f"{r['damping_ratio']:.4g}"
+        print(f"{r['label']:<14}{r['real']:>14.6g}{r['imag']:>14.6g}{r['natural_frequency_hz']:>13.6g}{zeta:>11}")
+
+
+def run_poles(args) -> int:
+    rows = poles_rows(build_model(args).poles())
+    if args.json:
+        print_json(rows)
+    else:
+        print_poles(rows)
+    return 0

@@ -1,0 +1,106 @@
+"""The pin-free against cantilever study: convergence of each modal basis to the FE referee.
+
+For each basis and mode count, the relative error of the first ``k`` resonances (gimbal free) and
+antiresonances (gimbal locked) of ``eps_dot / T_B`` against :mod:`reactionboom.fem`, in free space
+(orbit off: the referee's setting; the orbit shifts the flexible frequencies by ~1e-4 and is
+checked separately).  Rayleigh-Ritz with nested shape sets converges from above, so the errors are
+positive and fall monotonically with the mode count.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import fem
+from .model import BASES, BoomDynamics, check_basis, check_n_modes, modal_frequencies
+from .params import Config, Orbit
+
+DEFAULT_MODE_COUNTS = (1, 2, 4, 8, 12, 16)
+
+
+@dataclass(frozen=True, eq=False)
+class ConvergenceTable:
+    """Relative errors ``model / FE - 1`` per basis and mode count.
+
+    Attributes
+    ----------
+    mode_counts : tuple of int
+    k : int
+        Number of resonances and antiresonances compared.
+    resonance_error, antiresonance_error : dict
+        ``basis -> ndarray (len(mode_counts), k)``; NaN where the model has fewer than k modes.
+    reference_resonances_hz, reference_antiresonances_hz : ndarray (k,)
+        The FE referee's frequencies (Hz).
+    """
+
+    mode_counts: tuple[int, ...]
+    k: int
+    resonance_error: dict[str, np.ndarray]
+    antiresonance_error: dict[str, np.ndarray]
+    reference_resonances_hz: np.ndarray
+    reference_antiresonances_hz: np.ndarray
+
+    def to_dict(self) -> dict:
+        """JSON-ready: ``{basis: {n: {"resonances": [...], "antiresonances": [...]}}}`` plus the
+        reference frequencies (NaN as None)."""
+        def clean(a):
+            return [None if not np.isfinite(x) else float(x) for x in a]
+
+        return {
+            "k": self.k,
+            "reference_resonances_hz": clean(self.reference_resonances_hz),
+            "reference_antiresonances_hz": clean(self.reference_antiresonances_hz),
+            "relative_errors": {
+                basis: {
+                    str(n): {
+                        "resonances": clean(self.resonance_error[basis][i]),
+                        "antiresonances": clean(self.antiresonance_error[basis][i]),
+                    }
+                    for i, n in enumerate(self.mode_counts)
+                }
+                for basis in self.resonance_error
+            },
+        }
+
+
+def _padded(values: np.ndarray, k: int) -> np.ndarray:
+    out = np.full(k, np.nan)
+    out[: min(k, len(values))] = values[:k]
+    return out
+
+
+def convergence_table(config: Config, *, bases=tuple(BASES), mode_counts=DEFAULT_MODE_COUNTS, k: int = 4,
+                      n_elements: int = fem.DEFAULT_ELEMENTS) -> ConvergenceTable:
+    """Convergence of every basis to the FE referee (orbit off).
+
+    Parameters
+    ----------
+    config : Config
+        The satellite; its orbit rate is set to 0 for the comparison.
+    bases : sequence of str
+    mode_counts : sequence of int
+    k : int
+        Number of resonances and antiresonances compared.
+    n_elements : int
+        FE mesh of the referee.
+    """
+    if not isinstance(config, Config):
+        raise TypeError(f"config must be a reactionboom Config, got {type(config).__name__}")
+    bases = tuple(check_basis(b) for b in bases)
+    mode_counts = tuple(check_n_modes(n) for n in mode_counts)
+    k = check_n_modes(k)
+    free_space = dataclasses.replace(config, orbit=Orbit(0.0))
+    ref = fem.system_frequencies(free_space, n_elements=n_elements, n_modes=k)
+    res, anti = {}, {}
+    for basis in bases:
+        rows_r, rows_a = [], []
+        for n in mode_counts:
+            dyn = BoomDynamics(free_space, n_modes=n, basis=basis)
+            rows_r.append(_padded(modal_frequencies(dyn, "free").flexible, k) / ref.free - 1)
+            rows_a.append(_padded(modal_frequencies(dyn, "locked").flexible, k) / ref.locked - 1)
+        res[basis], anti[basis] = np.array(rows_r), np.array(rows_a)
+    hz = 1 / (2 * np.pi)
+    return ConvergenceTable(mode_counts, k, res, anti, ref.free * hz, ref.locked * hz)

@@ -1,0 +1,703 @@
+"""Assumed-modes equations of motion of the reaction-boom satellite (the paper's Eq. 8).
+
+Pure numpy.  :class:`BoomDynamics` assembles, for any number of modes in any of four modal bases,
+the nonlinear Lagrangian equations and their exact linearisation at an operating point.
+
+Coordinates and speeds (DESIGN.md section 1)
+--------------------------------------------
+``q = (theta, beta, W_1 .. W_N)`` and the wheel speed ``omega_w``; the kinetic energy is a quadratic
+form in the *inertial* speeds ``nu = (theta_dot + omega_0, beta_dot, W_dot, omega_w)``.  The boom
+point at distance ``l`` from the gimbal joint is, in vehicle axes ``(x across, z along the boom)``::
+
+    p(l) = g + l e_l(beta) + w(l) e_w(beta),   w = sum W_i f_i(l),
+    e_l = (sin beta, cos beta),   e_w = (cos beta, -sin beta)
+
+(positive angles turn +z toward +x; positive deflection is toward increasing angle, so the gimbal
+angle is ``eps = beta + w'(0)``).  The tip mass is the point ``p(L)``.  With the velocity of every
+mass element relative to the composite mass centre written ``v = sum_k nu_k a_k(l)``, the mass
+matrix is ``M_jk = int a_j . a_k dm - A_j . A_k / M_s`` with ``A_k = int a_k dm`` over boom and tip,
+plus the vehicle's ``I_F`` and the wheel's ``I_w (omega_w + theta_dot + omega_0)^2 / 2``.  With the
+composite-measure modal integrals (boom plus tip mass)
+
+``P_i = int f_i dm``, ``R_i = int l f_i dm``, ``M_ij = int f_i f_j dm``, ``S_1 = int l dm``,
+``S_2 = int l^2 dm``, ``m_B = M_u + M_T``, ``kappa = M_F / M_s``, ``h_w = g . J e_w``,
+``h_l = g . J e_l`` (``J`` turns a vector by +90 deg), ``p_W = P . W``,
+``E = W^T (M - P P^T / M_s) W`` and ``D = kappa (S_1 h_w - p_W h_l)``, it is::
+
+    M_OO = I_F + I_w + kappa m_B |g|^2 + S_2 - S_1^2 / M_s + E + 2 D
+    M_Ob = S_2 - S_1^2 / M_s + E + D          M_bb = S_2 - S_1^2 / M_s + E
+    M_OW = R - P S_1 / M_s + kappa h_w P      M_bW = R - P S_1 / M_s
+    M_WW = M - P P^T / M_s                     M_Ow = M_ww = I_w
+
+This is the paper's Eq. (2) with Eqs. (3)-(4) substituted, without dropping ``int f_i dx`` from the
+composite mass centre (the paper's ``M_3 delta`` keeps only the tip mass's share).  The kinematic
+vector ``N = dM/dt nu - dT/dq`` follows in closed form (:meth:`BoomDynamics.kinematic_forces`); it
+contains the paper's ``(theta_dot + omega_0)^2`` modal terms (its vector N, Eq. A5) to all orders.
+
+Potential: strain ``EI/2 int w''^2 = W^T K W / 2`` and the gravity-gradient potential of every
+member to second order, ``omega_0^2 / 2 (tr S - 3 e^T S e)`` with ``S`` the in-plane second moment
+about the composite mass centre and ``e`` the local vertical (the paper drops it; the orbit rate 0
+turns it off with the orbital terms).  Axial foreshortening of the bent boom (geometric stiffening
+by the orbital tension) is neglected, as in the paper: its share of the flexible frequencies is of
+relative order ``3 omega_0^2 M_T L^3 / (3 EI) ~ 1e-3`` for the nominal geosynchronous craft.
+
+Generalised forces: gimbal torque ``T_B`` (virtual work ``T_B d eps``: ``Q_beta = T_B``,
+``Q_Wi = T_B f_i'(0)``); wheel torque ``T_W`` on the wheel only; station-keeping thrust ``F_J``
+normal to the local vertical (orbit-frame +x), from a jet fixed in the vehicle at the composite
+mass centre of the operating point (boom at ``beta0`` and relaxed), Eqs. (6)-(7) with the orbit
+effect of the net force left out (the composite centre follows its circular orbit); disturbance
+torque ``T_D``: solar pressure on the boom, a uniform load normal to the undeformed boom whose
+moment about the gimbal joint is ``T_D``.
+
+Structural damping: modal, ratio ``zeta`` on every flexible mode of the open-loop structure (gimbal
+free, wheel free, no orbit) at the operating point: ``C = M Phi diag(2 zeta omega) Phi^T M``.
+Only the ``W`` block is non-zero, so rigid motions are not damped.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+import scipy.linalg
+
+from . import beam
+from .errors import ParameterError, check_finite
+from .params import Config
+
+#: Modal bases: ``name -> (boundary condition, with tip mass)``.
+BASES = {
+    "pin-free": ("pinned-free", False),
+    "cantilever": ("clamped-free", False),
+    "pin-free-tip": ("pinned-free", True),
+    "cantilever-tip": ("clamped-free", True),
+}
+
+#: Inputs, in order, with units.
+INPUTS = ("T_B", "T_W", "F_J", "T_D")
+INPUT_UNITS = {"T_B": "N*m", "T_W": "N*m", "F_J": "N", "T_D": "N*m"}
+#: Outputs, in order, with units.
+OUTPUTS = ("theta", "beta", "eps", "eps_dot", "delta", "omega_w")
+OUTPUT_UNITS = {"theta": "rad", "beta": "rad", "eps": "rad", "eps_dot": "rad/s", "delta": "m", "omega_w": "rad/s"}
+
+
+def check_basis(basis) -> str:
+    if basis not in BASES:
+        raise ParameterError(f"basis must be one of {', '.join(repr(b) for b in BASES)}, got {basis!r}")
+    return basis
+
+
+def check_n_modes(n_modes) -> int:
+    if isinstance(n_modes, bool) or not isinstance(n_modes, int | np.integer) or n_modes < 1:
+        raise ParameterError(f"n_modes must be a positive integer (number of flexible modes), got {n_modes!r}")
+    return int(n_modes)
+
+
+@dataclass(frozen=True, eq=False)
+class ModalData:
+    """Dimensional modal integrals of the boom in one basis (composite measure: boom plus tip mass).
+
+    Attributes
+    ----------
+    root_slope : ndarray (N,)
+        ``f_i'(0)`` (1/m).
+    P : ndarray (N,)
+        ``int f_i dm`` (kg).
+    R : ndarray (N,)
+        ``int l f_i dm`` (kg m).
+    mass : ndarray (N, N)
+        ``int f_i f_j dm`` (kg).
+    stiffness : ndarray (N, N)
+        ``EI int f_i'' f_j'' dl`` (N/m).
+    boom_integral : ndarray (N,)
+        ``int_0^L f_i dl`` (m), boom only (for the distributed disturbance load).
+    G1, G2 : ndarray (N, N)
+        Axial foreshortening: the boom bent by ``W`` shortens, lowering ``S1`` by ``W^T G1 W / 2``
+        and ``S2`` by ``W^T G2 W``; ``G1 = int f_i' f_j' m_out(s) ds`` (kg/m) and
+        ``G2 = int f_i' f_j' (int_s^L l dm) ds`` (kg), ``m_out(s)`` the mass outboard of ``s``.
+    S1, S2 : float
+        ``int l dm`` (kg m) and ``int l^2 dm`` (kg m^2), boom straight.
+    m_B : float
+        Boom plus tip mass (kg).
+    """
+
+    root_slope: np.ndarray
+    P: np.ndarray
+    R: np.ndarray
+    mass: np.ndarray
+    stiffness: np.ndarray
+    boom_integral: np.ndarray
+    G1: np.ndarray
+    G2: np.ndarray
+    S1: float
+    S2: float
+    m_B: float
+
+
+def modal_data(config: Config, basis: str, n_modes: int) -> ModalData:
+    """Modal integrals of ``n_modes`` shapes of ``basis`` for the boom of ``config``."""
+    bc, with_tip = BASES[check_basis(basis)]
+    n_modes = check_n_modes(n_modes)
+    L, m, MT = config.boom.length, config.boom.mass_per_length, config.tip.mass
+    modes = beam.mode_set(bc, n_modes, config.tip_mass_ratio if with_tip else 0.0)
+    sp0, sp1, sp2 = modes.slope_product
+    return ModalData(
+        root_slope=modes.root_slope / L,
+        P=m * L * modes.integral + MT,
+        R=m * L**2 * modes.moment + MT * L,
+        mass=m * L * modes.mass + MT,
+        stiffness=config.boom.EI / L**3 * modes.stiffness,
+        boom_integral=L * modes.integral,
+        G1=m * (sp0 - sp1) + MT / L * sp0,
+        G2=m * L / 2 * (sp0 - sp2) + MT * sp0,
+        S1=m * L**2 / 2 + MT * L,
+        S2=m * L**3 / 3 + MT * L**2,
+        m_B=m * L + MT,
+    )
+
+
+def _sym(a, b):
+    """``a b^T + b a^T`` for batches of 2-vectors (..., 2) -> (..., 2, 2)."""
+    return a[..., :, None] * b[..., None, :] + b[..., :, None] * a[..., None, :]
+
+
+def _outer(a, b):
+    return a[..., :, None] * b[..., None, :]
+
+
+class _Geometry(NamedTuple):
+    """Configuration-dependent scalars of the mass matrix and their gradients (batched)."""
+
+    e_l: np.ndarray
+    e_w: np.ndarray
+    h_w: np.ndarray
+    h_l: np.ndarray
+    pW: np.ndarray
+    S1: np.ndarray
+    S2: np.ndarray
+    G1W: np.ndarray
+    G2W: np.ndarray
+    phi1: np.ndarray
+    phi1_W: np.ndarray
+    phi2: np.ndarray
+    phi2_beta: np.ndarray
+    phi2_W: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class OperatingPoint:
+    """Equilibrium about which the model is linearised (absolute values).
+
+    Attributes
+    ----------
+    q : ndarray
+        ``(theta0, beta0, W0)``: attitude (rad), gimbal's boom angle (rad), static modal deflection (m).
+    omega_w : float
+        Wheel speed relative to the vehicle (rad/s).
+    T_B : float
+        Gimbal torque holding ``beta0`` against the orbital loads (N m); zero with the orbit off.
+    """
+
+    q: np.ndarray
+    omega_w: float
+    T_B: float
+
+    @property
+    def u(self) -> np.ndarray:
+        """Inputs ``(T_B, T_W, F_J, T_D)`` at the operating point."""
+        return np.array([self.T_B, 0.0, 0.0, 0.0])
+
+
+@dataclass(frozen=True, eq=False)
+class LinearMechanics:
+    """Second-order linearisation ``M q_dd + G q_d + K q = B u`` at the operating point.
+
+    ``q`` here is the deviation of ``(theta, beta, W, psi_w)`` (``psi_w`` the cyclic wheel angle,
+    whose rate is ``omega_w``); ``G`` holds damping and gyroscopic (Coriolis) terms.  The wheel's
+    row of ``K`` and column of ``K`` are zero (the wheel angle appears nowhere).
+    """
+
+    M: np.ndarray
+    G: np.ndarray
+    K: np.ndarray
+    B: np.ndarray
+
+
+class BoomDynamics:
+    """The planar reaction-boom satellite in ``n_modes`` assumed modes of ``basis``.
+
+    Parameters
+    ----------
+    config : Config
+        The satellite (:func:`reactionboom.nominal`, :func:`reactionboom.load_config`).
+    n_modes : int
+        Number of flexible boom modes N.
+    basis : {"pin-free", "cantilever", "pin-free-tip", "cantilever-tip"}
+        Uniform-boom pinned-free (the paper's) or clamped-free modes, or the same with the tip mass.
+    beta0 : float
+        Boom angle relative to the vehicle at the operating point (rad).
+    omega_w0 : float
+        Wheel speed at the operating point (rad/s).
+    """
+
+    def __init__(self, config: Config, *, n_modes: int, basis: str, beta0: float = 0.0, omega_w0: float = 0.0):
+        if not isinstance(config, Config):
+            raise ParameterError(f"config must be a reactionboom Config, got {type(config).__name__}")
+        self.config = config
+        self.basis = check_basis(basis)
+        self.n_modes = check_n_modes(n_modes)
+        self.beta0 = check_finite("beta0", beta0)
+        self.omega_w0 = check_finite("omega_w0", omega_w0)
+        self.modes = modal_data(config, basis, n_modes)
+        v = config.vehicle
+        self.g = np.array(v.gimbal_offset, dtype=float)
+        self.M_s = config.total_mass
+        self.kappa = v.mass / self.M_s
+        self.omega0 = config.orbit.rate
+        md = self.modes
+        self.M_tilde = md.mass - np.outer(md.P, md.P) / self.M_s
+        self.J0 = md.S2 - md.S1**2 / self.M_s
+        self.I_F, self.I_w = v.pitch_inertia, config.wheel.inertia
+        self.S_F = np.diag([(v.pitch_inertia - v.roll_minus_yaw) / 2, (v.pitch_inertia + v.roll_minus_yaw) / 2])
+        e_l0 = np.array([math.sin(self.beta0), math.cos(self.beta0)])
+        self.jet = (md.m_B * self.g + md.S1 * e_l0) / self.M_s
+
+    # --- sizes and names -------------------------------------------------------------------------
+    @property
+    def n_q(self) -> int:
+        """Number of position coordinates ``(theta, beta, W)``."""
+        return self.n_modes + 2
+
+    @property
+    def coordinate_names(self) -> list[str]:
+        return ["theta", "beta", *[f"W{i + 1}" for i in range(self.n_modes)]]
+
+    @property
+    def state_names(self) -> list[str]:
+        """``theta, beta, W1..WN, theta_dot, beta_dot, W1_dot..WN_dot, omega_w``."""
+        names = self.coordinate_names
+        return [*names, *[f"{n}_dot" for n in names], "omega_w"]
+
+    @property
+    def n_states(self) -> int:
+        return 2 * self.n_q + 1
+
+    # --- kinematics ------------------------------------------------------------------------------
+    def _geometry(self, q) -> _Geometry:
+        md, k = self.modes, self.kappa
+        beta, W = q[..., 1], q[..., 2:]
+        sb, cb = np.sin(beta), np.cos(beta)
+        g1, g2 = self.g
+        G1W, G2W = W @ md.G1, W @ md.G2
+        pW, MtW = W @ md.P, W @ self.M_tilde
+        S1 = md.S1 - 0.5 * np.sum(W * G1W, axis=-1)
+        S2 = md.S2 - np.sum(W * G2W, axis=-1)
+        h_w, h_l = g2 * cb + g1 * sb, g2 * sb - g1 * cb
+        return _Geometry(
+            e_l=np.stack([sb, cb], axis=-1), e_w=np.stack([cb, -sb], axis=-1), h_w=h_w, h_l=h_l, pW=pW,
+            S1=S1, S2=S2, G1W=G1W, G2W=G2W,
+            phi1=np.sum(W * MtW, axis=-1) + S2 - S1**2 / self.M_s,
+            phi1_W=2 * MtW - 2 * G2W + (2 * S1 / self.M_s)[..., None] * G1W,
+            phi2=k * (S1 * h_w - pW * h_l),
+            phi2_beta=-k * (S1 * h_l + pW * h_w),
+            phi2_W=-k * (h_w[..., None] * G1W + h_l[..., None] * md.P),
+        )
+
+    def mass_matrix(self, q) -> np.ndarray:
+        """Generalised mass matrix ``[m](q)`` on the speeds ``(theta_dot + omega_0, beta_dot, W_dot, omega_w)``.
+
+        ``q`` may carry leading batch dimensions; the result has shape ``(..., N + 3, N + 3)``.
+        """
+        q = np.asarray(q)
+        md, n = self.modes, self.n_modes
+        geo = self._geometry(q)
+        M = np.zeros((*q.shape[:-1], n + 3, n + 3), dtype=np.result_type(q, float))
+        M[..., 0, 0] = self.I_F + self.I_w + self.kappa * md.m_B * (self.g @ self.g) + geo.phi1 + 2 * geo.phi2
+        M[..., 0, 1] = M[..., 1, 0] = geo.phi1 + geo.phi2
+        M[..., 1, 1] = geo.phi1
+        base = md.R - md.P * (geo.S1 / self.M_s)[..., None]
+        M[..., 0, 2 : n + 2] = M[..., 2 : n + 2, 0] = base + self.kappa * geo.h_w[..., None] * md.P
+        M[..., 1, 2 : n + 2] = M[..., 2 : n + 2, 1] = base
+        M[..., 2 : n + 2, 2 : n + 2] = self.M_tilde
+        M[..., 0, n + 2] = M[..., n + 2, 0] = M[..., n + 2, n + 2] = self.I_w
+        return M
+
+    def kinematic_forces(self, q, nu) -> np.ndarray:
+        """The paper's vector N: ``dM/dt nu - dT/dq`` (Coriolis and centripetal terms), shape (..., N + 3).
+
+        ``nu = (theta_dot + omega_0, beta_dot, W_dot, omega_w)``.  The configuration-dependent part
+        of the kinetic energy is ``sum_a phi_a(q) psi_a(nu)`` with
+        ``phi_1 psi_1 = (E + S_2 - S_1^2/M_s) Omega_b^2 / 2``, ``phi_2 psi_2 = D Omega Omega_b``,
+        ``phi_3 psi_3 = kappa h_w Omega (P . W_dot)``, ``phi_4 psi_4 = -S_1/M_s Omega_b (P . W_dot)``
+        (``Omega_b = Omega + beta_dot``), so ``N = sum_a (phi_a_dot grad_nu psi_a - psi_a grad_q phi_a)``.
+        """
+        md, k, n = self.modes, self.kappa, self.n_modes
+        geo = self._geometry(q)
+        Om, bd, Wd = nu[..., 0], nu[..., 1], nu[..., 2 : n + 2]
+        Ob = Om + bd
+        PWd = Wd @ md.P
+
+        def dot(grad_W, grad_beta=0.0):  # phi_dot = grad_q phi . q_dot
+            return np.sum(grad_W * Wd, axis=-1) + grad_beta * bd
+
+        phi1_dot = dot(geo.phi1_W)
+        phi2_dot = dot(geo.phi2_W, geo.phi2_beta)
+        phi3_dot = -k * geo.h_l * bd
+        phi4_W = geo.G1W / self.M_s
+        phi4_dot = dot(phi4_W)
+        S1m = -geo.S1 / self.M_s
+        N_theta = phi1_dot * Ob + phi2_dot * (Ob + Om) + phi3_dot * PWd + phi4_dot * PWd
+        N_beta = phi1_dot * Ob + phi2_dot * Om + phi4_dot * PWd - (Om * Ob * geo.phi2_beta - k * geo.h_l * Om * PWd)
+        N_W = (
+            (phi3_dot * Om + phi4_dot * Ob)[..., None] * md.P
+            - (0.5 * Ob**2)[..., None] * geo.phi1_W - (Om * Ob)[..., None] * geo.phi2_W
+            - (Ob * PWd)[..., None] * phi4_W
+        )
+        del S1m
+        return np.concatenate([N_theta[..., None], N_beta[..., None], N_W, np.zeros_like(Om)[..., None]], axis=-1)
+
+    def _second_moment(self, geo: _Geometry, W):
+        """In-plane second moment S about the composite mass centre and the first moment r_m."""
+        md, g, e_l, e_w = self.modes, self.g, geo.e_l, geo.e_w
+        rW = W @ md.R
+        w2 = np.sum(W * (W @ md.mass), axis=-1)
+        gb = np.broadcast_to(g, e_l.shape)
+        r_m = md.m_B * g + geo.S1[..., None] * e_l + geo.pW[..., None] * e_w
+        S = (
+            self.S_F + md.m_B * np.outer(g, g) + geo.S1[..., None, None] * _sym(gb, e_l)
+            + geo.pW[..., None, None] * _sym(gb, e_w) + geo.S2[..., None, None] * _outer(e_l, e_l)
+            + rW[..., None, None] * _sym(e_l, e_w) + w2[..., None, None] * _outer(e_w, e_w)
+            - _outer(r_m, r_m) / self.M_s
+        )
+        return S, r_m, rW, w2
+
+    def potential_gradient(self, q) -> np.ndarray:
+        """``dV/dq`` of strain and gravity-gradient potential, shape (..., N + 3) (wheel entry 0)."""
+        q = np.asarray(q)
+        md, n = self.modes, self.n_modes
+        theta, W = q[..., 0], q[..., 2:]
+        grad = np.zeros((*q.shape[:-1], n + 3), dtype=np.result_type(q, float))
+        grad[..., 2 : n + 2] = W @ md.stiffness
+        w0sq = self.omega0**2
+        if w0sq == 0.0:
+            return grad
+        geo = self._geometry(q)
+        e_l, e_w, pW = geo.e_l, geo.e_w, geo.pW
+        S, r_m, rW, w2 = self._second_moment(geo, W)
+        vert = np.stack([-np.sin(theta), np.cos(theta)], axis=-1)
+        dvert = np.stack([-np.cos(theta), -np.sin(theta)], axis=-1)
+        g = np.broadcast_to(self.g, e_l.shape)
+
+        def gg(dS, e):  # dV = w0^2/2 (tr dS - 3 e^T dS e)
+            return 0.5 * w0sq * (np.trace(dS, axis1=-2, axis2=-1) - 3 * np.einsum("...i,...ij,...j->...", e, dS, e))
+
+        grad[..., 0] = -3 * w0sq * np.einsum("...i,...ij,...j->...", vert, S, dvert)
+        dr_beta = geo.S1[..., None] * e_w - pW[..., None] * e_l
+        dS_beta = (
+            geo.S1[..., None, None] * _sym(g, e_w) - pW[..., None, None] * _sym(g, e_l)
+            + geo.S2[..., None, None] * _sym(e_l, e_w)
+            + 2 * rW[..., None, None] * (_outer(e_w, e_w) - _outer(e_l, e_l))
+            - w2[..., None, None] * _sym(e_l, e_w) - _sym(dr_beta, r_m) / self.M_s
+        )
+        grad[..., 1] = gg(dS_beta, vert)
+        MW = W @ md.mass
+        # d S / d W_k: (..., N, 2, 2); S_1 and S_2 depend on W through the foreshortening
+        gw_r = (_sym(g, e_w) - _sym(e_w, r_m) / self.M_s)[..., None, :, :]
+        gl_r = (_sym(g, e_l) - _sym(e_l, r_m) / self.M_s)[..., None, :, :]
+        dS_W = (
+            md.P[:, None, None] * gw_r
+            - geo.G1W[..., :, None, None] * gl_r
+            - 2 * geo.G2W[..., :, None, None] * _outer(e_l, e_l)[..., None, :, :]
+            + md.R[:, None, None] * _sym(e_l, e_w)[..., None, :, :]
+            + 2 * MW[..., :, None, None] * _outer(e_w, e_w)[..., None, :, :]
+        )
+        grad[..., 2 : n + 2] += gg(dS_W, vert[..., None, :])
+        return grad
+
+    def generalized_forces(self, q, u) -> np.ndarray:
+        """Generalised forces of ``u = (T_B, T_W, F_J, T_D)`` at ``q``, shape (..., N + 3)."""
+        q, u = np.asarray(q), np.asarray(u)
+        md, n, L = self.modes, self.n_modes, self.config.boom.length
+        theta = q[..., 0]
+        geo = self._geometry(q)
+        e_l, e_w, pW = geo.e_l, geo.e_w, geo.pW
+        T_B, T_W, F_J, T_D = (u[..., i] for i in range(4))
+        Q = np.zeros((*np.broadcast_shapes(q.shape[:-1], u.shape[:-1]), n + 3), dtype=np.result_type(q, u, float))
+        # gimbal torque: virtual work T_B d(eps), eps = beta + f'(0) . W
+        Q[..., 1] += T_B
+        Q[..., 2 : n + 2] += T_B[..., None] * md.root_slope
+        Q[..., n + 2] += T_W
+        # thrust along the orbit-frame x axis, applied at the jet (Eqs. 6-7)
+        along = np.stack([np.cos(theta), np.sin(theta)], axis=-1)
+        R = (md.m_B * self.g + geo.S1[..., None] * e_l + pW[..., None] * e_w) / self.M_s
+        arm = self.jet - R
+        Q[..., 0] += F_J * np.sum(along * np.stack([arm[..., 1], -arm[..., 0]], axis=-1), axis=-1)
+        Q[..., 1] -= F_J * np.sum(along * (geo.S1[..., None] * e_w - pW[..., None] * e_l), axis=-1) / self.M_s
+        a_w, a_l = np.sum(along * e_w, axis=-1), np.sum(along * e_l, axis=-1)
+        Q[..., 2 : n + 2] -= (F_J / self.M_s)[..., None] * (
+            a_w[..., None] * md.P - a_l[..., None] * geo.G1W
+        )
+        # solar-pressure load 2 T_D / L^2 per length, normal to the undeformed boom
+        load = 2 * T_D / L**2
+        Q[..., 0] += load * (L * self.kappa * geo.h_w + L**2 / 2 - L * geo.S1 / self.M_s)
+        Q[..., 1] += load * (L**2 / 2 - L * geo.S1 / self.M_s)
+        Q[..., 2 : n + 2] += load[..., None] * (md.boom_integral - L * md.P / self.M_s)
+        return Q
+
+    def forces(self, q, nu, u) -> np.ndarray:
+        """Right-hand side ``F = Q - N - dV/dq - C q_dot`` of ``[m](q) nu_dot = F``."""
+        n = self.n_modes
+        damping = np.zeros_like(nu)
+        damping[..., 2 : n + 2] = nu[..., 2 : n + 2] @ self.damping_matrix
+        return self.generalized_forces(q, u) - self.kinematic_forces(q, nu) - self.potential_gradient(q) - damping
+
+    def rhs(self, x, u) -> np.ndarray:
+        """State derivative of ``x = (q, q_dot, omega_w)`` (absolute values) under inputs ``u``."""
+        x, u = np.asarray(x, dtype=float), np.asarray(u, dtype=float)
+        nq = self.n_q
+        q, qd = x[:nq], x[nq : 2 * nq]
+        nu = np.concatenate([qd, x[2 * nq :]])
+        nu[0] += self.omega0
+        nu_dot = np.linalg.solve(self.mass_matrix(q), self.forces(q, nu, u))
+        return np.concatenate([qd, nu_dot])
+
+    def outputs(self, x) -> np.ndarray:
+        """``(theta, beta, eps, eps_dot, delta, omega_w)`` of the state ``x`` (absolute)."""
+        x = np.asarray(x)
+        nq, n, fp = self.n_q, self.n_modes, self.modes.root_slope
+        q, qd = x[..., :nq], x[..., nq : 2 * nq]
+        return np.stack(
+            [
+                q[..., 0], q[..., 1], q[..., 1] + q[..., 2:] @ fp, qd[..., 1] + qd[..., 2:] @ fp,
+                np.sum(q[..., 2 : n + 2], axis=-1), x[..., 2 * nq],
+            ],
+            axis=-1,
+        )
+
+    @functools.cached_property
+    def output_matrix(self) -> np.ndarray:
+        """``C`` with ``y = C x`` (the outputs are linear in the state)."""
+        return self.outputs(np.eye(self.n_states)).T
+
+    # --- damping -------------------------------------------------------------------------------
+    @functools.cached_property
+    def structural_modes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Flexible modes of the open-loop structure: gimbal free, wheel free, no orbit, at ``beta0``.
+
+        Returns ``(omega, w, M_eff)``: natural frequencies (rad/s), their ``W`` parts (columns,
+        ``w^T M_eff w = I``) and the momentum-free mass of ``W`` (see :func:`flexible_modes`).
+        """
+        q0 = np.zeros(self.n_q)
+        q0[1] = self.beta0
+        M = self.mass_matrix(q0)[: self.n_q, : self.n_q].copy()
+        M[0, 0] -= self.I_w
+        return flexible_modes(M, self.modes.stiffness, n_rigid=2)
+
+    @functools.cached_property
+    def damping_matrix(self) -> np.ndarray:
+        """Structural damping on ``W_dot`` (N x N, kg/s): ratio ``zeta`` on each structural mode,
+        ``C = M_eff w diag(2 zeta omega) w^T M_eff`` (rigid motions undamped)."""
+        zeta = self.config.damping.ratio
+        omega, w, M_eff = self.structural_modes
+        Mw = M_eff @ w
+        C = (Mw * (2 * zeta * omega)) @ Mw.T
+        return 0.5 * (C + C.T)
+
+    # --- operating point and linearisation --------------------------------------------------------
+    @functools.cached_property
+    def _equilibrium(self) -> tuple[OperatingPoint, np.ndarray]:
+        """Operating point and the Jacobian of :meth:`forces` there (complex step).
+
+        The boom is held at ``beta0``; attitude ``theta0``, static deflection ``W0`` and holding
+        torque ``T_B0`` solve ``F(q0, nu0, u0) = 0`` by Newton's method, each iterate's Jacobian
+        coming from the same batched complex-step evaluation that gives the residual (its real
+        part).  With the orbit off every attitude is an equilibrium and ``theta0 = 0``.
+        """
+        nq, n = self.n_q, self.n_modes
+        x = np.zeros(2 * nq + 1 + len(INPUTS))  # (q, nu, u)
+        x[1], x[nq], x[2 * nq] = self.beta0, self.omega0, self.omega_w0
+        unknowns = np.r_[0, 2 : nq, 2 * nq + 1]  # theta, W, T_B
+
+        def F(z):
+            return self.forces(z[..., :nq], z[..., nq : 2 * nq + 1], z[..., 2 * nq + 1 :])
+
+        for _ in range(30):
+            residual, jac = _complex_step(F, x)
+            if self.omega0 == 0.0:
+                break
+            step = np.linalg.solve(jac[: n + 2, unknowns], -residual[: n + 2])
+            x[unknowns] += step
+            if np.max(np.abs(step) / (1.0 + np.abs(x[unknowns]))) < 1e-13:
+                break
+        else:  # pragma: no cover
+            raise RuntimeError("the operating point did not converge")
+        op = OperatingPoint(q=x[:nq].copy(), omega_w=self.omega_w0, T_B=float(x[2 * nq + 1]))
+        return op, jac
+
+    @property
+    def operating_point(self) -> OperatingPoint:
+        """Equilibrium about which the model is linearised (see :attr:`_equilibrium`)."""
+        return self._equilibrium[0]
+
+    @functools.cached_property
+    def linear_mechanics(self) -> LinearMechanics:
+        """Exact linearisation at the operating point (complex-step derivatives of :meth:`forces`)."""
+        op, jac = self._equilibrium
+        nq = self.n_q
+        K = np.zeros((nq + 1, nq + 1))
+        K[:, :nq] = -jac[:, :nq]
+        return LinearMechanics(M=self.mass_matrix(op.q), G=-jac[:, nq : 2 * nq + 1], K=K, B=jac[:, 2 * nq + 1 :])
+
+    @functools.cached_property
+    def state_matrices(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(A, B)`` of the first-order linear model on ``x = (q, q_dot, omega_w)`` deviations."""
+        lm, nq = self.linear_mechanics, self.n_q
+        lu = scipy.linalg.lu_factor(lm.M)
+        A = np.zeros((self.n_states, self.n_states))
+        A[:nq, nq : 2 * nq] = np.eye(nq)
+        A[nq:, :nq] = -scipy.linalg.lu_solve(lu, lm.K[:, :nq])
+        A[nq:, nq:] = -scipy.linalg.lu_solve(lu, lm.G)
+        B = np.zeros((self.n_states, len(INPUTS)))
+        B[nq:] = scipy.linalg.lu_solve(lu, lm.B)
+        return A, B
+
+
+def _complex_step(fun, x0, h: float = 1e-30) -> tuple[np.ndarray, np.ndarray]:
+    """Value and Jacobian of ``fun`` at ``x0`` by the complex step (exact to round-off for analytic
+    ``fun``): one batched evaluation at ``x0 + i h e_j``; the value is the real part of any row."""
+    n = len(x0)
+    X = np.tile(np.asarray(x0, dtype=complex), (n, 1)) + 1j * h * np.eye(n)
+    Y = fun(X)
+    return Y[0].real, Y.imag.T / h
+
+
+def flexible_modes(M: np.ndarray, K_W: np.ndarray, *, n_rigid: int):
+    """Flexible modes of ``M q_dd + K q = 0`` whose first ``n_rigid`` coordinates are rigid.
+
+    The stiffness acts on the last coordinates ``W`` only (``K = blockdiag(0, K_W)``, ``K_W``
+    positive definite), so the rigid coordinates are known structurally: in a flexible mode their
+    momentum vanishes, ``r = -M_rr^-1 M_rW w``, leaving ``K_W w = omega^2 M_eff w`` with the Schur
+    complement ``M_eff``.  That pencil is solved in flexibility form: with ``K_W = L_K L_K^T`` and
+    ``M_eff = L_M L_M^T``, the singular values of ``L_K^-1 L_M`` are ``1 / omega`` -- every
+    frequency to round-off relative to itself (the stiffness form ``eigh(K, M)`` would lose
+    ``eps omega_max^2 / omega^2`` on the low modes).
+
+    Returns
+    -------
+    omega : ndarray
+        Natural frequencies (rad/s), ascending.
+    w : ndarray
+        Their ``W`` parts (columns), ``w^T M_eff w = I``.
+    M_eff : ndarray
+        The momentum-free mass of ``W``.
+    """
+    r = slice(0, n_rigid)
+    f = slice(n_rigid, None)
+    M_eff = M[f, f] - M[f, r] @ np.linalg.solve(M[r, r], M[r, f]) if n_rigid else M[f, f]
+    M_eff = 0.5 * (M_eff + M_eff.T)
+    L_K = scipy.linalg.cholesky(K_W, lower=True)
+    L_M = scipy.linalg.cholesky(M_eff, lower=True)
+    X = scipy.linalg.solve_triangular(L_K, L_M, lower=True)
+    U, sigma, _ = scipy.linalg.svd(X)
+    w = scipy.linalg.solve_triangular(L_K.T, U, lower=False) / sigma
+    return 1.0 / sigma, w, M_eff
+
+
+def undamped_gyroscopic_frequencies(M: np.ndarray, G: np.ndarray, K: np.ndarray) -> np.ndarray:
+    """Natural frequencies (rad/s, ascending) of ``M q_dd + G q_d + K q = 0``, ``G`` skew, ``M`` and
+    ``K`` symmetric positive definite.
+
+    With ``B = blockdiag(K, M) = L L^T`` the first-order pencil is ``A z = s B z``,
+    ``A = [[0, K], [-K, -G]]`` skew; its inverse in Cholesky coordinates,
+    ``H = [[-L_K^-1 G L_K^-T, -L_K^-1 L_M], [L_M^T L_K^-T, 0]]``, is real skew-symmetric with
+    eigenvalues ``+- i / omega``, so ``i H`` is Hermitian: the frequencies come out real, and the
+    low ones (librations, first flexible modes) to round-off relative to themselves.
+    """
+    L_K = scipy.linalg.cholesky(0.5 * (K + K.T), lower=True)
+    L_M = scipy.linalg.cholesky(0.5 * (M + M.T), lower=True)
+    X = scipy.linalg.solve_triangular(L_K, L_M, lower=True)
+    Y = scipy.linalg.solve_triangular(L_K, scipy.linalg.solve_triangular(L_K, G, lower=True).T, lower=True).T
+    n = M.shape[0]
+    H = np.zeros((2 * n, 2 * n))
+    H[:n, :n] = -0.5 * (Y - Y.T)
+    H[:n, n:] = -X
+    H[n:, :n] = X.T
+    mu = scipy.linalg.eigvalsh(1j * H)
+    return np.sort(1.0 / mu[mu > 0])
+
+
+GIMBAL_CONDITIONS = ("free", "locked")
+
+
+@dataclass(frozen=True, eq=False)
+class ModalFrequencies:
+    """Natural frequencies of the open-loop satellite, rigid and flexible modes apart.
+
+    Attributes
+    ----------
+    flexible : ndarray
+        Flexible natural frequencies (rad/s), ascending.
+    librations : ndarray
+        Frequencies (rad/s) of the modes that are rigid without the orbit (gravity-gradient
+        librations); empty with the orbit off, where they are exact zero-frequency modes.
+    n_rigid : int
+        Number of modes that are rigid without the orbit (2 with the gimbal free, 1 locked).
+    """
+
+    flexible: np.ndarray
+    librations: np.ndarray
+    n_rigid: int
+
+
+def check_gimbal(gimbal) -> str:
+    if gimbal not in GIMBAL_CONDITIONS:
+        raise ParameterError(f"gimbal must be 'free' or 'locked', got {gimbal!r}")
+    return gimbal
+
+
+def reduced_mechanics(dyn: BoomDynamics, gimbal: str, *, damped: bool = True):
+    """``(M, G, K, T)`` of the linearised satellite with the wheel free and the gimbal free or locked.
+
+    The free wheel's momentum is constant, so its inertia drops out of the vehicle's (Routh
+    reduction).  Locked, the coordinates are ``(theta, W)`` with ``beta = -f'(0) . W`` (eps fixed);
+    ``T`` maps them to ``(theta, beta, W)``.  ``damped=False`` keeps only the gyroscopic part of
+    ``G``.
+    """
+    check_gimbal(gimbal)
+    lm, nq = dyn.linear_mechanics, dyn.n_q
+    M = lm.M[:nq, :nq].copy()
+    M[0, 0] -= dyn.I_w
+    G = lm.G[:nq, :nq].copy()
+    if not damped:
+        G[2:, 2:] -= dyn.damping_matrix
+    K = lm.K[:nq, :nq]
+    if gimbal == "free":
+        T = np.eye(nq)
+    else:
+        T = np.zeros((nq, nq - 1))
+        T[0, 0] = 1.0
+        T[1, 1:] = -dyn.modes.root_slope
+        T[2:, 1:] = np.eye(dyn.n_modes)
+    return T.T @ M @ T, T.T @ G @ T, T.T @ K @ T, T
+
+
+def modal_frequencies(dyn: BoomDynamics, gimbal: str) -> ModalFrequencies:
+    """Undamped natural frequencies with the gimbal free (resonances of ``eps_dot / T_B``) or locked
+    (its antiresonances), the wheel free.
+
+    Rigid modes are handled structurally: without the orbit, the stiffness acts on ``W`` alone and
+    the rigid coordinates (``theta, beta`` free; ``theta`` locked) are removed exactly by their zero
+    momentum (:func:`flexible_modes`); with the orbit, those modes become gravity-gradient
+    librations, the same number of lowest modes of the gyroscopic problem
+    (:func:`undamped_gyroscopic_frequencies`), reported apart.
+    """
+    M, G, K, _ = reduced_mechanics(dyn, gimbal, damped=False)
+    n_rigid = 2 if gimbal == "free" else 1
+    if dyn.omega0 == 0.0:
+        omega, _, _ = flexible_modes(M, K[n_rigid:, n_rigid:], n_rigid=n_rigid)
+        return ModalFrequencies(flexible=omega, librations=np.zeros(0), n_rigid=n_rigid)
+    freq = undamped_gyroscopic_frequencies(M, G, K)
+    return ModalFrequencies(flexible=freq[n_rigid:], librations=freq[:n_rigid], n_rigid=n_rigid)
