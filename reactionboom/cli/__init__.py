@@ -54,7 +54,7 @@ def main(argv=None) -> int:
         print(f"reactionboom: error: {exc}".replace("\n", " "), file=sys.stderr)
         return 2
     except BrokenPipeError:  # output piped into `head` and the like
-        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - silence the flush at exit
+        sys.stdout = open(os.devnull, "w")  # silence the flush at exit
         return 0
 
 
