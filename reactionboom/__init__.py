@@ -5,6 +5,9 @@ matplotlib; DESIGN.md section 3):
 
 Parameters
     :func:`nominal`, :class:`Config`, :func:`load_config`
+Model
+    :class:`BoomModel` (``linearize()``, ``nonlinear()``, ``resonances()``, ``antiresonances()``,
+    ``poles()``), :data:`DEFAULT_BASIS`, :data:`DEFAULT_N_MODES`
 """
 
 from __future__ import annotations
@@ -17,6 +20,9 @@ _EXPORTS = {
     "nominal": "reactionboom.params",
     "Config": "reactionboom.params",
     "load_config": "reactionboom.config",
+    "BoomModel": "reactionboom.statespace",
+    "DEFAULT_BASIS": "reactionboom.statespace",
+    "DEFAULT_N_MODES": "reactionboom.statespace",
 }
 
 __all__ = sorted(_EXPORTS)

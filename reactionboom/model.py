@@ -37,9 +37,11 @@ contains the paper's ``(theta_dot + omega_0)^2`` modal terms (its vector N, Eq. 
 Potential: strain ``EI/2 int w''^2 = W^T K W / 2`` and the gravity-gradient potential of every
 member to second order, ``omega_0^2 / 2 (tr S - 3 e^T S e)`` with ``S`` the in-plane second moment
 about the composite mass centre and ``e`` the local vertical (the paper drops it; the orbit rate 0
-turns it off with the orbital terms).  Axial foreshortening of the bent boom (geometric stiffening
-by the orbital tension) is neglected, as in the paper: its share of the flexible frequencies is of
-relative order ``3 omega_0^2 M_T L^3 / (3 EI) ~ 1e-3`` for the nominal geosynchronous craft.
+turns it off with the orbital terms).  The bent boom's axial foreshortening is kept (the paper drops
+it): through the gravity-gradient potential and as the motion-induced (centrifugal) stiffness of
+:meth:`BoomDynamics.foreshortening_forces`, it gives the geometric stiffening by the boom's tension,
+which shifts the first resonance of the nominal geosynchronous craft by about +1e-4 relative; a
+model without it softens instead (the classic error of premature linearisation).
 
 Generalised forces: gimbal torque ``T_B`` (virtual work ``T_B d eps``: ``Q_beta = T_B``,
 ``Q_Wi = T_B f_i'(0)``); wheel torque ``T_W`` on the wheel only; station-keeping thrust ``F_J``
@@ -169,22 +171,27 @@ def _outer(a, b):
 
 
 class _Geometry(NamedTuple):
-    """Configuration-dependent scalars of the mass matrix and their gradients (batched)."""
+    """Configuration-dependent quantities of the mass matrix (batched)."""
 
     e_l: np.ndarray
     e_w: np.ndarray
     h_w: np.ndarray
     h_l: np.ndarray
     pW: np.ndarray
+    MtW: np.ndarray
+
+
+class _Moments(NamedTuple):
+    """First and second moments of boom and tip about the joint (foreshortened), batched."""
+
+    r_m: np.ndarray
     S1: np.ndarray
     S2: np.ndarray
+    rW: np.ndarray
+    w2: np.ndarray
     G1W: np.ndarray
     G2W: np.ndarray
-    phi1: np.ndarray
-    phi1_W: np.ndarray
-    phi2: np.ndarray
-    phi2_beta: np.ndarray
-    phi2_W: np.ndarray
+    geo: _Geometry
 
 
 @dataclass(frozen=True, eq=False)
@@ -241,9 +248,13 @@ class BoomDynamics:
         Boom angle relative to the vehicle at the operating point (rad).
     omega_w0 : float
         Wheel speed at the operating point (rad/s).
+    foreshortening : bool
+        Keep the geometric stiffening of the boom by its centrifugal and gravity-gradient tension
+        (default); ``False`` drops it, as the paper does.
     """
 
-    def __init__(self, config: Config, *, n_modes: int, basis: str, beta0: float = 0.0, omega_w0: float = 0.0):
+    def __init__(self, config: Config, *, n_modes: int, basis: str, beta0: float = 0.0, omega_w0: float = 0.0,
+                 foreshortening: bool = True):
         if not isinstance(config, Config):
             raise ParameterError(f"config must be a reactionboom Config, got {type(config).__name__}")
         self.config = config
@@ -252,6 +263,12 @@ class BoomDynamics:
         self.beta0 = check_finite("beta0", beta0)
         self.omega_w0 = check_finite("omega_w0", omega_w0)
         self.modes = modal_data(config, basis, n_modes)
+        if not isinstance(foreshortening, bool):
+            raise ParameterError(f"foreshortening must be True or False, got {foreshortening!r}")
+        self.foreshortening = foreshortening
+        zero = np.zeros((self.n_modes, self.n_modes))
+        self.G1 = self.modes.G1 if foreshortening else zero
+        self.G2 = self.modes.G2 if foreshortening else zero
         v = config.vehicle
         self.g = np.array(v.gimbal_offset, dtype=float)
         self.M_s = config.total_mass
@@ -287,38 +304,32 @@ class BoomDynamics:
 
     # --- kinematics ------------------------------------------------------------------------------
     def _geometry(self, q) -> _Geometry:
-        md, k = self.modes, self.kappa
+        md = self.modes
         beta, W = q[..., 1], q[..., 2:]
         sb, cb = np.sin(beta), np.cos(beta)
         g1, g2 = self.g
-        G1W, G2W = W @ md.G1, W @ md.G2
-        pW, MtW = W @ md.P, W @ self.M_tilde
-        S1 = md.S1 - 0.5 * np.sum(W * G1W, axis=-1)
-        S2 = md.S2 - np.sum(W * G2W, axis=-1)
-        h_w, h_l = g2 * cb + g1 * sb, g2 * sb - g1 * cb
         return _Geometry(
-            e_l=np.stack([sb, cb], axis=-1), e_w=np.stack([cb, -sb], axis=-1), h_w=h_w, h_l=h_l, pW=pW,
-            S1=S1, S2=S2, G1W=G1W, G2W=G2W,
-            phi1=np.sum(W * MtW, axis=-1) + S2 - S1**2 / self.M_s,
-            phi1_W=2 * MtW - 2 * G2W + (2 * S1 / self.M_s)[..., None] * G1W,
-            phi2=k * (S1 * h_w - pW * h_l),
-            phi2_beta=-k * (S1 * h_l + pW * h_w),
-            phi2_W=-k * (h_w[..., None] * G1W + h_l[..., None] * md.P),
+            e_l=np.stack([sb, cb], axis=-1), e_w=np.stack([cb, -sb], axis=-1),
+            h_w=g2 * cb + g1 * sb, h_l=g2 * sb - g1 * cb, pW=W @ md.P, MtW=W @ self.M_tilde,
         )
 
     def mass_matrix(self, q) -> np.ndarray:
         """Generalised mass matrix ``[m](q)`` on the speeds ``(theta_dot + omega_0, beta_dot, W_dot, omega_w)``.
 
-        ``q`` may carry leading batch dimensions; the result has shape ``(..., N + 3, N + 3)``.
+        The Gram matrix of the members' velocities (exact for the small-deflection kinematics), so
+        it is symmetric positive definite in every configuration.  ``q`` may carry leading batch
+        dimensions; the result has shape ``(..., N + 3, N + 3)``.
         """
         q = np.asarray(q)
         md, n = self.modes, self.n_modes
         geo = self._geometry(q)
+        phi1 = self.J0 + np.sum(q[..., 2:] * geo.MtW, axis=-1)
+        phi2 = self.kappa * (md.S1 * geo.h_w - geo.pW * geo.h_l)
         M = np.zeros((*q.shape[:-1], n + 3, n + 3), dtype=np.result_type(q, float))
-        M[..., 0, 0] = self.I_F + self.I_w + self.kappa * md.m_B * (self.g @ self.g) + geo.phi1 + 2 * geo.phi2
-        M[..., 0, 1] = M[..., 1, 0] = geo.phi1 + geo.phi2
-        M[..., 1, 1] = geo.phi1
-        base = md.R - md.P * (geo.S1 / self.M_s)[..., None]
+        M[..., 0, 0] = self.I_F + self.I_w + self.kappa * md.m_B * (self.g @ self.g) + phi1 + 2 * phi2
+        M[..., 0, 1] = M[..., 1, 0] = phi1 + phi2
+        M[..., 1, 1] = phi1
+        base = md.R - md.P * md.S1 / self.M_s
         M[..., 0, 2 : n + 2] = M[..., 2 : n + 2, 0] = base + self.kappa * geo.h_w[..., None] * md.P
         M[..., 1, 2 : n + 2] = M[..., 2 : n + 2, 1] = base
         M[..., 2 : n + 2, 2 : n + 2] = self.M_tilde
@@ -330,52 +341,77 @@ class BoomDynamics:
 
         ``nu = (theta_dot + omega_0, beta_dot, W_dot, omega_w)``.  The configuration-dependent part
         of the kinetic energy is ``sum_a phi_a(q) psi_a(nu)`` with
-        ``phi_1 psi_1 = (E + S_2 - S_1^2/M_s) Omega_b^2 / 2``, ``phi_2 psi_2 = D Omega Omega_b``,
-        ``phi_3 psi_3 = kappa h_w Omega (P . W_dot)``, ``phi_4 psi_4 = -S_1/M_s Omega_b (P . W_dot)``
-        (``Omega_b = Omega + beta_dot``), so ``N = sum_a (phi_a_dot grad_nu psi_a - psi_a grad_q phi_a)``.
+        ``phi_1 psi_1 = W^T M~ W Omega_b^2 / 2`` (``M~ = M - P P^T / M_s``),
+        ``phi_2 psi_2 = kappa (S_1 h_w - p_W h_l) Omega Omega_b`` and
+        ``phi_3 psi_3 = kappa h_w Omega (P . W_dot)``, ``Omega_b = Omega + beta_dot``, so
+        ``N = sum_a (phi_a_dot grad_nu psi_a - psi_a grad_q phi_a)``.
         """
         md, k, n = self.modes, self.kappa, self.n_modes
         geo = self._geometry(q)
         Om, bd, Wd = nu[..., 0], nu[..., 1], nu[..., 2 : n + 2]
         Ob = Om + bd
         PWd = Wd @ md.P
-
-        def dot(grad_W, grad_beta=0.0):  # phi_dot = grad_q phi . q_dot
-            return np.sum(grad_W * Wd, axis=-1) + grad_beta * bd
-
-        phi1_dot = dot(geo.phi1_W)
-        phi2_dot = dot(geo.phi2_W, geo.phi2_beta)
+        phi1_dot = 2 * np.sum(geo.MtW * Wd, axis=-1)
+        phi2_beta = -k * (md.S1 * geo.h_l + geo.pW * geo.h_w)
+        phi2_dot = phi2_beta * bd - k * geo.h_l * PWd
         phi3_dot = -k * geo.h_l * bd
-        phi4_W = geo.G1W / self.M_s
-        phi4_dot = dot(phi4_W)
-        S1m = -geo.S1 / self.M_s
-        N_theta = phi1_dot * Ob + phi2_dot * (Ob + Om) + phi3_dot * PWd + phi4_dot * PWd
-        N_beta = phi1_dot * Ob + phi2_dot * Om + phi4_dot * PWd - (Om * Ob * geo.phi2_beta - k * geo.h_l * Om * PWd)
-        N_W = (
-            (phi3_dot * Om + phi4_dot * Ob)[..., None] * md.P
-            - (0.5 * Ob**2)[..., None] * geo.phi1_W - (Om * Ob)[..., None] * geo.phi2_W
-            - (Ob * PWd)[..., None] * phi4_W
-        )
-        del S1m
+        N_theta = phi1_dot * Ob + phi2_dot * (Ob + Om) + phi3_dot * PWd
+        N_beta = phi1_dot * Ob + phi2_dot * Om - Om * Ob * phi2_beta + k * geo.h_l * Om * PWd
+        N_W = (k * geo.h_l * Om**2)[..., None] * md.P - geo.MtW * (Ob**2)[..., None]
         return np.concatenate([N_theta[..., None], N_beta[..., None], N_W, np.zeros_like(Om)[..., None]], axis=-1)
 
-    def _second_moment(self, geo: _Geometry, W):
-        """In-plane second moment S about the composite mass centre and the first moment r_m."""
-        md, g, e_l, e_w = self.modes, self.g, geo.e_l, geo.e_w
+    def foreshortening_forces(self, q, nu) -> np.ndarray:
+        """Geometric stiffening of the spinning boom by its centrifugal tension, on ``W`` (..., N + 3).
+
+        The bent boom shortens by ``u(l) = int_0^l w'^2 / 2``, lowering the first and second moments
+        of its mass about the joint by ``W^T G1 W / 2`` and ``W^T G2 W``; in the kinetic energy at
+        the current rates that is ``T_fs = Omega_b^2 / 2 (-W^T G2 W + S_1 W^T G1 W / M_s)
+        - Omega Omega_b kappa h_w W^T G1 W / 2``, and its ``W``-gradient is the force returned (the
+        motion-induced stiffness of Kane, Ryan and Banerjee, J. Guid. Control 10 (1987) 139).  It is
+        applied as a force rather than through the mass matrix, which keeps the mass matrix the
+        exact Gram matrix (positive definite even when the cantilever shapes make ``beta`` and
+        ``W`` nearly redundant); the linearisation is unchanged, the nonlinear model loses only
+        terms of fourth order in the deflection.
+        """
+        md, n = self.modes, self.n_modes
+        W = q[..., 2:]
+        geo = self._geometry(q)
+        Om, Ob = nu[..., 0], nu[..., 0] + nu[..., 1]
+        G1W, G2W = W @ self.G1, W @ self.G2
+        force = (Ob**2)[..., None] * (md.S1 / self.M_s * G1W - G2W) - (Om * Ob * self.kappa * geo.h_w)[..., None] * G1W
+        out = np.zeros((*np.broadcast_shapes(q.shape[:-1], nu.shape[:-1]), n + 3), dtype=np.result_type(q, nu, float))
+        out[..., 2 : n + 2] = force
+        return out
+
+    def _second_moment(self, q):
+        """In-plane second moment S about the composite mass centre, first moment r_m and the
+        pieces of S, with the foreshortened ``S_1(W) = S_1 - W^T G1 W / 2``, ``S_2(W) = S_2 - W^T G2 W``."""
+        md, g = self.modes, self.g
+        W = q[..., 2:]
+        geo = self._geometry(q)
+        e_l, e_w = geo.e_l, geo.e_w
+        G1W, G2W = W @ self.G1, W @ self.G2
+        S1 = md.S1 - 0.5 * np.sum(W * G1W, axis=-1)
+        S2 = md.S2 - np.sum(W * G2W, axis=-1)
         rW = W @ md.R
         w2 = np.sum(W * (W @ md.mass), axis=-1)
         gb = np.broadcast_to(g, e_l.shape)
-        r_m = md.m_B * g + geo.S1[..., None] * e_l + geo.pW[..., None] * e_w
+        r_m = md.m_B * g + S1[..., None] * e_l + geo.pW[..., None] * e_w
         S = (
-            self.S_F + md.m_B * np.outer(g, g) + geo.S1[..., None, None] * _sym(gb, e_l)
-            + geo.pW[..., None, None] * _sym(gb, e_w) + geo.S2[..., None, None] * _outer(e_l, e_l)
+            self.S_F + md.m_B * np.outer(g, g) + S1[..., None, None] * _sym(gb, e_l)
+            + geo.pW[..., None, None] * _sym(gb, e_w) + S2[..., None, None] * _outer(e_l, e_l)
             + rW[..., None, None] * _sym(e_l, e_w) + w2[..., None, None] * _outer(e_w, e_w)
             - _outer(r_m, r_m) / self.M_s
         )
-        return S, r_m, rW, w2
+        return S, _Moments(r_m=r_m, S1=S1, S2=S2, rW=rW, w2=w2, G1W=G1W, G2W=G2W, geo=geo)
 
     def potential_gradient(self, q) -> np.ndarray:
-        """``dV/dq`` of strain and gravity-gradient potential, shape (..., N + 3) (wheel entry 0)."""
+        """``dV/dq`` of strain and gravity-gradient potential, shape (..., N + 3) (wheel entry 0).
+
+        The gravity-gradient potential ``omega_0^2 / 2 (tr S - 3 e^T S e)`` is taken with the
+        foreshortened boom, so its ``W``-Hessian carries the geometric stiffness of the
+        gravity-gradient tension.
+        """
         q = np.asarray(q)
         md, n = self.modes, self.n_modes
         theta, W = q[..., 0], q[..., 2:]
@@ -384,9 +420,8 @@ class BoomDynamics:
         w0sq = self.omega0**2
         if w0sq == 0.0:
             return grad
-        geo = self._geometry(q)
-        e_l, e_w, pW = geo.e_l, geo.e_w, geo.pW
-        S, r_m, rW, w2 = self._second_moment(geo, W)
+        S, mo = self._second_moment(q)
+        e_l, e_w, pW, r_m = mo.geo.e_l, mo.geo.e_w, mo.geo.pW, mo.r_m
         vert = np.stack([-np.sin(theta), np.cos(theta)], axis=-1)
         dvert = np.stack([-np.cos(theta), -np.sin(theta)], axis=-1)
         g = np.broadcast_to(self.g, e_l.shape)
@@ -395,12 +430,12 @@ class BoomDynamics:
             return 0.5 * w0sq * (np.trace(dS, axis1=-2, axis2=-1) - 3 * np.einsum("...i,...ij,...j->...", e, dS, e))
 
         grad[..., 0] = -3 * w0sq * np.einsum("...i,...ij,...j->...", vert, S, dvert)
-        dr_beta = geo.S1[..., None] * e_w - pW[..., None] * e_l
+        dr_beta = mo.S1[..., None] * e_w - pW[..., None] * e_l
         dS_beta = (
-            geo.S1[..., None, None] * _sym(g, e_w) - pW[..., None, None] * _sym(g, e_l)
-            + geo.S2[..., None, None] * _sym(e_l, e_w)
-            + 2 * rW[..., None, None] * (_outer(e_w, e_w) - _outer(e_l, e_l))
-            - w2[..., None, None] * _sym(e_l, e_w) - _sym(dr_beta, r_m) / self.M_s
+            mo.S1[..., None, None] * _sym(g, e_w) - pW[..., None, None] * _sym(g, e_l)
+            + mo.S2[..., None, None] * _sym(e_l, e_w)
+            + 2 * mo.rW[..., None, None] * (_outer(e_w, e_w) - _outer(e_l, e_l))
+            - mo.w2[..., None, None] * _sym(e_l, e_w) - _sym(dr_beta, r_m) / self.M_s
         )
         grad[..., 1] = gg(dS_beta, vert)
         MW = W @ md.mass
@@ -409,8 +444,8 @@ class BoomDynamics:
         gl_r = (_sym(g, e_l) - _sym(e_l, r_m) / self.M_s)[..., None, :, :]
         dS_W = (
             md.P[:, None, None] * gw_r
-            - geo.G1W[..., :, None, None] * gl_r
-            - 2 * geo.G2W[..., :, None, None] * _outer(e_l, e_l)[..., None, :, :]
+            - mo.G1W[..., :, None, None] * gl_r
+            - 2 * mo.G2W[..., :, None, None] * _outer(e_l, e_l)[..., None, :, :]
             + md.R[:, None, None] * _sym(e_l, e_w)[..., None, :, :]
             + 2 * MW[..., :, None, None] * _outer(e_w, e_w)[..., None, :, :]
         )
@@ -432,18 +467,15 @@ class BoomDynamics:
         Q[..., n + 2] += T_W
         # thrust along the orbit-frame x axis, applied at the jet (Eqs. 6-7)
         along = np.stack([np.cos(theta), np.sin(theta)], axis=-1)
-        R = (md.m_B * self.g + geo.S1[..., None] * e_l + pW[..., None] * e_w) / self.M_s
+        R = (md.m_B * self.g + md.S1 * e_l + pW[..., None] * e_w) / self.M_s
         arm = self.jet - R
         Q[..., 0] += F_J * np.sum(along * np.stack([arm[..., 1], -arm[..., 0]], axis=-1), axis=-1)
-        Q[..., 1] -= F_J * np.sum(along * (geo.S1[..., None] * e_w - pW[..., None] * e_l), axis=-1) / self.M_s
-        a_w, a_l = np.sum(along * e_w, axis=-1), np.sum(along * e_l, axis=-1)
-        Q[..., 2 : n + 2] -= (F_J / self.M_s)[..., None] * (
-            a_w[..., None] * md.P - a_l[..., None] * geo.G1W
-        )
+        Q[..., 1] -= F_J * np.sum(along * (md.S1 * e_w - pW[..., None] * e_l), axis=-1) / self.M_s
+        Q[..., 2 : n + 2] -= (F_J * np.sum(along * e_w, axis=-1) / self.M_s)[..., None] * md.P
         # solar-pressure load 2 T_D / L^2 per length, normal to the undeformed boom
         load = 2 * T_D / L**2
-        Q[..., 0] += load * (L * self.kappa * geo.h_w + L**2 / 2 - L * geo.S1 / self.M_s)
-        Q[..., 1] += load * (L**2 / 2 - L * geo.S1 / self.M_s)
+        Q[..., 0] += load * (L * self.kappa * geo.h_w + L**2 / 2 - L * md.S1 / self.M_s)
+        Q[..., 1] += load * (L**2 / 2 - L * md.S1 / self.M_s)
         Q[..., 2 : n + 2] += load[..., None] * (md.boom_integral - L * md.P / self.M_s)
         return Q
 
@@ -452,7 +484,10 @@ class BoomDynamics:
         n = self.n_modes
         damping = np.zeros_like(nu)
         damping[..., 2 : n + 2] = nu[..., 2 : n + 2] @ self.damping_matrix
-        return self.generalized_forces(q, u) - self.kinematic_forces(q, nu) - self.potential_gradient(q) - damping
+        return (
+            self.generalized_forces(q, u) - self.kinematic_forces(q, nu) - self.potential_gradient(q)
+            + self.foreshortening_forces(q, nu) - damping
+        )
 
     def rhs(self, x, u) -> np.ndarray:
         """State derivative of ``x = (q, q_dot, omega_w)`` (absolute values) under inputs ``u``."""

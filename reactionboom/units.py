@@ -97,9 +97,13 @@ def _unit(expr: str) -> tuple[float, tuple[int, int, int]]:
     """Factor to SI and dimension of a unit expression such as ``slug*ft^2`` or ``rad/s``."""
     factor, dim = 1.0, [0, 0, 0]
     tokens = re.split(r"\s*([*/·]|\s)\s*", expr.strip())
+    # re.split alternates terms (even places) and operators (odd places); an empty term means a
+    # leading, trailing or doubled operator ("ft/", "/s", "ft*/s"), which is malformed.
+    if any(not token for token in tokens[::2]):
+        raise UnitError(f"malformed unit {expr!r}: an operator (* or /) lacks a unit on one side")
     op = "*"
     for token in tokens:
-        if token in ("*", "/", "·", " ", ""):
+        if token in ("*", "/", "·", " "):
             if token == "/":
                 op = "/"
             continue
@@ -118,6 +122,10 @@ def _unit(expr: str) -> tuple[float, tuple[int, int, int]]:
             dim[k] += sign * power * d[k]
         op = "*"
     return factor, (dim[0], dim[1], dim[2])
+
+
+def _article(noun: str) -> str:
+    return ("an " if noun[:1] in "aeiou" else "a ") + noun
 
 
 def parse_quantity(text, dimension: tuple[int, int, int]) -> float:
@@ -151,8 +159,8 @@ def parse_quantity(text, dimension: tuple[int, int, int]) -> float:
     factor, dim = _unit(unit)
     if dim != dimension:
         raise UnitError(
-            f"{text!r} is a {DIMENSION_NAMES.get(dim, str(dim))}, "
-            f"expected a {DIMENSION_NAMES.get(dimension, str(dimension))}"
+            f"{text!r} is {_article(DIMENSION_NAMES.get(dim, str(dim)))}, "
+            f"expected {_article(DIMENSION_NAMES.get(dimension, str(dimension)))}"
         )
     return value * factor
 

@@ -1,0 +1,508 @@
+"""The assumed-modes model against independent references.
+
+References
+----------
+* Finite-element referee: :mod:`reactionboom.fem` (its own tests check it against textbook values).
+* Classical frequencies: pinned-free and clamped-free boom with tip mass (:mod:`reactionboom.beam`).
+* Rigid-body pitch libration in a circular orbit, ``omega^2 = 3 omega_0^2 (I_x - I_z) / I_y``
+  (Kaplan, *Modern Spacecraft Dynamics and Control*, 1976, sec. 5.2; Hughes, *Spacecraft Attitude
+  Dynamics*, 1986, ch. 8).
+* The paper's Eqs. (7a)-(7b) for the thrust's generalised forces.
+* Energy, the Jacobi integral and angular momentum of a Lagrangian system (Goldstein, ch. 2, 8).
+* Independent discretisations written here: kinetic energy and gravity-gradient potential summed
+  over point masses of the boom, tip and vehicle.
+"""
+
+import dataclasses
+import itertools
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from scipy.integrate import solve_ivp
+
+import reactionboom as rb
+from reactionboom import beam, fem
+from reactionboom.errors import ParameterError
+from reactionboom.model import BASES, BoomDynamics, modal_frequencies
+from reactionboom.params import Boom, Config, Damping, Orbit, Section, TipMass, Vehicle, Wheel
+
+NOMINAL = rb.nominal()
+FREE_SPACE = dataclasses.replace(NOMINAL, orbit=Orbit(0.0))
+
+
+def scaled(config, *, vehicle=1.0, modulus=1.0, orbit=None, damping=None):
+    """A variant of ``config``: vehicle mass and inertia times ``vehicle``, EI times ``modulus``."""
+    v = config.vehicle
+    boom = config.boom
+    section = Section(boom.mass_per_length, boom.EI * modulus)
+    return dataclasses.replace(
+        config,
+        boom=Boom(boom.length, section),
+        vehicle=dataclasses.replace(v, mass=v.mass * vehicle, pitch_inertia=v.pitch_inertia * vehicle),
+        orbit=config.orbit if orbit is None else Orbit(orbit),
+        damping=config.damping if damping is None else Damping(damping),
+    )
+
+
+# --- mass matrix -------------------------------------------------------------------------------
+configs = st.builds(
+    lambda L, m, EI, MT, MF, IF, g1, g2, Iw: Config(
+        boom=Boom(L, Section(m, EI)), tip=TipMass(MT),
+        vehicle=Vehicle(mass=MF, pitch_inertia=IF, roll_inertia=IF, gimbal_offset=(g1, g2)),
+        wheel=Wheel(Iw),
+    ),
+    L=st.floats(1.0, 300.0), m=st.floats(1e-3, 10.0), EI=st.floats(0.1, 1e6), MT=st.floats(0.0, 100.0),
+    MF=st.floats(1.0, 1e4), IF=st.floats(1.0, 1e5), g1=st.floats(-5.0, 5.0), g2=st.floats(-5.0, 5.0),
+    Iw=st.floats(1e-3, 10.0),
+)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(config=configs, basis=st.sampled_from(list(BASES)), n=st.integers(1, 50),
+       beta=st.floats(-math.pi, math.pi), seed=st.integers(0, 2**31 - 1))
+def test_mass_matrix_is_symmetric_positive_definite(config, basis, n, beta, seed):
+    dyn = BoomDynamics(config, n_modes=n, basis=basis)
+    rng = np.random.default_rng(seed)
+    q = np.concatenate([[rng.uniform(-3, 3), beta], rng.normal(0, 0.01 * config.boom.length / n, n)])
+    M = dyn.mass_matrix(q)
+    assert np.array_equal(M, M.T)
+    # positive definite: Cholesky succeeds and the smallest eigenvalue is positive relative to the largest
+    np.linalg.cholesky(M)
+    eig = np.linalg.eigvalsh(M)
+    assert eig[0] > 1e-14 * eig[-1]
+
+
+def _points(config, q, n_points=4001):
+    """Independent kinematics: boom points, tip, four vehicle masses (vehicle axes, about its CM)."""
+    L, m, MT = config.boom.length, config.boom.mass_per_length, config.tip.mass
+    v = config.vehicle
+    beta = q[1]
+    e_l, e_w = np.array([np.sin(beta), np.cos(beta)]), np.array([np.cos(beta), -np.sin(beta)])
+    x, wts = np.polynomial.legendre.leggauss(n_points // 20)
+    edges = np.linspace(0, L, 21)
+    ls = np.concatenate([(a + b) / 2 + (b - a) / 2 * x for a, b in itertools.pairwise(edges)])
+    ws = np.concatenate([(b - a) / 2 * wts for a, b in itertools.pairwise(edges)])
+    return ls, ws, e_l, e_w, L, m, MT, v
+
+
+# --- kinetic energy against point masses ------------------------------------------------------
+@pytest.mark.parametrize("basis", list(BASES))
+def test_kinetic_energy_matches_a_direct_sum_over_the_masses(basis):
+    # With the boom straight (W = 0) the assumed-modes mass matrix is exact: compare 1/2 nu^T M nu
+    # with 1/2 sum m |v - v_cm|^2 over a quadrature of the boom, the tip mass, the vehicle
+    # (I_F (theta_dot + w0)^2 / 2) and the wheel, the velocities computed from the positions.
+    config = NOMINAL
+    n = 6
+    dyn = BoomDynamics(config, n_modes=n, basis=basis)
+    rng = np.random.default_rng(1)
+    bc, with_tip = BASES[basis]
+    modes = beam.mode_set(bc, n, config.tip_mass_ratio if with_tip else 0.0)
+    for _ in range(3):
+        q = np.concatenate([[rng.uniform(-1, 1), rng.uniform(-2, 2)], np.zeros(n)])
+        nu = rng.normal(size=n + 3) * np.r_[0.01, 0.01, 0.1 * np.ones(n), 1.0]
+        ls, ws, e_l, e_w, L, m, MT, v = _points(config, q)
+        g = np.array(v.gimbal_offset)
+        Om, bd, Wd = nu[0], nu[1], nu[2 : n + 2]
+
+        def J(r):
+            return np.stack([r[..., 1], -r[..., 0]], axis=-1)
+
+        f = modes.shapes(ls / L).T  # (points, n)
+        p = g + ls[:, None] * e_l  # W = 0
+        vel = Om * J(p) + bd * (ls[:, None] * e_w) + (f @ Wd)[:, None] * e_w
+        p_tip = g + L * e_l
+        v_tip = Om * J(p_tip) + bd * L * e_w + Wd.sum() * e_w
+        mass = m * ws
+        M_s = config.total_mass
+        momentum = mass @ vel + MT * v_tip  # vehicle's own momentum about its CM is zero
+        T = 0.5 * (mass @ np.sum(vel**2, axis=1) + MT * v_tip @ v_tip) - 0.5 * momentum @ momentum / M_s
+        T += 0.5 * v.pitch_inertia * Om**2 + 0.5 * config.wheel.inertia * (Om + nu[-1]) ** 2
+        assert 0.5 * nu @ dyn.mass_matrix(q) @ nu == pytest.approx(T, rel=1e-11)
+
+
+# --- gravity-gradient potential against point masses -------------------------------------------
+def test_gravity_gradient_gradient_matches_a_direct_sum_over_the_masses():
+    # V = w0^2 / 2 sum m (|r|^2 - 3 (r . e)^2) (second-order tidal potential, Hughes ch. 8) summed
+    # over a quadrature of the foreshortened boom (l -> l - 1/2 int w'^2), the tip and four point
+    # masses that reproduce the vehicle's in-plane second moments; its gradient by central
+    # differences against the model's, at a bent, tilted configuration.
+    config = dataclasses.replace(
+        NOMINAL, orbit=Orbit(1e-3), vehicle=dataclasses.replace(NOMINAL.vehicle, yaw_inertia=3000.0)
+    )
+    n = 4
+    dyn = BoomDynamics(config, n_modes=n, basis="pin-free")
+    modes = beam.mode_set("pinned-free", n)
+    v = config.vehicle
+    S_xx = (v.pitch_inertia - v.roll_minus_yaw) / 2
+    S_zz = (v.pitch_inertia + v.roll_minus_yaw) / 2
+    a, c = math.sqrt(S_xx / v.mass * 2), math.sqrt(S_zz / v.mass * 2)
+    vehicle_points = np.array([[a, 0], [-a, 0], [0, c], [0, -c]])
+
+    def potential(q):
+        ls, ws, e_l, e_w, L, m, MT, _ = _points(config, q)
+        W = q[2:]
+        w = modes.shapes(ls / L).T @ W
+        slope = (modes.shapes(ls / L, 1).T @ W) / L
+        # foreshortening u(l) = 1/2 int_0^l w'^2, by cumulative quadrature on a fine grid
+        fine = np.linspace(0, L, 20001)
+        sl = (modes.shapes(fine / L, 1).T @ W) / L
+        u_fine = np.concatenate([[0], np.cumsum(0.5 * (sl[1:] ** 2 + sl[:-1] ** 2) / 2 * np.diff(fine))])
+        u = np.interp(ls, fine, u_fine)
+        g = np.array(v.gimbal_offset)
+        pts = np.concatenate([g + (ls - u)[:, None] * e_l + w[:, None] * e_w,
+                              [g + (L - u_fine[-1]) * e_l + W.sum() * e_w], vehicle_points])
+        mass = np.concatenate([m * ws, [MT], np.full(4, v.mass / 4)])
+        r = pts - mass @ pts / mass.sum()
+        e = np.array([-np.sin(q[0]), np.cos(q[0])])
+        del slope
+        return 0.5 * config.orbit.rate**2 * np.sum(mass * (np.sum(r**2, axis=1) - 3 * (r @ e) ** 2))
+
+    q = np.array([0.3, -0.4, 0.05, -0.02, 0.01, 0.004])
+    grad = dyn.potential_gradient(q)[: n + 2] - np.r_[0, 0, dyn.modes.stiffness @ q[2:]]
+    h = 1e-5
+    numeric = np.array([(potential(q + h * e) - potential(q - h * e)) / (2 * h) for e in np.eye(n + 2)])
+    # agreement to the quadrature of u and the O(W^3) terms the model drops (|W| / L ~ 1e-3)
+    np.testing.assert_allclose(grad, numeric, rtol=2e-5, atol=1e-7 * np.abs(numeric).max())
+
+
+def test_geometric_stiffness_is_that_of_the_orbital_tension():
+    # Boom along the local vertical (g1 = 0): the tidal field pulls every mass outward with
+    # 3 w0^2 r (r from the composite mass centre: 2 w0^2 gravity gradient + w0^2 centrifugal), so the
+    # boom carries the tension P(s) = 3 w0^2 int_s^L r dm, whose geometric stiffness is
+    # int P(s) f_i' f_j' ds (e.g. Przemieniecki, Theory of Matrix Structural Analysis, sec. 15).
+    # The foreshortening must add exactly that to the linear modal stiffness.
+    c = dataclasses.replace(
+        NOMINAL, orbit=Orbit(1e-3), vehicle=dataclasses.replace(NOMINAL.vehicle, gimbal_offset=(0.0, 1.524))
+    )
+    n = 5
+    on = BoomDynamics(c, n_modes=n, basis="cantilever-tip").linear_mechanics.K[2 : n + 2, 2 : n + 2]
+    off = BoomDynamics(c, n_modes=n, basis="cantilever-tip", foreshortening=False)
+    off = off.linear_mechanics.K[2 : n + 2, 2 : n + 2]
+    L, m, MT, g2 = c.boom.length, c.boom.mass_per_length, c.tip.mass, 1.524
+    M_s = c.total_mass
+    z_cm = ((m * L + MT) * g2 + m * L**2 / 2 + MT * L) / M_s  # along the boom, from the vehicle centre
+    s = np.linspace(0, L, 40001)
+    r_out = m * ((g2 - z_cm) * (L - s) + (L**2 - s**2) / 2) + MT * (g2 + L - z_cm)  # int_s^L r dm
+    P = 3 * c.orbit.rate**2 * r_out
+    slope = beam.mode_set("clamped-free", n, c.tip_mass_ratio).shapes(s / L, 1) / L
+    integrand = slope[:, None, :] * slope[None, :, :] * P
+    expected = np.sum(0.5 * (integrand[..., 1:] + integrand[..., :-1]) * np.diff(s), axis=-1)
+    np.testing.assert_allclose(on - off, expected, rtol=1e-6, atol=1e-6 * np.abs(expected).max())
+
+
+# --- generalised forces -------------------------------------------------------------------------
+def test_thrust_forces_match_the_paper_eq_7():
+    # Eq. (7a): Q_theta = F_J M2 L [cos(theta) - cos(theta + beta)], (7b): Q_beta = -F_J M2 L
+    # cos(theta + beta), with M2 L = (M_T + M_u / 2) L / M_s and the jet at the mass centre of the
+    # straight boom at beta = 0.  (Eq. 7c, the modal forces, keeps only the tip mass's share of
+    # int f dm; ours keeps the boom's too: checked by the virtual-work test below.)
+    dyn = BoomDynamics(NOMINAL, n_modes=3, basis="pin-free")
+    c = NOMINAL
+    M2L = (c.tip.mass + c.boom.mass / 2) * c.boom.length / c.total_mass
+    for theta, beta in ((0.0, 0.0), (0.3, -0.2), (-1.0, 2.0)):
+        Q = dyn.generalized_forces(np.r_[theta, beta, 0, 0, 0], np.array([0, 0, 2.0, 0]))
+        assert Q[0] == pytest.approx(2.0 * M2L * (math.cos(theta) - math.cos(theta + beta)), abs=1e-12)
+        assert Q[1] == pytest.approx(-2.0 * M2L * math.cos(theta + beta), rel=1e-12)
+
+
+def test_disturbance_and_thrust_forces_equal_their_virtual_work():
+    # Q_k = sum F . d(r - r_cm)/dq_k for the uniform boom load (moment T_D about the joint) and
+    # the thrust at the jet, with r - r_cm from the independent kinematics (W = 0, any angles).
+    c = NOMINAL
+    n = 4
+    dyn = BoomDynamics(c, n_modes=n, basis="cantilever-tip")
+    modes = beam.mode_set("clamped-free", n, c.tip_mass_ratio)
+    rng = np.random.default_rng(3)
+    q = np.r_[rng.uniform(-1, 1, 2), np.zeros(n)]
+    ls, ws, e_l, e_w, L, m, MT, v = _points(c, q)
+    g = np.array(v.gimbal_offset)
+    f = modes.shapes(ls / L).T
+    M_s = c.total_mass
+    r_cm = (m * ws @ (g + ls[:, None] * e_l) + MT * (g + L * e_l)) / M_s
+
+    def J(r):
+        return np.stack([r[..., 1], -r[..., 0]], axis=-1)
+
+    # d r / d q_k for every boom point (vehicle axes), minus the mass centre's
+    def dr(points, shapes, tip_shape):
+        d = [J(points - r_cm), ls[:, None] * e_w if points.ndim > 1 else L * e_w]
+        d_cm = [np.zeros(2), (m * ws @ (ls[:, None] * e_w) + MT * L * e_w) / M_s]
+        for k in range(n):
+            d.append((shapes[:, k, None] if points.ndim > 1 else tip_shape[k]) * e_w)
+            d_cm.append((m * ws @ f[:, k] + MT) * e_w / M_s)
+        return [a - b for a, b in zip(d, d_cm, strict=True)]
+
+    T_D = 0.7
+    load = 2 * T_D / L**2 * (m * ws / m)  # force per quadrature weight
+    boom_d = dr(g + ls[:, None] * e_l, f, None)
+    Q_ref = np.array([np.sum(load[:, None] * e_w * d) for d in boom_d])
+    Q = dyn.generalized_forces(q, np.array([0, 0, 0, T_D]))[: n + 2]
+    np.testing.assert_allclose(Q, Q_ref, rtol=1e-10, atol=1e-12 * np.abs(Q_ref).max())
+    # thrust: direction along the orbit-frame x axis, jet fixed at the mass centre of beta = 0
+    F_J = 1.5
+    along = np.array([math.cos(q[0]), math.sin(q[0])])
+    jet = (c.boom.mass * g + c.tip.mass * g + (c.boom.mass / 2 + c.tip.mass) * L * np.array([0, 1])) / M_s
+    ones = np.ones(n)
+    d_jet = [J(jet - r_cm)] + [-d for d in dr(g + L * e_l, None, ones)[1:]]
+    d_jet[1] = -(m * ws @ (ls[:, None] * e_w) + MT * L * e_w) / M_s
+    for k in range(n):
+        d_jet[2 + k] = -(m * ws @ f[:, k] + MT) * e_w / M_s
+    Q_ref = np.array([F_J * along @ d for d in d_jet])
+    Q = dyn.generalized_forces(q, np.array([0, 0, F_J, 0]))[: n + 2]
+    np.testing.assert_allclose(Q, Q_ref, rtol=1e-10, atol=1e-12 * np.abs(Q_ref).max())
+
+
+def test_gimbal_torque_does_virtual_work_on_the_gimbal_angle_only():
+    dyn = BoomDynamics(NOMINAL, n_modes=5, basis="pin-free")
+    Q = dyn.generalized_forces(np.zeros(7), np.array([1.0, 0, 0, 0]))
+    np.testing.assert_array_equal(Q[:2], [0.0, 1.0])
+    np.testing.assert_array_equal(Q[2:7], dyn.modes.root_slope)
+    assert Q[7] == 0.0
+    Q = dyn.generalized_forces(np.zeros(7), np.array([0, 2.0, 0, 0]))
+    np.testing.assert_array_equal(Q, np.r_[np.zeros(7), 2.0])
+
+
+# --- conservation -------------------------------------------------------------------------------
+def _integrals(dyn, x):
+    nq = dyn.n_q
+    q = x[:nq]
+    qd = np.concatenate([x[nq : 2 * nq], x[2 * nq :]])
+    nu = qd.copy()
+    nu[0] += dyn.omega0
+    M = dyn.mass_matrix(q)
+    T = 0.5 * nu @ M @ nu
+    V = 0.5 * q[2:] @ dyn.modes.stiffness @ q[2:]
+    if dyn.omega0:
+        S, _ = dyn._second_moment(q)
+        e = np.array([-np.sin(q[0]), np.cos(q[0])])
+        V += 0.5 * dyn.omega0**2 * (np.trace(S) - 3 * e @ S @ e)
+    p = M @ nu
+    return p @ qd - (T - V), p[0]
+
+
+@pytest.mark.parametrize("orbit", [0.0, 5e-3])
+def test_nonlinear_model_conserves_energy_and_momentum(orbit):
+    # Unforced, undamped, without the motion-induced stiffness (a force, not from the Lagrangian):
+    # the Jacobi integral p . q_dot - L (the energy when the orbit is off) is conserved; with the
+    # orbit off the attitude is cyclic and p_theta (angular momentum) too.  Large angles: the
+    # vehicle tumbles through several turns over 20 first-mode periods.
+    config = scaled(NOMINAL, orbit=orbit, damping=0.0)
+    dyn = BoomDynamics(config, n_modes=2, basis="pin-free", foreshortening=False)
+    nq = dyn.n_q
+    x0 = np.zeros(dyn.n_states)
+    x0[:nq] = [0.2, 0.3, 0.5, -0.1]
+    x0[nq : 2 * nq] = [0.01, 0.02, 0.05, -0.01]
+    x0[-1] = 0.3
+    h0, p0 = _integrals(dyn, x0)
+    t_end = 20 / 0.0136
+    sol = solve_ivp(lambda t, x: dyn.rhs(x, np.zeros(4)), (0, t_end), x0, method="DOP853", rtol=1e-11, atol=1e-13)
+    assert sol.success and abs(sol.y[0, -1] - x0[0]) > 2 * math.pi  # large motion indeed
+    h1, p1 = _integrals(dyn, sol.y[:, -1])
+    assert abs(h1 - h0) <= 1e-10 * abs(h0)
+    if orbit == 0.0:
+        assert abs(p1 - p0) <= 1e-10 * abs(p0)
+
+
+# --- frequencies against the referee and the classical boom ------------------------------------
+@pytest.fixture(scope="module")
+def referee():
+    return fem.system_frequencies(FREE_SPACE, n_modes=4)
+
+
+@pytest.mark.parametrize("basis", list(BASES))
+def test_frequencies_converge_from_above_to_the_fe_referee(basis, referee):
+    # Rayleigh-Ritz with nested shape sets: each frequency is an upper bound that falls with the
+    # mode count (to within the referee's own mesh error, ~1e-10).
+    previous_r = previous_a = None
+    for n in (1, 2, 4, 8, 12, 16):
+        dyn = BoomDynamics(FREE_SPACE, n_modes=n, basis=basis)
+        k = min(n, 4)
+        err_r = modal_frequencies(dyn, "free").flexible[:k] / referee.free[:k] - 1
+        err_a = modal_frequencies(dyn, "locked").flexible[:k] / referee.locked[:k] - 1
+        assert np.all(err_r > -3e-10) and np.all(err_a > -3e-10)
+        if previous_r is not None:
+            assert np.all(err_r[: len(previous_r)] <= previous_r + 3e-10)
+            assert np.all(err_a[: len(previous_a)] <= previous_a + 3e-10)
+        previous_r, previous_a = err_r, err_a
+
+
+def test_default_model_matches_the_referee_to_1e6(referee):
+    model = rb.BoomModel(FREE_SPACE)
+    np.testing.assert_allclose(model.resonances().flexible[:4], referee.free, rtol=1e-6)
+    np.testing.assert_allclose(model.antiresonances().flexible[:4], referee.locked, rtol=1e-6)
+
+
+def test_tip_mass_bases_beat_the_uniform_ones(referee):
+    # The basis question answered with numbers: at 8 modes the cantilever-with-tip shapes give the
+    # antiresonances, and the pinned-free-with-tip shapes the resonances, orders of magnitude closer
+    # to the referee than the paper's uniform pin-free shapes.
+    def errors(basis, gimbal, ref):
+        dyn = BoomDynamics(FREE_SPACE, n_modes=8, basis=basis)
+        return np.abs(modal_frequencies(dyn, gimbal).flexible[:4] / ref - 1)
+
+    pin_free = errors("pin-free", "locked", referee.locked)
+    assert np.all(errors("cantilever-tip", "locked", referee.locked) < 1e-3 * pin_free)
+    assert np.all(errors("pin-free-tip", "free", referee.free) < 1e-3 * errors("pin-free", "free", referee.free))
+
+
+def test_infinite_vehicle_gives_the_classical_fixed_pivot_boom():
+    # The paper's check: vehicle mass and inertia made very large, the antiresonances approach the
+    # clamped-free and the resonances the pinned-free boom-with-tip frequencies.
+    c = FREE_SPACE
+    classical = {
+        bc: beam.natural_frequencies(bc, 4, length=c.boom.length, mass_per_length=c.boom.mass_per_length,
+                                     EI=c.boom.EI, tip_mass=c.tip.mass)
+        for bc in ("pinned-free", "clamped-free")
+    }
+    gaps = []
+    for factor in (1e3, 1e6, 1e9):
+        big = scaled(c, vehicle=factor)
+        anti = modal_frequencies(BoomDynamics(big, n_modes=12, basis="cantilever-tip"), "locked").flexible[:4]
+        res = modal_frequencies(BoomDynamics(big, n_modes=12, basis="pin-free-tip"), "free").flexible[:4]
+        gaps.append((anti / classical["clamped-free"] - 1, res / classical["pinned-free"] - 1))
+    # the finite-inertia gap is positive (the antiresonances sit above the cantilever's) and closes
+    # in proportion to 1 / factor
+    for (a1, r1), (a2, r2) in itertools.pairwise(gaps):
+        assert np.all(a1 > 0) and np.all(a2 < 2e-3 * a1 + 1e-11)
+        assert np.all(r2 < 2e-3 * np.abs(r1) + 1e-11)
+    assert np.all(np.abs(gaps[-1][0]) < 1e-8) and np.all(np.abs(gaps[-1][1]) < 1e-8)
+
+
+def test_locked_libration_matches_the_rigid_body_formula():
+    # Stiff boom: the locked satellite librates as one rigid body, omega^2 = 3 w0^2 (I_x - I_z)/I_y,
+    # with the inertias about the composite mass centre in the equilibrium attitude (the principal
+    # axis along the local vertical), computed here from the point masses.
+    config = scaled(NOMINAL, modulus=1e8)
+    dyn = BoomDynamics(config, n_modes=4, basis="cantilever-tip")
+    c, v = config, config.vehicle
+    L, m, MT, MF = c.boom.length, c.boom.mass_per_length, c.tip.mass, v.mass
+    g = np.array(v.gimbal_offset)
+    # boom as a rod from g along +z, tip at g + L z; vehicle second moments (roll = yaw: isotropic)
+    M_s = MF + m * L + MT
+    rod_first = m * L * (g + np.array([0, L / 2]))
+    cm = (rod_first + MT * (g + np.array([0, L]))) / M_s
+    S = np.diag([v.pitch_inertia / 2, v.pitch_inertia / 2]) + MF * np.outer(cm, cm)
+    rod = m * L * (np.outer(g - cm, g - cm)) + m * L**2 / 2 * (np.outer(g - cm, [0, 1]) + np.outer([0, 1], g - cm))
+    rod += m * L**3 / 3 * np.outer([0, 1], [0, 1])
+    r_tip = g + np.array([0.0, L]) - cm
+    tip = MT * np.outer(r_tip, r_tip)
+    S += rod + tip
+    principal = np.linalg.eigvalsh(S)  # in-plane principal second moments
+    omega = math.sqrt(3 * (principal[1] - principal[0]) / principal.sum()) * c.orbit.rate
+    lib = modal_frequencies(dyn, "locked").librations
+    assert lib[0] == pytest.approx(omega, rel=1e-9)
+
+
+# --- collocation ---------------------------------------------------------------------------------
+@pytest.mark.parametrize("basis", list(BASES))
+def test_gimbal_rate_and_torque_are_collocated(basis):
+    # Structurally: the generalised force of a unit T_B is the gradient of eps, which is also the
+    # velocity map of eps_dot; in state space B[:, T_B] = [0; M^-1 b] and C[eps_dot] = [0, b^T, 0].
+    model = rb.BoomModel(NOMINAL, n_modes=6, basis=basis)
+    dyn = model.dynamics
+    nq = dyn.n_q
+    b = dyn.linear_mechanics.B[:, 0]
+    C = dyn.output_matrix
+    np.testing.assert_allclose(b[:nq], C[2, :nq], rtol=1e-14, atol=0)  # d eps / d q (b by complex step)
+    assert b[nq] == 0.0
+    np.testing.assert_array_equal(C[3, nq : 2 * nq], C[2, :nq])
+    assert not np.any(C[3, :nq]) and not np.any(C[2, nq:])
+    sys = model.linearize()
+    np.testing.assert_allclose(sys.B[nq:, 0], np.linalg.solve(dyn.linear_mechanics.M, b), rtol=1e-12)
+
+
+@pytest.mark.parametrize(("basis", "orbit"), [(b, o) for b in BASES for o in (0.0, None)])
+def test_resonances_and_antiresonances_interlace(basis, orbit):
+    config = NOMINAL if orbit is None else FREE_SPACE
+    model = rb.BoomModel(config, n_modes=6, basis=basis)
+    res, anti = model.resonances(), model.antiresonances()
+    poles = np.concatenate([res.librations, res.flexible])
+    zeros = np.concatenate([anti.librations, anti.flexible])
+    if orbit is None:  # librations: p, z, p, then z1 < p1 < z2 < ...
+        merged = [poles[0], zeros[0], poles[1]]
+        poles, zeros = poles[2:], zeros[1:]
+    else:
+        merged = []
+    for z, p in zip(zeros, poles, strict=True):
+        merged += [z, p]
+    assert np.all(np.diff(merged) > 0)
+
+
+# --- linear model, poles and zeros in state space ----------------------------------------------
+def test_control_linearize_of_the_nonlinear_model_agrees():
+    model = rb.BoomModel(NOMINAL, n_modes=4, basis="pin-free")
+    x0, u0 = model.equilibrium()
+    sys = model.linearize()
+    # the equilibrium is one: the nonlinear state derivative vanishes there
+    assert np.abs(model.nonlinear().dynamics(0, x0, u0)).max() < 1e-15
+    import control
+
+    lin = control.linearize(model.nonlinear(), x0, u0)
+    assert np.abs(lin.A - sys.A).max() <= 1e-6 * np.abs(sys.A).max()
+    assert np.abs(lin.B - sys.B).max() <= 1e-6 * np.abs(sys.B).max()
+    np.testing.assert_allclose(lin.C, sys.C, rtol=1e-10, atol=1e-10)  # finite differences of a linear map
+
+
+def test_labelled_poles_are_the_eigenvalues_of_a():
+    import control
+
+    for config in (NOMINAL, FREE_SPACE):
+        model = rb.BoomModel(config, n_modes=6, basis="cantilever-tip")
+        ours = np.array([p.value for p in model.poles()])
+        theirs = control.poles(model.linearize())
+        assert len(ours) == len(theirs)
+        for s in ours:
+            assert np.min(np.abs(theirs - s)) <= 1e-9 * max(abs(s), 1e-6)
+        labels = [p.label for p in model.poles()]
+        assert labels.count("wheel") == 1
+        assert labels.count("rigid") == (4 if config is FREE_SPACE else 0)
+        assert sum(label.startswith("flexible") for label in labels) == 12
+
+
+def test_open_loop_flexible_poles_have_the_configured_damping():
+    model = rb.BoomModel(scaled(FREE_SPACE, damping=0.007), n_modes=8, basis="pin-free")
+    zetas = [p.damping_ratio for p in model.poles() if p.label.startswith("flexible")]
+    np.testing.assert_allclose(zetas, 0.007, rtol=1e-10)
+
+
+def test_antiresonances_are_the_transmission_zeros_of_the_state_space_model():
+    # Rosenbrock pencil of (T_B -> eps_dot): its finite generalised eigenvalues are the zeros.
+    import scipy.linalg
+
+    model = rb.BoomModel(scaled(NOMINAL, damping=0.0), n_modes=5, basis="cantilever")
+    sys = model.linearize()
+    A, B, C = sys.A, sys.B[:, [0]], sys.C[[3], :]
+    n = A.shape[0]
+    P = np.block([[A, B], [C, np.zeros((1, 1))]])
+    E = np.zeros_like(P)
+    E[:n, :n] = np.eye(n)
+    z = scipy.linalg.eigvals(P, E)
+    z = np.sort(np.abs(z[np.isfinite(z)]))
+    anti = model.antiresonances()
+    expected = np.sort(np.concatenate([anti.librations, anti.flexible]))
+    nonzero = z[z > 1e-9]  # the rate output and the free wheel give exact zeros at the origin
+    np.testing.assert_allclose(nonzero[::2], expected, rtol=1e-7)
+
+
+# --- bad input -----------------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"n_modes": 4, "basis": "pinned"}, "basis must be one of"),
+        ({"n_modes": 0, "basis": "pin-free"}, "n_modes must be a positive integer"),
+        ({"n_modes": 2.5, "basis": "pin-free"}, "n_modes must be a positive integer"),
+        ({"n_modes": True, "basis": "pin-free"}, "n_modes must be a positive integer"),
+        ({"n_modes": 4, "basis": "pin-free", "beta0": float("nan")}, "beta0 must be finite"),
+    ],
+)
+def test_bad_model_options_are_named(kwargs, match):
+    with pytest.raises(ParameterError, match=match):
+        rb.BoomModel(NOMINAL, **kwargs)
+
+
+def test_config_must_be_a_config():
+    with pytest.raises(ParameterError, match="config must be a reactionboom Config"):
+        rb.BoomModel({"boom": 1})
