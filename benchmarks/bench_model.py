@@ -31,7 +31,7 @@ def main():
         model = rb.BoomModel(config, n_modes=n, basis="cantilever-tip")
         x0, u0 = model.equilibrium()
         nonlinear = model.nonlinear()
-        theirs = best(lambda: control.linearize(nonlinear, x0, u0), repeat=3)
+        theirs = best(lambda nl=nonlinear, x=x0, u=u0: control.linearize(nl, x, u), repeat=3)
         print(f"{n:>8} {ours * 1e3:>15.3f} {theirs * 1e3:>23.3f} {theirs / ours:>7.1f}")
 
 

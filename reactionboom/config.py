@@ -38,6 +38,7 @@ the key, the value and what is accepted.
 from __future__ import annotations
 
 import dataclasses
+import re
 import tomllib
 from pathlib import Path
 
@@ -126,15 +127,24 @@ def _table_values(source: str, table: str, entries) -> dict:
     return out
 
 
-def _build(source: str, table: str, builder, *args, **kwargs):
-    """Call a parameter constructor, prefixing its validation error with the file name."""
+def _build(source: str, table: str, raw: dict, builder, *args, **kwargs):
+    """Call a parameter constructor, prefixing its validation error with the file name and, when the
+    error names a key of the file's table, that key and its value as written (``"-1 ft"``, not only
+    its SI value)."""
     try:
         return builder(*args, **kwargs)
     except ParameterError as exc:
+        match = re.match(rf"{re.escape(table)}\.(\w+)(?:\[(\d)\])?", str(exc))
+        key = match and match.group(1)
+        if key in raw:
+            value, shown = raw[key], key
+            if match.group(2) is not None and isinstance(value, list):
+                value, shown = value[int(match.group(2))], f"{key}[{match.group(2)}]"
+            raise ConfigError(f"{source}: [{table}] {shown} = {value!r}: {exc}") from None
         raise ConfigError(f"{source}: [{table}] {exc}") from None
 
 
-def _boom(source: str, values: dict, base: Boom) -> Boom:
+def _boom(source: str, values: dict, base: Boom, raw: dict) -> Boom:
     length = values.get("length", base.length)
     direct = [k for k in _DIRECT_KEYS if k in values]
     tube = [k for k in _TUBE_KEYS if k in values]
@@ -151,7 +161,8 @@ def _boom(source: str, values: dict, base: Boom) -> Boom:
                 "bending_stiffness (or the tube keys instead)"
             )
         section = _build(
-            source, "boom", Section, mass_per_length=values["mass_per_length"], EI=values["bending_stiffness"]
+            source, "boom", raw, Section,
+            mass_per_length=values["mass_per_length"], EI=values["bending_stiffness"],
         )
     elif tube:
         if not isinstance(base.section, StemTube):
@@ -160,11 +171,11 @@ def _boom(source: str, values: dict, base: Boom) -> Boom:
                 "to merge them with; give all of diameter, thickness, density and modulus"
             )
         section = _build(
-            source, "boom", dataclasses.replace, base.section, **{k: values[k] for k in tube}
+            source, "boom", raw, dataclasses.replace, base.section, **{k: values[k] for k in tube}
         )
     else:
         section = base.section
-    return _build(source, "boom", Boom, length=length, section=section)
+    return _build(source, "boom", raw, Boom, length=length, section=section)
 
 
 def config_from_dict(data: dict, *, source: str = "<config>", base: Config | None = None) -> Config:
@@ -195,9 +206,9 @@ def config_from_dict(data: dict, *, source: str = "<config>", base: Config | Non
     def part(table, current):
         if not values[table]:
             return current
-        return _build(source, table, dataclasses.replace, current, **values[table])
+        return _build(source, table, data.get(table, {}), dataclasses.replace, current, **values[table])
 
-    boom = _boom(source, values["boom"], base.boom) if values["boom"] else base.boom
+    boom = _boom(source, values["boom"], base.boom, data.get("boom", {})) if values["boom"] else base.boom
     return Config(
         boom=boom,
         tip=part("tip", base.tip),

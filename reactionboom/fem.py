@@ -359,8 +359,9 @@ def _assemble_elements(n: int, element: np.ndarray) -> sparse.csr_matrix:
 
     Element ``e`` acts on columns ``2e .. 2e+3``; a 4x4 matrix (mass, stiffness) is added on rows
     ``2e .. 2e+3`` (overlapping at the shared node), a 2x4 strain matrix fills rows ``2e, 2e+1``.
+    ``element`` is one matrix for every element, or a stack ``(n, rows, 4)`` of one per element.
     """
-    n_rows = element.shape[0]
+    n_rows = element.shape[-2]
     start = 2 * np.arange(n)[:, None, None]
     rows = np.broadcast_to(start + np.arange(n_rows)[None, :, None], (n, n_rows, 4))
     cols = np.broadcast_to(start + np.arange(4)[None, None, :], (n, n_rows, 4))
@@ -803,3 +804,452 @@ def fixed_base_frequencies(
     bc = _check_choice("bc", bc, FIXED_BASE_CONDITIONS)
     n_modes = _check_count("n_modes", n_modes, allow_none=True)
     return _frequencies(config, bc, n, n_modes, 0.0)[0]
+
+
+# --- the orbit: Hill frame, gravity gradient, tension -------------------------------------------
+#: Default number of boom elements of :func:`orbit_frequencies` (see its convergence table).
+DEFAULT_ORBIT_ELEMENTS = 640
+
+#: Gauss-Legendre points per element for the geometric stiffness: the tension is quadratic in
+#: ``s`` and the slopes ``N'`` quadratic, so the integrand has degree 6 and 4 points are exact.
+_GAUSS_POINTS = 4
+_DECOUPLING_TOLERANCE = 1e-12  # |P_t^T Y N_t| / (|Y| |N_t|), Y = K or G: the mass centre decouples
+_CORIOLIS_TOLERANCE = 1e-12  # |J^T G J| entrywise against |G| |J_i| |J z|: no Coriolis coupling left
+_REFINEMENT_SLACK = 1e3  # Rayleigh-quotient refinement may move 1/sigma by this many eps |T| / sigma
+
+
+@dataclass(frozen=True)
+class OrbitFrequencies:
+    """Natural frequencies of the satellite on its circular orbit from :func:`orbit_frequencies`.
+
+    Attributes
+    ----------
+    free : numpy.ndarray
+        Flexible natural frequencies (rad/s), ascending, gimbal free.
+    locked : numpy.ndarray
+        Flexible natural frequencies (rad/s), ascending, gimbal locked.
+    librations_free : numpy.ndarray
+        The two gravity-gradient librations (rad/s), ascending, gimbal free (the vehicle's pitch
+        and the boom's swing about the joint, coupled); empty with the orbit off.
+    librations_locked : numpy.ndarray
+        The one libration of the locked satellite (rad/s), shape ``(1,)``; empty with the orbit off.
+    n_elements : int
+        Number of boom elements used.
+    """
+
+    free: np.ndarray
+    locked: np.ndarray
+    librations_free: np.ndarray
+    librations_locked: np.ndarray
+    n_elements: int
+
+
+class OrbitEquilibrium(NamedTuple):
+    """The radial equilibrium of :func:`orbit_equilibrium` (boom pointing up, to the zenith).
+
+    Attributes
+    ----------
+    rate : float
+        Orbital rate omega_0 (rad/s).
+    vehicle_radius : float
+        Radial position of the vehicle's mass centre from the composite mass centre (m, <= 0).
+    joint_radius : float
+        Radial position of the gimbal joint, ``vehicle_radius + g2`` (m).
+    root_tension : float
+        Boom tension at the joint, ``P(0) = -3 omega_0^2 M_F vehicle_radius`` (N).
+    pitch_stiffness : float
+        Stiffness on the vehicle's rotation theta: ``P(0) g2 + 3 omega_0^2 (roll - yaw)`` (N m).
+    """
+
+    rate: float
+    vehicle_radius: float
+    joint_radius: float
+    root_tension: float
+    pitch_stiffness: float
+
+
+class OrbitModel(NamedTuple):
+    """Matrices of ``M q'' + G q' + K q = 0`` in the Hill frame (:func:`assemble_orbit`).
+
+    Attributes
+    ----------
+    mass : numpy.ndarray
+        M, as :func:`assemble` (the kinetic energy relative to the Hill frame).
+    gyroscopic : numpy.ndarray
+        G, skew-symmetric: the Coriolis coupling ``2 omega_0`` (radial x along-track momentum).
+    stiffness : numpy.ndarray
+        K = bending + geometric (tension) + gravity gradient on theta + tidal ``-3 omega_0^2`` on
+        the radial motion; symmetric, indefinite (the radial tidal term).
+    translation_basis : numpy.ndarray
+        ``N_t``, shape ``(n_dof, 2)``: unit along-track and radial translations of the whole
+        satellite (the composite mass centre's motion).
+    rotation_basis : numpy.ndarray
+        Rigid rotations (columns): of the assembly about the vehicle's mass centre, and with the
+        gimbal free the boom's about the joint; rigid in free space, librations on the orbit.
+    dof_names : tuple of str
+        As :func:`assemble`; ``ux`` is along-track, ``uz`` radial (up).
+    """
+
+    mass: np.ndarray
+    gyroscopic: np.ndarray
+    stiffness: np.ndarray
+    translation_basis: np.ndarray
+    rotation_basis: np.ndarray
+    dof_names: tuple[str, ...]
+
+
+def _check_orbit(config, beta0) -> float:
+    """The orbital rate, after checking that the radial equilibrium is exact (g1 = beta0 = 0)."""
+    if not isinstance(config, Config):
+        raise ParameterError(f"config must be a reactionboom.params.Config, got {type(config).__name__}")
+    beta0 = _check_beta0(beta0)
+    rate = config.orbit.rate
+    if rate > 0:
+        g1 = config.vehicle.gimbal_offset[0]
+        if g1 != 0:
+            raise ParameterError(
+                f"vehicle.gimbal_offset[0] (g1) must be 0 with the orbit on (orbit.rate > 0), got "
+                f"{g1!r} m: with the joint off the boom line through the vehicle's mass centre "
+                "the boom's tension exerts a torque on the vehicle, so the equilibrium is not "
+                "radial; a tilted equilibrium is not supported by the finite-element referee"
+            )
+        if beta0 != 0:
+            raise ParameterError(
+                f"beta0 must be 0 with the orbit on (orbit.rate > 0), got {beta0!r} rad: the "
+                "equilibrium is then not radial; a tilted equilibrium is not supported by the "
+                "finite-element referee"
+            )
+    return rate
+
+
+def orbit_equilibrium(config) -> OrbitEquilibrium:
+    """Radial equilibrium of the satellite: mass-centre positions, root tension, pitch stiffness.
+
+    The boom points up (zenith); the radial coordinate is measured up from the composite mass
+    centre (the origin of the Hill frame).  Raises :class:`ParameterError` as
+    :func:`orbit_frequencies` for a non-radial equilibrium.
+    """
+    rate = _check_orbit(config, 0.0)
+    boom, tip, vehicle = config.boom, config.tip, config.vehicle
+    g2, length = vehicle.gimbal_offset[1], boom.length
+    vehicle_radius = -(boom.mass * (g2 + length / 2) + tip.mass * (g2 + length)) / config.total_mass
+    root_tension = -3.0 * rate**2 * vehicle.mass * vehicle_radius
+    pitch_stiffness = root_tension * g2 + 3.0 * rate**2 * vehicle.roll_minus_yaw
+    return OrbitEquilibrium(rate, vehicle_radius, vehicle_radius + g2, root_tension, pitch_stiffness)
+
+
+def boom_tension(config, s) -> np.ndarray:
+    """Steady boom tension ``P(s)`` (N) at arc length ``s`` (m) from the joint, on the orbit.
+
+    ``P(s) = 3 omega_0^2 [m int_s^L r(t) dt + M_T r(L)]``, ``r(t) = joint_radius + t``: the tidal
+    pull ``3 omega_0^2 r`` per unit mass on everything outboard of ``s``.  Quadratic in ``s``,
+    concave, ``P(L) = 3 omega_0^2 M_T r(L)``; zero with the orbit off.
+    """
+    eq = orbit_equilibrium(config)
+    boom, tip = config.boom, config.tip
+    s = np.asarray(s, dtype=float)
+    length, joint = boom.length, eq.joint_radius
+    outboard = boom.mass_per_length * (joint * (length - s) + (length**2 - s**2) / 2)
+    return 3.0 * eq.rate**2 * (outboard + tip.mass * (joint + length))
+
+
+def _gauss() -> tuple[np.ndarray, np.ndarray]:
+    x, w = np.polynomial.legendre.leggauss(_GAUSS_POINTS)
+    return (x + 1) / 2, w / 2
+
+
+def _hermite_slopes(xi: np.ndarray, length: float) -> np.ndarray:
+    """``dN/dx`` of the Hermite cubics on ``(v_a, psi_a, v_b, psi_b)`` at ``xi = x / l``, (4, k)."""
+    return np.array([
+        6.0 * (xi * xi - xi) / length,
+        1.0 - 4.0 * xi + 3.0 * xi * xi,
+        6.0 * (xi - xi * xi) / length,
+        3.0 * xi * xi - 2.0 * xi,
+    ])
+
+
+def element_geometric_stiffness(axial_force, length: float) -> np.ndarray:
+    """Geometric (initial-stress) stiffness ``int_0^l P(x) N'(x) N'(x)^T dx`` of a Hermite element.
+
+    Parameters
+    ----------
+    axial_force : callable or float
+        Tension ``P(x)`` (N, positive in tension) at the element coordinate ``x`` in ``[0, l]``
+        (vectorised), or a constant.
+    length : float
+        Element length l (m).
+
+    Returns
+    -------
+    numpy.ndarray
+        4x4 matrix on ``(v_a, psi_a, v_b, psi_b)``, by 4-point Gauss quadrature: exact for a
+        tension polynomial of degree <= 3.  Constant ``P``: ``P / (30 l) [[36, 3l, -36, 3l],
+        [3l, 4l^2, -3l, -l^2], [-36, -3l, 36, -3l], [3l, -l^2, -3l, 4l^2]]`` (Przemieniecki).
+    """
+    xi, w = _gauss()
+    force = axial_force(xi * length) if callable(axial_force) else axial_force
+    weights = length * w * np.broadcast_to(np.asarray(force, dtype=float), xi.shape)
+    slopes = _hermite_slopes(xi, length)
+    return (slopes * weights) @ slopes.T
+
+
+def _orbit_model(config, gimbal: str, n: int):
+    """Sparse ``M, G, K``, the orbital part ``E`` of K (tension + pitch), rigid basis, coords."""
+    eq = orbit_equilibrium(config)
+    rate, boom, tip, vehicle = eq.rate, config.boom, config.tip, config.vehicle
+    model, coords = _model(config, gimbal, n, 0.0)
+    h = boom.length / n
+    t = _transformation(_root_map(config, gimbal, 0.0)[0], n)
+    n_full = 2 * n + 3  # (a, v_0, psi_0, ..., v_n, psi_n)
+    # tension: per-element geometric stiffness, 4-point Gauss on the quadratic P(s)
+    xi, w = _gauss()
+    tension = boom_tension(config, (np.arange(n)[:, None] + xi[None, :]) * h)  # (n, points)
+    slopes = _hermite_slopes(xi, h)
+    stack = h * np.einsum("ig,eg,jg->eij", slopes, tension * w, slopes)
+    geometric = sparse.block_diag([sparse.csr_matrix((1, 1)), _assemble_elements(n, stack)])
+    orbital = (t.T @ geometric @ t).tolil()
+    orbital[2, 2] += eq.pitch_stiffness  # the joint's -g2 theta^2 / 2 drop + the vehicle's own
+    orbital = _symmetric(orbital.tocsr())
+    # tidal -3 w0^2 on the radial motion: the axial DOF a (boom + tip) and the vehicle's uz
+    radial = sparse.csr_matrix(([boom.mass + tip.mass], ([0], [0])), shape=(n_full, n_full))
+    radial = (t.T @ radial @ t).tolil()
+    radial[1, 1] += vehicle.mass
+    stiffness = _symmetric(model.stiffness + orbital - 3.0 * rate**2 * radial.tocsr())
+    # Coriolis: L_G = w0 sum dm (x' dz - z' x); along-track x = the transverse field (integral of
+    # the shape functions times m, plus the tip), radial dz = the axial DOF a
+    first_moment = np.zeros(n_full)
+    first_moment[1::2] = boom.mass_per_length * h  # v_i: h/2 from each side
+    first_moment[[1, n_full - 2]] = boom.mass_per_length * h / 2
+    first_moment[2] = boom.mass_per_length * h * h / 12  # psi_0; interior psi_i cancel
+    first_moment[n_full - 1] = -boom.mass_per_length * h * h / 12  # psi_n
+    first_moment[n_full - 2] += tip.mass
+    axial = np.zeros(n_full)
+    axial[0] = 1.0
+    coriolis = rate * (np.outer(first_moment, axial) - np.outer(axial, first_moment))
+    gyroscopic = (2.0 * (t.T @ sparse.csr_matrix(coriolis) @ t)).tolil()
+    gyroscopic[0, 1] += 2.0 * rate * vehicle.mass  # vehicle: ux along-track, uz radial
+    gyroscopic[1, 0] -= 2.0 * rate * vehicle.mass
+    gyroscopic = gyroscopic.tocsr()
+    return model._replace(stiffness=stiffness), gyroscopic, orbital, coords
+
+
+def assemble_orbit(config, *, n_elements: int, gimbal: str) -> OrbitModel:
+    """Mass, gyroscopic and stiffness matrices of the satellite in the Hill frame.
+
+    The whole linear system about the radial equilibrium, the composite mass centre's motion
+    included (its in-plane Hill modes: along-track drift at 0, the epicycle at omega_0); DOFs as
+    :func:`assemble` with ``beta0 = 0`` (module docstring, section Orbit).
+
+    Parameters
+    ----------
+    config : reactionboom.params.Config
+        The satellite; ``g1 = 0`` if the orbit is on.
+    n_elements : int
+        Number of equal boom elements.
+    gimbal : {"free", "locked"}
+        Joint condition.
+
+    Returns
+    -------
+    OrbitModel
+        Dense ``(M, G, K, N_t, N_rot, dof_names)``.
+    """
+    n = _check_count("n_elements", n_elements)
+    gimbal = _check_choice("gimbal", gimbal, GIMBAL_CONDITIONS)
+    _check_orbit(config, 0.0)
+    model, gyroscopic, _, _ = _orbit_model(config, gimbal, n)
+    rigid = model.rigid_basis
+    return OrbitModel(model.mass.toarray(), gyroscopic.toarray(), model.stiffness.toarray(),
+                      rigid[:, :2], rigid[:, 2:], model.dof_names)
+
+
+def gyroscopic_eigenvalues(mass, gyroscopic, stiffness) -> np.ndarray:
+    """Eigenvalues of ``M q'' + G q' + K q = 0`` from the dense first-order form (for checks).
+
+    With ``M = L L^T`` and ``p = L^T q`` the system is ``p'' + L^-1 G L^-T p' + L^-1 K L^-T p = 0``,
+    solved as ``z' = [[0, I], [-K_hat, -G_hat]] z`` by ``scipy.linalg.eigvals``.  O(n^3): coarse
+    meshes only.  Returns the ``2 n_dof`` eigenvalues sorted by imaginary part.
+    """
+    mass, gyroscopic, stiffness = (np.asarray(a.toarray() if sparse.issparse(a) else a, float)
+                                   for a in (mass, gyroscopic, stiffness))
+    lower = linalg.cholesky(mass, lower=True)
+
+    def congruence(a):
+        return linalg.solve_triangular(lower, linalg.solve_triangular(lower, a, lower=True).T,
+                                       lower=True).T
+
+    size = mass.shape[0]
+    first_order = np.block([[np.zeros((size, size)), np.eye(size)],
+                            [-congruence(stiffness), -congruence(gyroscopic)]])
+    eigenvalues = linalg.eigvals(first_order)
+    return eigenvalues[np.argsort(eigenvalues.imag, kind="stable")]
+
+
+class _OrbitProblem:
+    """The orbit-on eigenproblem on the subspace of motionless composite mass centre.
+
+    Coordinates ``u = (c, y)``: ``c`` the amplitudes of the rigid rotations ``N_rot``, ``y`` the
+    element strains; the configuration is ``q = J u``, ``J = P_t [N_rot, H]``, with ``P_t`` the
+    M-orthogonal projector off the translations ``N_t`` (it sets the composite mass centre's
+    displacement to zero).  There ``u^T J^T K J u = |y|^2 + (X u)^T E (X u)`` (``X = [N_rot, H]``;
+    bending ``|y|^2`` because ``G H = I``; ``E`` the tension and pitch terms, blind to
+    translations; the radial tidal term vanishes since ``J`` has no radial motion), the kinetic
+    energy is ``|R J u'|^2 / 2`` and ``J^T G J = 0`` (checked).  With ``K_u = F^T F`` (dense
+    Cholesky, ``N x N``) the first-order system in the energy coordinates ``(F u, R J u')`` is
+    skew, ``[[0, B], [-B^T, 0]]`` with ``B^{-1} = T = R J F^{-1}``: its eigenvalues are
+    ``+-i / sigma(T)``.  ``T`` is applied in O(N^2) (the triangular solve) and ``R J`` in O(N).
+    """
+
+    def __init__(self, model: FEModel, gyroscopic, orbital, coords: StrainCoordinates, gimbal: str):
+        mass, stiffness, rigid = model.mass, model.stiffness, model.rigid_basis
+        translations, self.rotations = rigid[:, :2], rigid[:, 2:]
+        self.basis, self.orbital, self.translations = coords.basis, orbital, translations
+        self.n_rotations = self.rotations.shape[1]
+        self.factor = _banded_cholesky(mass)
+        self.mass_translations = mass @ translations
+        self.chol = linalg.cho_factor(translations.T @ self.mass_translations)
+        # The mass centre decouples: K N_t and G N_t lie in span(M N_t) (Hill's equations).
+        for name, matrix in (("stiffness", stiffness), ("gyroscopic", gyroscopic)):
+            image = matrix @ translations
+            off = image - self.mass_translations @ linalg.cho_solve(self.chol, translations.T @ image)
+            residual = np.linalg.norm(off) / (_norm(matrix) * np.linalg.norm(translations))
+            if not residual < _DECOUPLING_TOLERANCE:
+                raise RuntimeError(f"the mass-centre motion does not decouple from the {name} "
+                                   f"matrix: relative residual {residual:.3e}")
+        x = np.hstack([self.rotations, self.basis.matrix()])  # X = [N_rot, H]
+        size = x.shape[1]
+        # No Coriolis coupling survives on the subspace (random probes of J^T G J).
+        probe = np.random.default_rng(2).standard_normal((size, 3))
+        jz = self._project(x @ probe)
+        j = self._project(x)
+        coriolis = j.T @ (gyroscopic @ jz)
+        scale = (_norm(gyroscopic) * np.linalg.norm(j, axis=0)[:, None]
+                 * np.linalg.norm(jz, axis=0)[None, :])
+        if not np.max(np.abs(coriolis) / scale) < _CORIOLIS_TOLERANCE:
+            raise RuntimeError("Coriolis coupling survives on the subspace of motionless mass "
+                               f"centre: {np.max(np.abs(coriolis) / scale):.3e}")
+        ex = orbital @ x
+        k_u = np.vstack([self.rotations.T @ ex, self.basis.adjoint(ex)])
+        k_u[self.n_rotations:, self.n_rotations:] += np.eye(size - self.n_rotations)
+        try:
+            self.stiffness_factor = linalg.cholesky(0.5 * (k_u + k_u.T), lower=False)
+        except linalg.LinAlgError:
+            raise ParameterError(
+                f"the radial equilibrium is unstable (gimbal {gimbal!r}): the stiffness is not "
+                "positive definite once the mass-centre motion is removed (no Coriolis coupling "
+                "is left to stabilise it); check vehicle.roll_minus_yaw and the gimbal offset g2"
+            ) from None
+        self.shape = (self.basis.n_dof, size)
+
+    def _project(self, q: np.ndarray) -> np.ndarray:
+        """``P_t q``: remove the displacement of the composite mass centre."""
+        return q - self.translations @ linalg.cho_solve(self.chol, self.mass_translations.T @ q)
+
+    def configurations(self, u: np.ndarray) -> np.ndarray:
+        """``X u = N_rot c + H y`` (the mass centre not yet fixed) of coordinates ``u``."""
+        return self.rotations @ u[: self.n_rotations] + self.basis.apply(u[self.n_rotations:])
+
+    def weighted(self, u: np.ndarray) -> np.ndarray:
+        """``R J u``: mass-weighted configurations (``|R J u|^2`` is twice the kinetic energy)."""
+        return self.factor @ self._project(self.configurations(u))
+
+    def matvec(self, v: np.ndarray) -> np.ndarray:
+        """``T v = R J F^-1 v``."""
+        return self.weighted(linalg.solve_triangular(self.stiffness_factor, v))
+
+    def rmatvec(self, w: np.ndarray) -> np.ndarray:
+        """``T^T w = F^-T J^T R^T w``."""
+        z = self.factor.T @ w
+        z = z - self.mass_translations @ linalg.cho_solve(self.chol, self.translations.T @ z)
+        ju = np.concatenate([self.rotations.T @ z, self.basis.adjoint(z)])
+        return linalg.solve_triangular(self.stiffness_factor, ju, trans="T")
+
+    def dense(self) -> np.ndarray:
+        return self.matvec(np.eye(self.shape[1]))
+
+    def rayleigh(self, u: np.ndarray) -> np.ndarray:
+        """``sqrt(u^T K_u u / |R J u|^2)`` column by column, each energy summed from its parts."""
+        q = self.configurations(u)
+        strain = np.sum(u[self.n_rotations:] ** 2, axis=0)
+        potential = strain + np.sum(q * (self.orbital @ q), axis=0)
+        return np.sqrt(potential / np.sum(self.weighted(u) ** 2, axis=0))
+
+
+def _orbit_condition(config, gimbal: str, n: int, n_modes: int | None):
+    """Librations and flexible frequencies (rad/s, ascending) of one gimbal condition."""
+    model, gyroscopic, orbital, coords = _orbit_model(config, gimbal, n)
+    problem = _OrbitProblem(model, gyroscopic, orbital, coords, gimbal)
+    n_rot = problem.n_rotations
+    n_flexible = problem.shape[1] - n_rot
+    if n_modes is not None and n_modes > n_flexible:
+        raise ParameterError(
+            f"n_modes must be at most {n_flexible} (the flexible modes of this mesh), got {n_modes!r}"
+        )
+    wanted = None if n_modes is None else n_modes + n_rot
+    sigma, y = _largest_singular(problem, wanted, True)
+    if not sigma[-1] > 0:
+        raise RuntimeError("the reduced flexibility matrix is not positive definite")
+    # Rayleigh-quotient refinement: 1 / sigma carries the SVD's absolute error eps |T| (relative
+    # eps omega / omega_libration); the quotient, summed from positive energies, is good to ~eps
+    # relative with an error quadratic in the singular vector's.
+    raw = 1.0 / sigma
+    omega = problem.rayleigh(linalg.solve_triangular(problem.stiffness_factor, y))
+    bound = _REFINEMENT_SLACK * np.finfo(float).eps * sigma[0] / sigma + 1e-13
+    moved = np.abs(omega / raw - 1.0)
+    if not np.all(moved < bound):
+        k = int(np.argmax(moved / bound))
+        raise RuntimeError(f"Rayleigh refinement moved frequency {k} by {moved[k]:.3e} "
+                           f"(bound {bound[k]:.3e}): inaccurate singular vectors")
+    omega = np.sort(omega)
+    return omega[:n_rot], omega[n_rot:]
+
+
+def orbit_frequencies(
+    config, *, n_elements: int = DEFAULT_ORBIT_ELEMENTS, n_modes: int | None = None,
+    beta0: float = 0.0,
+) -> OrbitFrequencies:
+    """Natural frequencies of the satellite on its circular orbit, gimbal free and locked.
+
+    Linearised about the radial equilibrium (boom along the local vertical) in the Hill frame:
+    Coriolis, tidal and gravity-gradient terms, and the geometric stiffness of the boom's steady
+    tension (module docstring, section Orbit).  The composite mass centre's Hill motion is
+    removed structurally; the librations are the lowest ``n_rot`` frequencies (2 free, 1 locked:
+    the rigid rotations of free space).  With ``config.orbit.rate == 0`` this is
+    :func:`system_frequencies` with empty librations.
+
+    Parameters
+    ----------
+    config : reactionboom.params.Config
+        The satellite; with the orbit on, ``vehicle.gimbal_offset[0]`` (g1) must be 0.
+    n_elements : int, optional
+        Number of boom elements (default :data:`DEFAULT_ORBIT_ELEMENTS`).
+    n_modes : int or None, optional
+        Number of flexible frequencies per condition (default: all ``2 n``).
+    beta0 : float, optional
+        Nominal boom angle (rad); must be 0 with the orbit on.
+
+    Returns
+    -------
+    OrbitFrequencies
+        Flexible frequencies and librations, rad/s.
+
+    Raises
+    ------
+    ParameterError
+        Bad counts; g1 != 0 or beta0 != 0 with the orbit on (the equilibrium would not be
+        radial); an unstable radial equilibrium (stiffness not positive definite).
+
+    Notes
+    -----
+    Mesh convergence and accuracy: see the module docstring, section Orbit.
+    """
+    n = _check_count("n_elements", n_elements)
+    n_modes = _check_count("n_modes", n_modes, allow_none=True)
+    rate = _check_orbit(config, beta0)
+    if rate == 0:
+        result = system_frequencies(config, n_elements=n, n_modes=n_modes, beta0=beta0)
+        empty = np.zeros(0)
+        return OrbitFrequencies(result.free, result.locked, empty, empty.copy(), n)
+    librations_free, free = _orbit_condition(config, "free", n, n_modes)
+    librations_locked, locked = _orbit_condition(config, "locked", n, n_modes)
+    return OrbitFrequencies(free, locked, librations_free, librations_locked, n)

@@ -37,6 +37,12 @@ DEFAULT_WHEEL_INERTIA = 0.05  # kg m^2
 DEFAULT_DAMPING_RATIO = 0.005
 
 
+def _store(obj, name: str, value: float) -> None:
+    """Keep the validated value (a Python float) in a frozen dataclass: an int or a numpy float32
+    given by the caller would otherwise stay as given and lower the precision of derived values."""
+    object.__setattr__(obj, name, value)
+
+
 @dataclass(frozen=True)
 class StemTube:
     """Closed thin-walled circular tube (STEM boom with interlocked seam).
@@ -60,7 +66,7 @@ class StemTube:
 
     def __post_init__(self):
         for f in fields(self):
-            check_finite(f"boom.{f.name}", getattr(self, f.name), positive=True)
+            _store(self, f.name, check_finite(f"boom.{f.name}", getattr(self, f.name), positive=True))
         if not self.thickness < self.diameter / 2:
             raise ParameterError(
                 f"boom.thickness must be less than half the diameter ({self.diameter / 2!r} m), "
@@ -96,8 +102,8 @@ class Section:
     EI: float
 
     def __post_init__(self):
-        check_finite("boom.mass_per_length", self.mass_per_length, positive=True)
-        check_finite("boom.bending_stiffness", self.EI, positive=True)
+        _store(self, "mass_per_length", check_finite("boom.mass_per_length", self.mass_per_length, positive=True))
+        _store(self, "EI", check_finite("boom.bending_stiffness", self.EI, positive=True))
 
 
 @dataclass(frozen=True)
@@ -116,7 +122,7 @@ class Boom:
     section: StemTube | Section
 
     def __post_init__(self):
-        check_finite("boom.length", self.length, positive=True)
+        _store(self, "length", check_finite("boom.length", self.length, positive=True))
         if not isinstance(self.section, StemTube | Section):
             raise ParameterError(
                 f"boom.section must be a StemTube or a Section, got {type(self.section).__name__}"
@@ -150,7 +156,7 @@ class TipMass:
     mass: float
 
     def __post_init__(self):
-        check_finite("tip.mass", self.mass, nonnegative=True)
+        _store(self, "mass", check_finite("tip.mass", self.mass, nonnegative=True))
 
 
 @dataclass(frozen=True)
@@ -180,11 +186,10 @@ class Vehicle:
     yaw_inertia: float | None = field(default=None)
 
     def __post_init__(self):
-        check_finite("vehicle.mass", self.mass, positive=True)
-        check_finite("vehicle.pitch_inertia", self.pitch_inertia, positive=True)
-        check_finite("vehicle.roll_inertia", self.roll_inertia, positive=True)
+        for name in ("mass", "pitch_inertia", "roll_inertia"):
+            _store(self, name, check_finite(f"vehicle.{name}", getattr(self, name), positive=True))
         if self.yaw_inertia is not None:
-            check_finite("vehicle.yaw_inertia", self.yaw_inertia, positive=True)
+            _store(self, "yaw_inertia", check_finite("vehicle.yaw_inertia", self.yaw_inertia, positive=True))
         g = self.gimbal_offset
         if not isinstance(g, tuple | list) or len(g) != 2:
             raise ParameterError(
@@ -210,7 +215,7 @@ class Wheel:
     inertia: float = DEFAULT_WHEEL_INERTIA
 
     def __post_init__(self):
-        check_finite("wheel.inertia", self.inertia, positive=True)
+        _store(self, "inertia", check_finite("wheel.inertia", self.inertia, positive=True))
 
 
 @dataclass(frozen=True)
@@ -220,7 +225,7 @@ class Orbit:
     rate: float = GEOSYNCHRONOUS_RATE
 
     def __post_init__(self):
-        check_finite("orbit.rate", self.rate, nonnegative=True)
+        _store(self, "rate", check_finite("orbit.rate", self.rate, nonnegative=True))
 
 
 @dataclass(frozen=True)
@@ -230,7 +235,7 @@ class Damping:
     ratio: float = DEFAULT_DAMPING_RATIO
 
     def __post_init__(self):
-        check_finite("damping.ratio", self.ratio, nonnegative=True)
+        _store(self, "ratio", check_finite("damping.ratio", self.ratio, nonnegative=True))
         if not self.ratio < 1:
             raise ParameterError(f"damping.ratio must be below 1, got {self.ratio!r}")
 
