@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import fem
+from . import beam, fem
 from .model import BASES, BoomDynamics, check_basis, check_n_modes, modal_frequencies
 from .params import Config, Orbit
 
@@ -104,3 +104,64 @@ def convergence_table(config: Config, *, bases=tuple(BASES), mode_counts=DEFAULT
         res[basis], anti[basis] = np.array(rows_r), np.array(rows_a)
     hz = 1 / (2 * np.pi)
     return ConvergenceTable(mode_counts, k, res, anti, ref.free * hz, ref.locked * hz)
+
+
+@dataclass(frozen=True, eq=False)
+class InertiaSweep:
+    """Resonances and antiresonances as the vehicle's mass and inertia are scaled.
+
+    Attributes
+    ----------
+    factors : ndarray
+        Multipliers of the vehicle's mass and pitch inertia.
+    resonances_hz, antiresonances_hz : ndarray (len(factors), k)
+        Flexible natural frequencies (Hz), gimbal free and locked.
+    pin_free_hz, cantilever_hz : ndarray (k,)
+        The classical fixed-pivot limits (infinite vehicle), Hz.
+    """
+
+    factors: np.ndarray
+    resonances_hz: np.ndarray
+    antiresonances_hz: np.ndarray
+    pin_free_hz: np.ndarray
+    cantilever_hz: np.ndarray
+
+    @property
+    def antiresonance_gap(self) -> np.ndarray:
+        """``antiresonance / cantilever - 1`` (the upward shift of the paper)."""
+        return self.antiresonances_hz / self.cantilever_hz - 1
+
+    @property
+    def resonance_gap(self) -> np.ndarray:
+        """``resonance / pinned-free - 1``."""
+        return self.resonances_hz / self.pin_free_hz - 1
+
+
+def inertia_sweep(config: Config, factors, *, n_modes: int, basis: str, k: int = 4) -> InertiaSweep:
+    """The paper's check: scale the vehicle's mass and pitch inertia by ``factors`` (orbit off).
+
+    As the vehicle becomes immovable the antiresonances fall onto the clamped-free and the
+    resonances onto the pinned-free boom-with-tip frequencies; the gap closes as ``1 / factor``.
+    """
+    factors = np.asarray(factors, dtype=float)
+    if factors.ndim != 1 or factors.size == 0 or np.any(~np.isfinite(factors)) or np.any(factors <= 0):
+        raise ValueError(f"factors must be a non-empty list of positive numbers, got {factors!r}")
+    free_space = dataclasses.replace(config, orbit=Orbit(0.0))
+    v = free_space.vehicle
+    res, anti = [], []
+    for f in factors:
+        scaled = dataclasses.replace(
+            free_space, vehicle=dataclasses.replace(v, mass=v.mass * f, pitch_inertia=v.pitch_inertia * f)
+        )
+        dyn = BoomDynamics(scaled, n_modes=n_modes, basis=basis)
+        res.append(_padded(modal_frequencies(dyn, "free").flexible, k))
+        anti.append(_padded(modal_frequencies(dyn, "locked").flexible, k))
+    b = free_space.boom
+    classical = {
+        bc: beam.natural_frequencies(bc, k, length=b.length, mass_per_length=b.mass_per_length, EI=b.EI,
+                                     tip_mass=free_space.tip.mass)
+        for bc in ("pinned-free", "clamped-free")
+    }
+    hz = 1 / (2 * np.pi)
+    return InertiaSweep(factors, np.array(res) * hz, np.array(anti) * hz, classical["pinned-free"] * hz,
+                        classical["clamped-free"] * hz)

@@ -17,6 +17,7 @@ from ..coaxial import (
     SpinAxisPath,
 )
 from ..errors import ParameterError
+from ._common import save_figure
 
 _DEG = 180.0 / math.pi
 
@@ -162,17 +163,6 @@ def reaction_torque_plot(history: ReactionTorqueHistory, *, ax=None) -> Figure:
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize="small")
     return fig
-
-
-def save_figure(fig: Figure, filename) -> None:
-    """Write ``fig`` as PNG, SVG or PDF by ``filename``'s suffix (else ParameterError)."""
-    name = str(filename)
-    suffix = name.rsplit(".", 1)[-1].lower() if "." in name else ""
-    if suffix not in ("png", "svg", "pdf"):
-        raise ParameterError(
-            f"figure file must end in .png, .svg or .pdf, got {name!r}"
-        )
-    fig.savefig(name, format=suffix, dpi=150, bbox_inches="tight")
 
 
 __all__ = [

@@ -1,0 +1,67 @@
+"""``reactionboom convergence``: the pin-free against cantilever study."""
+
+from __future__ import annotations
+
+import math
+
+from ..model import BASES
+from ._common import add_config_option, model_config, print_json
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "convergence",
+        help="convergence of each modal basis to the finite-element referee",
+        description="Relative error of the first K resonances and antiresonances of eps_dot/T_B against "
+        "the finite-element referee, per basis and number of modes (orbit off: the referee's setting).",
+    )
+    add_config_option(p)
+    p.add_argument("--basis", nargs="+", choices=list(BASES), default=list(BASES), help="bases to compare (all)")
+    p.add_argument("--max-modes", type=int, default=16, metavar="N", help="largest mode count (default 16)")
+    p.add_argument("--k", type=int, default=4, metavar="K", help="resonances and antiresonances compared (4)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("-o", "--output", metavar="FILE", help="write the convergence plot (.png, .svg, .pdf)")
+    p.set_defaults(func=run, orbit_rate=None, damping=None)
+
+
+def mode_counts(max_modes: int) -> tuple[int, ...]:
+    """1, 2, 4, 8, 12, 16, 24, 32, ... up to ``max_modes`` (which is always included)."""
+    from ..errors import ParameterError
+
+    if max_modes < 1:
+        raise ParameterError(f"--max-modes must be a positive integer, got {max_modes}")
+    counts = [n for n in (1, 2, 4, 8, 12, 16, 24, 32, 48, 64, 96, 128) if n < max_modes]
+    return (*counts, max_modes)
+
+
+def run(args) -> int:
+    from ..convergence import convergence_table
+
+    if args.output is not None:
+        from ..plots._common import check_figure_path
+
+        check_figure_path(args.output)
+    table = convergence_table(model_config(args), bases=args.basis, mode_counts=mode_counts(args.max_modes), k=args.k)
+    if args.output is not None:
+        from ..plots._common import save_figure
+        from ..plots.convergence import convergence_plot
+
+        save_figure(convergence_plot(table), args.output)
+    if args.json:
+        print_json(table.to_dict())
+        return 0
+    print(f"relative error against the FE referee (orbit off); first {table.k} resonances | antiresonances")
+    print("reference (Hz): resonances " + ", ".join(f"{x:.7g}" for x in table.reference_resonances_hz)
+          + "; antiresonances " + ", ".join(f"{x:.7g}" for x in table.reference_antiresonances_hz))
+    for basis in table.resonance_error:
+        print(f"\n{basis}")
+        for i, n in enumerate(table.mode_counts):
+            res = " ".join(_fmt(x) for x in table.resonance_error[basis][i])
+            anti = " ".join(_fmt(x) for x in table.antiresonance_error[basis][i])
+            print(f"  N={n:<3d} {res} | {anti}")
+    return 0
+
+
+def _fmt(x: float) -> str:
+    return f"{'-':>9}" if not math.isfinite(x) else f"{x:>9.2e}"
+
