@@ -96,8 +96,13 @@ def _root(fun, k: int, lo: float, hi: float, mu: float) -> float:
         return lo
     if fhi == 0.0:
         return hi
-    if flo * fhi > 0:  # pragma: no cover - the brackets are exact by interlacing
-        raise RuntimeError(f"no sign change of the frequency equation in [{lo}, {hi}] + {k} pi")
+    if flo * fhi > 0:
+        # The brackets are exact by interlacing; a tip-mass ratio so small that it moves the root by
+        # less than round-off leaves the bracket end's value at round-off with either sign.
+        end, value = (lo, flo) if abs(flo) < abs(fhi) else (hi, fhi)
+        if abs(value) < 64 * np.finfo(float).eps:
+            return end
+        raise RuntimeError(f"no sign change of the frequency equation in [{lo}, {hi}] + {k} pi")  # pragma: no cover
     return brentq(fun, lo, hi, args=(k, mu), xtol=1e-300, rtol=4 * np.finfo(float).eps, maxiter=200)
 
 

@@ -78,6 +78,13 @@ BASES = {
     "cantilever-tip": ("clamped-free", True),
 }
 
+#: Default modal basis and mode count: the accurate model.  Chosen from the convergence study
+#: against the finite-element referee (README, "Which modal basis"): with the tip mass in the
+#: clamped-free shapes, 16 modes give the first four resonances and antiresonances to better than
+#: 1e-6 relative.  The paper's model is ``n_modes=4, basis="pin-free"``.
+DEFAULT_BASIS = "cantilever-tip"
+DEFAULT_N_MODES = 16
+
 #: Inputs, in order, with units.
 INPUTS = ("T_B", "T_W", "F_J", "T_D")
 INPUT_UNITS = {"T_B": "N*m", "T_W": "N*m", "F_J": "N", "T_D": "N*m"}

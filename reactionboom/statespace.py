@@ -27,6 +27,8 @@ import numpy as np
 from . import beam
 from .errors import ParameterError
 from .model import (
+    DEFAULT_BASIS,
+    DEFAULT_N_MODES,
     INPUTS,
     OUTPUTS,
     BoomDynamics,
@@ -38,13 +40,6 @@ from .model import (
     reduced_mechanics,
 )
 from .params import Config
-
-#: Default modal basis and mode count: the accurate model.  Chosen from the convergence study
-#: against the finite-element referee (README, "Which modal basis"): with the tip mass in the
-#: clamped-free shapes, 16 modes give the first four resonances and antiresonances to better than
-#: 1e-6 relative.  The paper's model is ``n_modes=4, basis="pin-free"``.
-DEFAULT_BASIS = "cantilever-tip"
-DEFAULT_N_MODES = 16
 
 
 @dataclass(frozen=True)

@@ -71,6 +71,13 @@ def test_heavy_tip_limits():
     np.testing.assert_allclose(lam[1:], beam.frequency_parameters("pinned-free", 2), rtol=1e-7)
 
 
+@pytest.mark.parametrize("mu", [1e-300, 1e-59, 1e-17, 1e-12])
+def test_vanishing_tip_mass_gives_the_uniform_boom(mu):
+    # found by hypothesis: a tip-mass ratio below round-off must not break the bracketing
+    for bc in beam.BOUNDARY_CONDITIONS:
+        np.testing.assert_allclose(beam.frequency_parameters(bc, 5, mu), beam.frequency_parameters(bc, 5), rtol=1e-11)
+
+
 def test_tip_mass_lowers_every_frequency_monotonically():
     for bc in beam.BOUNDARY_CONDITIONS:
         lams = np.array([beam.frequency_parameters(bc, 20, mu) for mu in (0.0, 0.1, 1.0, 10.0, 100.0)])

@@ -33,8 +33,7 @@ def finite_or_none(x: float):
 
 def add_model_options(parser, *, modes_default=None) -> None:
     """``--config --modes --basis --orbit-rate --damping`` (the plant)."""
-    from ..model import BASES
-    from ..statespace import DEFAULT_BASIS, DEFAULT_N_MODES
+    from ..model import BASES, DEFAULT_BASIS, DEFAULT_N_MODES
 
     add_config_option(parser)
     parser.add_argument(

@@ -9,15 +9,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ..coaxial import (
-    CoaxialCluster,
-    SpinningBody,
-    construction_data,
-    default_t_end,
-    graphical_construction,
-    linear_response,
-    spin_axis_path,
-)
 from ..errors import ParameterError, ReactionBoomError
 from ._common import finite_or_none, print_json
 
@@ -67,7 +58,9 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def _cluster(args) -> CoaxialCluster:
+def _cluster(args):
+    from ..coaxial import CoaxialCluster, SpinningBody
+
     bodies = []
     for k, (c, a, s) in enumerate(args.body):
         try:
@@ -123,6 +116,7 @@ def _write_csv(filename: str, response, path) -> None:
 
 
 def _write_figure(filename: str, response, construction, path) -> None:
+    from ..coaxial import construction_data
     from ..plots.coaxial import save_figure, spin_axis_path_plot
 
     snap = None if construction is None else construction_data(response)
@@ -134,6 +128,8 @@ def _write_figure(filename: str, response, construction, path) -> None:
 
 
 def run(args) -> int:
+    from ..coaxial import default_t_end, graphical_construction, linear_response, spin_axis_path
+
     if args.output is not None and Path(args.output).suffix.lower() not in _FIGURE_SUFFIXES:
         raise ParameterError(
             f"-o FILE must end in .png, .svg or .pdf, got {args.output!r}"
