@@ -180,18 +180,21 @@ def _coefficients(bc: str, shift: np.ndarray, delta: np.ndarray, mu: float) -> n
         tip = 2.0 * s
     else:
         # cosh(l xi) - cos(l xi) + b (sinh(l xi) - sin(l xi)), b = -(cosh l + cos l)/(sinh l + sin l);
-        # tip value 2 (cosh l sin l - cos l sinh l) / (sinh l + sin l), where on a root with mu > 0
+        # tip value 2 (cosh l sin l - cos l sinh l) / (sinh l + sin l), where on a root
         # sin l - cos l tanh l = (sech l + cos l) / (mu l)
         den = 1.0 - e * e + 2.0 * s * e
         coef = np.stack(
             [-np.ones_like(lam), (1.0 + e * e + 2.0 * c * e) / den, (1.0 + (s + c) * e) / den, (s - c - e) / den],
             axis=1,
         )
-        if mu > 0.0:
-            sech = 2.0 * e / (1.0 + e * e)
-            tip = 2.0 * (1.0 + e * e) * (sech + c) / (mu * lam * den)
-        else:
-            tip = 2.0 * (s * (1.0 + e * e) - c * (1.0 - e * e)) / den
+        # the direct form cancels for heavy tips, the root relation is round-off over mu l for light ones
+        sech = 2.0 * e / (1.0 + e * e)
+        heavy = mu * lam > 1.0
+        tip = np.where(
+            heavy,
+            2.0 * (1.0 + e * e) * (sech + c) / (np.where(heavy, mu * lam, 1.0) * den),
+            2.0 * (s * (1.0 + e * e) - c * (1.0 - e * e)) / den,
+        )
     return coef / tip[:, None]
 
 

@@ -7,7 +7,8 @@ mass, the vehicle a rigid body, the tip a point mass.  numpy and scipy only (DES
 
 Model
 -----
-Planar, linear, in free space (no orbit, no gravity gradient, no damping).
+Planar, linear, in free space (no orbit, no gravity gradient, no damping); :func:`orbit_frequencies`
+adds the circular orbit (section *Orbit* below).
 
 * Vehicle frame: ``x`` across the boom, ``z`` along the boom's nominal direction; positive angles
   rotate ``+z`` toward ``+x``, so a direction at angle ``phi`` is ``(sin phi, cos phi)`` in
@@ -59,6 +60,78 @@ flexible ones) are found by Lanczos iteration, more by a dense SVD (``O(n^3)``).
 Limits: linear (small motions about the undeformed state), planar, free space, axially
 inextensible, Euler-Bernoulli (no shear deformation, no section rotary inertia), no geometric
 stiffness or foreshortening, uniform boom, point tip mass without rotary inertia.
+
+Orbit
+-----
+:func:`orbit_frequencies` (matrices: :func:`assemble_orbit`) linearises about the equilibrium with
+the boom along the local vertical, on a circular orbit of rate ``w0 = config.orbit.rate``.
+
+* Frame and signs.  The Hill frame rotates at ``w0``; the boom points *up* (to the zenith; the
+  tidal field is even in the radial coordinate, so pointing down gives the same frequencies).
+  Vehicle ``z`` = radial (up), ``x`` = along-track in the direction of flight; the orbit frame
+  then turns ``+z`` toward ``+x``, a positive angle, so the vehicle's inertial rate is
+  ``theta' + w0``.  The composite mass centre is the Hill frame's origin.
+* A point mass at ``(x, z)`` from it: ``T = m/2 [(x' + w0 z)^2 + (z' - w0 x)^2]`` (dropping the
+  orbital terms that cancel gravity's first order) and gravity plus centrifugal potential to
+  second order ``-3/2 m w0^2 z^2`` (along-track the gravity gradient's ``+w0^2/2`` and the
+  centrifugal ``-w0^2/2`` cancel), hence Hill / Clohessy-Wiltshire:
+  ``m (x'' + 2 w0 z') = f_x``, ``m (z'' - 2 w0 x' - 3 w0^2 z) = f_z``.
+* Coriolis.  The Lagrangian's ``w0 sum dm (x' dz - z' x)`` is ``q'^T C q`` with ``C`` skew;
+  ``G = C - C^T = 2 C``.  The boom's radial motion is the axial DOF ``a`` (inextensible) and its
+  along-track motion the transverse field, so ``C = w0 (b e_a^T - e_a b^T)`` with ``b`` the
+  integrals of the shape functions times ``m`` (plus ``M_T`` at the tip); the vehicle adds
+  ``2 w0 M_F`` between ``ux`` and ``uz``.  Its rotation adds ``w0 I theta'``, a total time
+  derivative (no planar rigid-body Coriolis torque).
+* Potential to second order.  Radial tidal stiffness ``-3 w0^2`` times the radial mass (every
+  point moves radially by ``uz``); none along-track.  The first-order tidal load ``3 w0^2 r dm``
+  (``r`` the equilibrium radial position) does work on the *second-order* radial displacements:
+  the boom's foreshortening ``-1/2 int_0^s v'^2`` and the joint's ``-g2 theta^2 / 2`` as the
+  vehicle turns.  Summed outboard this is ``1/2 int P v'^2 ds + 1/2 P(0) g2 theta^2`` with the
+  tension ``P(s) = 3 w0^2 [m int_s^L r dt + M_T r(L)]`` (:func:`boom_tension`; quadratic in
+  ``s``, concave, ``P(0) = -3 w0^2 M_F r_F > 0``, ``P(L) >= 0``).  The vehicle's own gravity
+  gradient adds ``3/2 w0^2 (roll - yaw) theta^2``.  ``K = K_bending + K_geometric +
+  (P(0) g2 + 3 w0^2 (roll - yaw)) e_theta e_theta^T - 3 w0^2 M_radial``; the element geometric
+  stiffness ``int P N' N'^T`` by 4-point Gauss (exact: degree 6).
+* Exactness of the radial equilibrium needs ``g1 = 0`` (the tension passes through the
+  vehicle's mass centre) and ``beta0 = 0``; otherwise :class:`ParameterError`.
+* The mass centre's motion is removed structurally: ``K N_t`` and ``G N_t`` lie in
+  ``span(M N_t)`` (checked), so the mass centre obeys Hill's equations on its own (modes 0, 0
+  -- the along-track drift, a Jordan pair -- and ``w0``, the epicycle) and the subspace of
+  motionless mass centre, ``q = J u``, ``J = P_t [N_rot, H]`` (``P_t`` the M-orthogonal
+  projector off ``N_t``), is invariant.  On it nothing moves radially (``uz = 0``), so the
+  Coriolis matrix vanishes identically, ``J^T G J = 0`` (checked): the in-plane librations and
+  flexible modes of this equilibrium are those of a symmetric, non-gyroscopic problem, and it
+  is stable exactly when the reduced stiffness is positive definite (else ParameterError).
+* The librations are the lowest ``n_rot`` frequencies, ``n_rot`` the number of free-space
+  rigid rotations (2 free, 1 locked), by count, never by a threshold.  The orbital stiffness
+  ``E`` is positive semidefinite (``P >= 0``) when ``k_theta = P(0) g2 + 3 w0^2 (roll - yaw)
+  >= 0`` (with the gimbal free it must be, or the vehicle alone is unstable); then by
+  Rayleigh's monotonicity flexible frequency ``k`` is at least its free-space value, and the
+  librations lie below ``sqrt(max Rayleigh quotient on the rotations)``.  When the two ranges
+  overlap (the nominal locked satellite at ``w0 = 1e-2``) the libration and the first flexible
+  mode mix and the split is a convention.  For high modes the tension shifts every frequency by
+  about the same amount, ``P_mean / (2 sqrt(m EI))`` (``omega^2 = (EI k^4 + P k^2) / m``).
+* Solution.  With ``K_u = F^T F`` on the coordinates ``u = (c, y)`` (rotation amplitudes and
+  element strains) the first-order system in energy coordinates is skew with eigenvalues
+  ``+-i / sigma(T)``, ``T = R J F^{-1}`` (purely imaginary by construction); the tension energy
+  is summed from slopes built from the strains (``|S u|^2``), never from differenced nodal
+  displacements.  Each frequency is then refined by its Rayleigh quotient, every energy summed
+  from its parts: ``1 / sigma`` alone carries the SVD's ``eps |T|`` (relative
+  ``eps omega / omega_libration``: 1e-11 on the first free mode at geosynchronous rate), the
+  quotient ~1e-15.
+* Convergence (nominal satellite with ``g1 = 0``, geosynchronous and 1e-2 rad/s alike): worst
+  relative error of the first 8 free and 8 locked flexible frequencies against the h^4
+  extrapolation of the 640- and 1280-element meshes: 40 elements 1.1e-4, 80 6.7e-6, 160
+  4.2e-7, 320 2.6e-8, 640 1.7e-9 (first 4: 1.0e-10), observed order 4.00.  A libration well
+  below the flexible modes is a near-rigid motion, exact for Hermite elements (geosynchronous:
+  2e-15 from 10 elements on; 1e-2 rad/s, free: 4e-12 at 10, 1e-15 at 80); at 1e-2 rad/s the
+  locked libration mixes with the first locked mode and converges as h^4 (7.4e-13 at 640).
+  :data:`DEFAULT_ORBIT_ELEMENTS` = 640, as the free-space default; cost with ``n_modes=8``
+  ~0.7-1 s for both conditions single-threaded (dense Cholesky of ``K_u``, O(N^3), and
+  Lanczos), all modes ~3 s, 1280 elements ~6 s.
+
+Limits of the orbit model: in-plane only, circular orbit, Hill's (second-order) tidal field,
+radial equilibrium only, inextensible boom (no axial vibration), the limits above.
 """
 
 from __future__ import annotations
@@ -807,7 +880,8 @@ def fixed_base_frequencies(
 
 
 # --- the orbit: Hill frame, gravity gradient, tension -------------------------------------------
-#: Default number of boom elements of :func:`orbit_frequencies` (see its convergence table).
+#: Default number of boom elements of :func:`orbit_frequencies`: 1.5e-9 worst on the first 8 free
+#: and locked flexible frequencies, librations to round-off (module docstring, section Orbit).
 DEFAULT_ORBIT_ELEMENTS = 640
 
 #: Gauss-Legendre points per element for the geometric stiffness: the tension is quadratic in
@@ -1023,10 +1097,10 @@ def _orbit_model(config, gimbal: str, n: int):
     first_moment[2] = boom.mass_per_length * h * h / 12  # psi_0; interior psi_i cancel
     first_moment[n_full - 1] = -boom.mass_per_length * h * h / 12  # psi_n
     first_moment[n_full - 2] += tip.mass
-    axial = np.zeros(n_full)
-    axial[0] = 1.0
-    coriolis = rate * (np.outer(first_moment, axial) - np.outer(axial, first_moment))
-    gyroscopic = (2.0 * (t.T @ sparse.csr_matrix(coriolis) @ t)).tolil()
+    column = sparse.csr_matrix((first_moment, (np.arange(n_full), np.zeros(n_full, int))),
+                               shape=(n_full, n_full))  # first_moment e_a^T
+    coriolis = rate * (column - column.T)
+    gyroscopic = (2.0 * (t.T @ coriolis @ t)).tolil()
     gyroscopic[0, 1] += 2.0 * rate * vehicle.mass  # vehicle: ux along-track, uz radial
     gyroscopic[1, 0] -= 2.0 * rate * vehicle.mass
     gyroscopic = gyroscopic.tocsr()
@@ -1091,19 +1165,23 @@ class _OrbitProblem:
     Coordinates ``u = (c, y)``: ``c`` the amplitudes of the rigid rotations ``N_rot``, ``y`` the
     element strains; the configuration is ``q = J u``, ``J = P_t [N_rot, H]``, with ``P_t`` the
     M-orthogonal projector off the translations ``N_t`` (it sets the composite mass centre's
-    displacement to zero).  There ``u^T J^T K J u = |y|^2 + (X u)^T E (X u)`` (``X = [N_rot, H]``;
-    bending ``|y|^2`` because ``G H = I``; ``E`` the tension and pitch terms, blind to
-    translations; the radial tidal term vanishes since ``J`` has no radial motion), the kinetic
+    displacement to zero).  There the potential energy is ``(|y|^2 + |S u|^2 + k_theta theta^2)
+    / 2``: bending ``|y|^2`` because ``G H = I``; the tension's ``int P v'^2`` as ``|S u|^2``, with
+    ``S`` the slopes at the Gauss points weighted by ``sqrt(w l P)`` (the translations have none;
+    the radial tidal term vanishes because ``J`` has no radial motion).  The slopes are summed
+    from the strains and the rigid rotations' uniform slope, never differenced from nodal
+    displacements (that loses ``n eps`` on a rigid rotation's tension energy).  The kinetic
     energy is ``|R J u'|^2 / 2`` and ``J^T G J = 0`` (checked).  With ``K_u = F^T F`` (dense
     Cholesky, ``N x N``) the first-order system in the energy coordinates ``(F u, R J u')`` is
-    skew, ``[[0, B], [-B^T, 0]]`` with ``B^{-1} = T = R J F^{-1}``: its eigenvalues are
-    ``+-i / sigma(T)``.  ``T`` is applied in O(N^2) (the triangular solve) and ``R J`` in O(N).
+    skew, ``[[0, B], [-B^T, 0]]``, ``B^{-1} = T = R J F^{-1}``: its eigenvalues are
+    ``+-i / sigma(T)``.  ``T`` is applied in O(N^2) (the triangular solve), ``R J`` and ``S`` in
+    O(N).
     """
 
-    def __init__(self, model: FEModel, gyroscopic, orbital, coords: StrainCoordinates, gimbal: str):
+    def __init__(self, config, model: FEModel, gyroscopic, coords: StrainCoordinates, gimbal: str):
         mass, stiffness, rigid = model.mass, model.stiffness, model.rigid_basis
         translations, self.rotations = rigid[:, :2], rigid[:, 2:]
-        self.basis, self.orbital, self.translations = coords.basis, orbital, translations
+        self.basis, self.translations = coords.basis, translations
         self.n_rotations = self.rotations.shape[1]
         self.factor = _banded_cholesky(mass)
         self.mass_translations = mass @ translations
@@ -1116,21 +1194,36 @@ class _OrbitProblem:
             if not residual < _DECOUPLING_TOLERANCE:
                 raise RuntimeError(f"the mass-centre motion does not decouple from the {name} "
                                    f"matrix: relative residual {residual:.3e}")
-        x = np.hstack([self.rotations, self.basis.matrix()])  # X = [N_rot, H]
-        size = x.shape[1]
+        size = self.basis.n_dof - 2
         # No Coriolis coupling survives on the subspace (random probes of J^T G J).
-        probe = np.random.default_rng(2).standard_normal((size, 3))
-        jz = self._project(x @ probe)
-        j = self._project(x)
+        j = self._project(np.hstack([self.rotations, self.basis.matrix()]))
+        jz = j @ np.random.default_rng(2).standard_normal((size, 3))
         coriolis = j.T @ (gyroscopic @ jz)
         scale = (_norm(gyroscopic) * np.linalg.norm(j, axis=0)[:, None]
                  * np.linalg.norm(jz, axis=0)[None, :])
         if not np.max(np.abs(coriolis) / scale) < _CORIOLIS_TOLERANCE:
             raise RuntimeError("Coriolis coupling survives on the subspace of motionless mass "
                                f"centre: {np.max(np.abs(coriolis) / scale):.3e}")
-        ex = orbital @ x
-        k_u = np.vstack([self.rotations.T @ ex, self.basis.adjoint(ex)])
+        # slopes: each rigid rotation turns the whole boom line by its psi_n (uniformly)
+        n, h = self.basis.n_elements, self.basis.element_length
+        self.rotation_slope = self.rotations[-1]
+        node_slopes = self.rotations[-2 * n + 1 :: 2]  # psi_1 .. psi_n
+        if not np.array_equal(node_slopes, np.broadcast_to(self.rotation_slope, node_slopes.shape)):
+            raise RuntimeError("a rigid rotation does not turn the boom uniformly")
+        self.rotation_pitch = self.rotations[2]  # theta of each rotation
+        self.pitch_stiffness = orbit_equilibrium(config).pitch_stiffness
+        xi, w = _gauss()
+        self.slope_coefficients = np.array([6.0 * xi * (1.0 - xi), 1.0 - 4.0 * xi + 3.0 * xi * xi,
+                                            3.0 * xi * xi - 2.0 * xi])  # chord, psi_a, psi_b
+        tension = boom_tension(config, (np.arange(n)[:, None] + xi[None, :]) * h)
+        if not np.all(tension >= 0):
+            raise RuntimeError("negative boom tension at a Gauss point")
+        self.slope_weights = np.sqrt(w * h * tension).T  # (points, n)
+        identity = np.eye(size)
+        k_u = self.slopes_adjoint(self.slopes(identity))
         k_u[self.n_rotations:, self.n_rotations:] += np.eye(size - self.n_rotations)
+        rot = slice(0, self.n_rotations)  # theta is a combination of the rotations only
+        k_u[rot, rot] += self.pitch_stiffness * np.outer(self.rotation_pitch, self.rotation_pitch)
         try:
             self.stiffness_factor = linalg.cholesky(0.5 * (k_u + k_u.T), lower=False)
         except linalg.LinAlgError:
@@ -1145,6 +1238,40 @@ class _OrbitProblem:
         """``P_t q``: remove the displacement of the composite mass centre."""
         return q - self.translations @ linalg.cho_solve(self.chol, self.mass_translations.T @ q)
 
+    def _strain_scales(self) -> tuple[float, float]:
+        return self.basis._scales()
+
+    def slopes(self, u: np.ndarray) -> np.ndarray:
+        """``S u``: weighted boom slopes ``sqrt(w l P) v'`` at the Gauss points, ``(points, n, p)``."""
+        u = u.reshape(u.shape[0], -1)
+        c1, c2 = self._strain_scales()
+        y = u[self.n_rotations:]
+        k1, k2 = c1 * y[0::2], c2 * y[1::2]
+        psi = np.concatenate([np.zeros_like(k1[:1]), np.cumsum(k1, axis=0)])
+        psi += self.rotation_slope @ u[: self.n_rotations]
+        chord = psi[:-1] + 0.5 * k1 - k2
+        n, p = chord.shape
+        stacked = np.stack([chord, psi[:-1], psi[1:]]).reshape(3, n * p)
+        slope = (self.slope_coefficients.T @ stacked).reshape(-1, n, p)
+        slope *= self.slope_weights[:, :, None]
+        return slope
+
+    def slopes_adjoint(self, z: np.ndarray) -> np.ndarray:
+        """``S^T z`` for ``z`` of shape ``(points, n, p)``; result ``(N, p)``."""
+        c1, c2 = self._strain_scales()
+        points, n, p = z.shape
+        z = (self.slope_weights[:, :, None] * z).reshape(points, n * p)
+        chord, start, end = (self.slope_coefficients @ z).reshape(3, n, p)
+        grad_psi = np.zeros((n + 1, p))
+        grad_psi[:-1] += start + chord
+        grad_psi[1:] += end
+        grad_k1 = _reverse_cumsum(grad_psi[1:]) + 0.5 * chord
+        out = np.empty((self.n_rotations + 2 * n, p))
+        out[: self.n_rotations] = np.outer(self.rotation_slope, grad_psi.sum(axis=0))
+        out[self.n_rotations :: 2] = c1 * grad_k1
+        out[self.n_rotations + 1 :: 2] = -c2 * chord
+        return out
+
     def configurations(self, u: np.ndarray) -> np.ndarray:
         """``X u = N_rot c + H y`` (the mass centre not yet fixed) of coordinates ``u``."""
         return self.rotations @ u[: self.n_rotations] + self.basis.apply(u[self.n_rotations:])
@@ -1155,30 +1282,34 @@ class _OrbitProblem:
 
     def matvec(self, v: np.ndarray) -> np.ndarray:
         """``T v = R J F^-1 v``."""
-        return self.weighted(linalg.solve_triangular(self.stiffness_factor, v))
+        return self.weighted(linalg.solve_triangular(self.stiffness_factor, v, check_finite=False))
 
     def rmatvec(self, w: np.ndarray) -> np.ndarray:
         """``T^T w = F^-T J^T R^T w``."""
         z = self.factor.T @ w
         z = z - self.mass_translations @ linalg.cho_solve(self.chol, self.translations.T @ z)
         ju = np.concatenate([self.rotations.T @ z, self.basis.adjoint(z)])
-        return linalg.solve_triangular(self.stiffness_factor, ju, trans="T")
+        return linalg.solve_triangular(self.stiffness_factor, ju, trans="T", check_finite=False)
 
     def dense(self) -> np.ndarray:
         return self.matvec(np.eye(self.shape[1]))
 
-    def rayleigh(self, u: np.ndarray) -> np.ndarray:
-        """``sqrt(u^T K_u u / |R J u|^2)`` column by column, each energy summed from its parts."""
-        q = self.configurations(u)
+    def potential(self, u: np.ndarray) -> np.ndarray:
+        """Twice the potential energy of each column of ``u``, summed from its parts."""
+        u = u.reshape(u.shape[0], -1)
         strain = np.sum(u[self.n_rotations:] ** 2, axis=0)
-        potential = strain + np.sum(q * (self.orbital @ q), axis=0)
-        return np.sqrt(potential / np.sum(self.weighted(u) ** 2, axis=0))
+        tension = np.sum(self.slopes(u) ** 2, axis=(0, 1))
+        return strain + tension + self.pitch_stiffness * (self.rotation_pitch @ u[: self.n_rotations]) ** 2
+
+    def rayleigh(self, u: np.ndarray) -> np.ndarray:
+        """``sqrt(u^T K_u u / |R J u|^2)`` column by column."""
+        return np.sqrt(self.potential(u) / np.sum(self.weighted(u) ** 2, axis=0))
 
 
 def _orbit_condition(config, gimbal: str, n: int, n_modes: int | None):
     """Librations and flexible frequencies (rad/s, ascending) of one gimbal condition."""
-    model, gyroscopic, orbital, coords = _orbit_model(config, gimbal, n)
-    problem = _OrbitProblem(model, gyroscopic, orbital, coords, gimbal)
+    model, gyroscopic, _, coords = _orbit_model(config, gimbal, n)
+    problem = _OrbitProblem(config, model, gyroscopic, coords, gimbal)
     n_rot = problem.n_rotations
     n_flexible = problem.shape[1] - n_rot
     if n_modes is not None and n_modes > n_flexible:

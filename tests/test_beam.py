@@ -76,6 +76,8 @@ def test_vanishing_tip_mass_gives_the_uniform_boom(mu):
     # found by hypothesis: a tip-mass ratio below round-off must not break the bracketing
     for bc in beam.BOUNDARY_CONDITIONS:
         np.testing.assert_allclose(beam.frequency_parameters(bc, 5, mu), beam.frequency_parameters(bc, 5), rtol=1e-11)
+        xi = np.linspace(0, 1, 11)
+        np.testing.assert_allclose(beam.mode_set(bc, 5, mu).shapes(xi), beam.mode_set(bc, 5).shapes(xi), atol=1e-10)
 
 
 def test_tip_mass_lowers_every_frequency_monotonically():

@@ -507,3 +507,23 @@ def test_bad_model_options_are_named(kwargs, match):
 def test_config_must_be_a_config():
     with pytest.raises(ParameterError, match="config must be a reactionboom Config"):
         rb.BoomModel({"boom": 1})
+
+
+@pytest.mark.parametrize("rate", [NOMINAL.orbit.rate, 1e-2])
+def test_orbit_frequencies_match_the_hill_frame_referee(rate):
+    # The FE referee in the Hill frame (Coriolis, tidal stiffness, geometric stiffness of the
+    # tension: fem.orbit_frequencies, independent of this model) for the boom exactly radial
+    # (g1 = 0).  At 1e-2 rad/s the orbit more than doubles the first resonance: a hard test of the
+    # gravity-gradient, centrifugal and foreshortening terms.  Tolerances are the bases' measured
+    # convergence (the tension at the root makes the clamped shapes converge as N^-5).
+    v = NOMINAL.vehicle
+    config = dataclasses.replace(
+        NOMINAL, orbit=Orbit(rate), vehicle=dataclasses.replace(v, gimbal_offset=(0.0, v.gimbal_offset[1]))
+    )
+    ref = fem.orbit_frequencies(config, n_modes=4)
+    free = modal_frequencies(BoomDynamics(config, n_modes=16, basis="pin-free-tip"), "free")
+    locked = modal_frequencies(BoomDynamics(config, n_modes=48, basis="cantilever-tip"), "locked")
+    np.testing.assert_allclose(free.librations, ref.librations_free, rtol=1e-12)
+    np.testing.assert_allclose(free.flexible[:4], ref.free, rtol=1e-9)
+    np.testing.assert_allclose(locked.librations, ref.librations_locked, rtol=1e-8)
+    np.testing.assert_allclose(locked.flexible[:4], ref.locked, rtol=3e-8)
