@@ -349,7 +349,7 @@ def mode_set(bc: str, n: int, mass_ratio: float = 0.0) -> ModeSet:
     Examples
     --------
     >>> modes = mode_set("clamped-free", 3)
-    >>> [round(x, 6) for x in modes.lambdas]
+    >>> [round(float(x), 6) for x in modes.lambdas]
     [1.875104, 4.694091, 7.854757]
     """
     return _mode_set(_check_bc(bc), _check_n(n), check_finite("mass_ratio", mass_ratio, nonnegative=True))
