@@ -24,11 +24,17 @@ def register(sub) -> None:
     p.set_defaults(func=run_modes)
     p = sub.add_parser(
         "poles",
-        help="open-loop poles with mode labels",
+        help="open-loop (or closed-loop) poles with mode labels",
         description="Open-loop poles of the linear model: real and imaginary parts (1/s), natural "
-        "frequency (Hz) and damping ratio, labelled by mode (wheel, rigid, libration, flexible k).",
+        "frequency (Hz) and damping ratio, labelled by mode (wheel, rigid, libration, flexible k). "
+        "With --closed-loop, the poles with both loops closed (gains from the --config file's "
+        "[gimbal_loop]/[wheel_loop] tables, the defaults, or --gains), each labelled with the open-loop "
+        "mode it continues from (or delay, filter for controller states).",
     )
     add_model_options(p)
+    p.add_argument("--closed-loop", action="store_true", help="close the gimbal and wheel loops")
+    p.add_argument("--gains", metavar="K_B=..,D_B=..,K_W=..,D_W=..", default=None,
+                   help="loop gains with --closed-loop (SI: K_B, K_W in N*m/rad, D_B in N*m*s, D_W in s)")
     p.add_argument("--json", action="store_true", help="print one JSON list")
     p.set_defaults(func=run_poles)
 
@@ -95,7 +101,18 @@ def print_poles(rows) -> None:
 
 
 def run_poles(args) -> int:
-    rows = poles_rows(build_model(args).poles())
+    if args.closed_loop:
+        from ..locus import closed_loop_poles
+        from ._loops import loops_from_args
+
+        gimbal, wheel = loops_from_args(args)
+        rows = poles_rows(closed_loop_poles(build_model(args), gimbal, wheel))
+    elif args.gains is not None:
+        from ._loops import LoopOptionError
+
+        raise LoopOptionError("--gains needs --closed-loop")
+    else:
+        rows = poles_rows(build_model(args).poles())
     if args.json:
         print_json(rows)
     else:

@@ -1,0 +1,605 @@
+"""Root loci in state space, and the delay study of the gimbal rate loop.
+
+Every pole here is an eigenvalue of the closed-loop state matrix of
+:func:`reactionboom.loops.closed_loop` (``numpy.linalg.eigvals``, backward stable); no polynomial is
+formed.  python-control's :func:`control.root_locus_map` finds the roots of ``den + k num``; for
+the collocated rate loop of this plant that is still accurate to 1e-7 up to some 28 modes (all its
+roots in the left half-plane keep the coefficients free of cancellation), then it collapses: 4e-6 at
+32 modes, 3e-3 at 36 and, at 40 modes and ``D_B = 100 N m s``, 4 % errors with poles in the right
+half-plane where there are none (``tests/test_locus.py``).
+
+* :func:`root_locus` -- closed-loop poles against one parameter: a loop gain (``K_B, D_B, K_W,
+  D_W``), the rate pick-off's ``delay``, or the plant's ``tip_mass``, ``boom_length``,
+  ``vehicle_inertia``.  A gain enters the closed-loop matrix affinely, ``A(k) = A_0 + k dA`` (and
+  ``A(delay) = A_a + A_b / delay`` for the Pade delay), so those loci cost one eigenvalue problem per
+  point; plant parameters rebuild the model.  Loci are ordered by continuity
+  (:func:`scipy.optimize.linear_sum_assignment` between successive sets, with a linear predictor)
+  and the grid is refined where a pole moves fast relative to its size or to its neighbours.
+  Each locus is labelled with the open-loop mode it starts from.
+* :func:`pole_grid` -- closed-loop poles over a grid of two gains (batched eigenvalues).
+* :func:`max_rate_gain`, :func:`max_delay` -- the paper's delay study: the largest ``D_B`` keeping
+  every flexible mode stable for a given delay, and the other way round.
+
+Labels.  Open-loop poles carry :meth:`BoomModel.poles` labels (``"wheel"``, ``"rigid"``,
+``"libration k"``, ``"flexible k"``), controller states ``"delay"`` (Pade) and ``"filter"``.  The
+closed loop at a parameter value is reached from the open loop by scaling every gain from 0 to 1 (an
+affine path) and following the poles.  Poles that start together at one point (the rigid modes at the
+origin with the orbit off) share a label set there, and which of them gets which label is arbitrary.
+
+Stability.  A pole counts as unstable when ``Re s > STABILITY_TOLERANCE |s|`` (round-off of the exact
+zero eigenvalues is ~1e-14 relative); the delay study watches every pole except those labelled
+``rigid``, ``wheel`` and ``libration``: the rigid modes are the attitude loop's business, and with
+``K_B = 0`` they are neutral (zero eigenvalues: conserved momentum and a free boom angle).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import control
+import numpy as np
+import scipy.linalg
+from scipy.optimize import linear_sum_assignment
+
+from .errors import ParameterError, check_finite
+from .loops import (
+    DEFAULT_GIMBAL_LOOP,
+    DEFAULT_PADE_ORDER,
+    DEFAULT_WHEEL_LOOP,
+    GAIN_UNITS,
+    GimbalLoop,
+    RollOff,
+    WheelLoop,
+    check_loops,
+    check_model,
+    closed_loop,
+    open_loop_poles,
+    zero_gains,
+)
+from .params import TipMass
+from .statespace import BoomModel, Pole
+
+#: Loop gains: parameter -> loop.
+GAINS = {"K_B": "gimbal", "D_B": "gimbal", "K_W": "wheel", "D_W": "wheel"}
+#: Plant parameters: parameter -> unit.
+PLANT_PARAMETERS = {"tip_mass": "kg", "boom_length": "m", "vehicle_inertia": "kg*m^2"}
+#: Every parameter a locus can run over, with its unit.
+PARAMETERS = {**{k: GAIN_UNITS[k] for k in GAINS}, "delay": "s", **PLANT_PARAMETERS}
+#: Labels of the modes that are rigid without the orbit (not watched by the delay study).
+RIGID_LABELS = ("rigid", "wheel", "libration")
+#: Relative real part above which a pole is unstable.
+STABILITY_TOLERANCE = 1e-10
+
+
+def check_parameter(name) -> str:
+    if name not in PARAMETERS:
+        raise ParameterError(f"unknown locus parameter {name!r}; accepted: {', '.join(PARAMETERS)}")
+    return name
+
+
+def is_rigid(label: str) -> bool:
+    """Whether ``label`` names a mode that is rigid without the orbit (rigid, wheel, libration)."""
+    return label.split()[0] in RIGID_LABELS
+
+
+# --- the closed loop as a function of one parameter ------------------------------------------------
+def _plant(model: BoomModel, name: str, value: float) -> BoomModel:
+    c = model.config
+    if name == "tip_mass":
+        config = dataclasses.replace(c, tip=TipMass(value))
+    elif name == "boom_length":
+        config = dataclasses.replace(c, boom=dataclasses.replace(c.boom, length=value))
+    else:
+        config = dataclasses.replace(c, vehicle=dataclasses.replace(c.vehicle, pitch_inertia=value))
+    return BoomModel(config, n_modes=model.n_modes, basis=model.basis, beta0=model.dynamics.beta0)
+
+
+class _Family:
+    """The closed-loop state matrix ``A(p)`` against one parameter ``p`` (and the setup at ``p``)."""
+
+    def __init__(self, model: BoomModel, name: str, gimbal: GimbalLoop, wheel: WheelLoop):
+        self.model, self.name, self.gimbal, self.wheel = model, check_parameter(name), gimbal, wheel
+        self._affine = None
+        if name in GAINS:
+            A0 = closed_loop(model, *self._loops(0.0)).A
+            self._affine = (A0, closed_loop(model, *self._loops(1.0)).A - A0, False)
+        elif name == "delay":  # the Pade block is (A/tau, B/tau, C, D): A = A_a + A_b / tau
+            A1, A2 = (closed_loop(model, *self._loops(t)).A for t in (1.0, 0.5))
+            self._affine = (2.0 * A1 - A2, A2 - A1, True)
+
+    def _loops(self, value: float) -> tuple[GimbalLoop, WheelLoop]:
+        if self.name in ("K_B", "D_B", "delay"):
+            return dataclasses.replace(self.gimbal, **{self.name: value}), self.wheel
+        if self.name in ("K_W", "D_W"):
+            return self.gimbal, dataclasses.replace(self.wheel, **{self.name: value})
+        return self.gimbal, self.wheel
+
+    def check(self, value: float) -> float:
+        value = check_finite(f"{self.name} value", value)
+        if self.name == "delay" and not value > 0.0:
+            raise ParameterError(
+                f"a delay locus needs positive delays (at zero delay the Pade states leave the model), got {value!r}"
+            )
+        if self.name in PLANT_PARAMETERS and not value > 0.0:
+            raise ParameterError(f"{self.name} must be positive along a locus, got {value!r}")
+        return value
+
+    def setup(self, value: float) -> tuple[BoomModel, GimbalLoop, WheelLoop]:
+        model = _plant(self.model, self.name, value) if self.name in PLANT_PARAMETERS else self.model
+        return (model, *self._loops(value))
+
+    def matrix(self, value: float) -> np.ndarray:
+        if self._affine is not None:
+            A0, dA, inverse = self._affine
+            return A0 + (1.0 / value if inverse else value) * dA
+        return closed_loop(*self.setup(value)).A
+
+
+# --- continuity tracking ---------------------------------------------------------------------------
+def _assign(reference: np.ndarray, candidates: np.ndarray) -> np.ndarray:
+    """``candidates`` reordered to follow ``reference`` (minimum total distance)."""
+    cost = np.abs(reference[:, None] - candidates[None, :])
+    rows, cols = linear_sum_assignment(cost)
+    out = np.empty_like(candidates)
+    out[rows] = candidates[cols]
+    return out
+
+
+def _midpoint(a: float, b: float) -> float:
+    return math.sqrt(a * b) if a > 0 and b > 0 else 0.5 * (a + b)
+
+
+def _smooth(prev: np.ndarray, new: np.ndarray, pred: np.ndarray | None, rtol: float, floor: float) -> bool:
+    """Whether a step is resolved: every pole moved less than ``rtol`` of its size, or (with a
+    history) landed within ``rtol / 10`` of its size from the linear prediction -- fast, straight motion
+    needs no refinement -- and, either way, within a third of the distance to its nearest neighbour
+    from where it was expected.  A pole leaving the origin has no size to compare with and poles in a
+    cluster narrower than ``floor`` (they start together) cannot be resolved: both are exempt from
+    the size test and the cluster from the neighbour test."""
+    move = np.abs(new - prev)
+    size = np.maximum(np.maximum(np.abs(prev), np.abs(new)), floor)
+    ok = (move <= rtol * size) | (np.abs(prev) < floor)
+    err = move
+    if pred is not None:
+        err = np.abs(new - pred)
+        ok |= err <= 0.1 * rtol * size
+    d = np.abs(prev[:, None] - prev[None, :])
+    np.fill_diagonal(d, np.inf)
+    gap = d.min(axis=1) if len(prev) > 1 else np.full(len(prev), np.inf)
+    ok &= (err <= gap / 3.0) | (gap < floor)
+    return bool(np.all(ok))
+
+
+def track(matrix: Callable[[float], np.ndarray], values, start, *, refine: bool = True, rtol: float = 0.05,
+          max_points: int = 2000, max_depth: int = 14) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues of ``matrix(p)`` along ``values``, each column one locus continued from ``start``.
+
+    Parameters
+    ----------
+    matrix : callable
+        ``p -> A(p)`` (square array).
+    values : array_like
+        Parameter values, monotonic.
+    start : array_like of complex
+        The poles the loci start from (at, or next to, ``values[0]``), in the order wanted.
+    refine : bool
+        Insert values (geometric midpoints when both ends are positive) where :func:`_smooth` fails.
+    rtol : float
+        Largest step of a pole relative to its size.
+    max_points, max_depth : int
+        Caps on the number of values and on the halvings of one interval.
+
+    Returns
+    -------
+    values : ndarray (K,)
+    loci : ndarray (K, n) complex
+    """
+    values = [float(v) for v in values]
+    start = np.asarray(start, dtype=complex)
+    first = np.linalg.eigvals(matrix(values[0]))
+    if len(first) != len(start):
+        raise ParameterError(f"start has {len(start)} poles, the system {len(first)}")
+    floor = 1e-9 * max(float(np.max(np.abs(first))), 1e-300)
+    out_v, out_l = [values[0]], [_assign(start, first)]
+    pending = [(v, 0) for v in reversed(values[1:])]
+    while pending:
+        v, depth = pending[-1]
+        new = np.linalg.eigvals(matrix(v))
+        prev = out_l[-1]
+        pred = None
+        if len(out_l) > 1 and out_v[-1] != out_v[-2]:
+            pred = prev + (prev - out_l[-2]) * ((v - out_v[-1]) / (out_v[-1] - out_v[-2]))
+        matched = _assign(prev if pred is None else pred, new)
+        if (refine and depth < max_depth and len(out_v) + len(pending) < max_points
+                and not _smooth(prev, matched, pred, rtol, floor)):
+            pending[-1] = (v, depth + 1)
+            pending.append((_midpoint(out_v[-1], v), depth + 1))
+            continue
+        pending.pop()
+        out_v.append(v)
+        out_l.append(matched)
+    return np.array(out_v), np.array(out_l)
+
+
+def labelled_poles(model: BoomModel, gimbal=None, wheel=None) -> tuple[np.ndarray, list[str]]:
+    """Closed-loop poles and the open-loop mode each continues from (gains scaled from 0 to 1)."""
+    check_model(model)
+    gimbal, wheel = check_loops(gimbal, wheel)
+    A0 = closed_loop(model, *zero_gains(gimbal, wheel)).A
+    dA = closed_loop(model, gimbal, wheel).A - A0
+    start = open_loop_poles(model, gimbal, wheel)
+    scale = np.concatenate([[0.0], np.geomspace(1e-6, 1.0, 31)])
+    _, loci = track(lambda a: A0 + a * dA, scale, [p.value for p in start])
+    return loci[-1], [p.label for p in start]
+
+
+def closed_loop_poles(model: BoomModel, gimbal: GimbalLoop | None = None, wheel: WheelLoop | None = None) -> list[Pole]:
+    """Closed-loop poles, each labelled with the open-loop mode it continues from, by natural frequency.
+
+    The gains are scaled from zero to their values (the closed-loop matrix is affine in that scale)
+    and the poles followed by continuity (:func:`track`); labels are those of
+    :meth:`BoomModel.poles` and ``"delay"``, ``"filter"`` for controller states.
+    """
+    poles, labels = labelled_poles(model, gimbal, wheel)
+    order = np.argsort(np.abs(poles), kind="stable")
+    return [Pole(complex(poles[k]), labels[k]) for k in order]
+
+
+# --- root locus -----------------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class RootLocus:
+    """Closed-loop poles against one parameter.
+
+    Attributes
+    ----------
+    parameter : str
+        Its name (``"D_B"``, ``"tip_mass"``, ...).
+    unit : str
+        Its unit.
+    values : ndarray (K,)
+        Parameter values (SI), refined.
+    loci : ndarray (K, n) complex
+        ``loci[k, j]``: pole ``j`` at ``values[k]`` (1/s); column ``j`` is one continuous locus.
+    labels : tuple of str (n,)
+        The open-loop mode each locus starts from.
+    zeros : ndarray complex
+        For a gain: the finite zeros of the loop it closes (where the loci end as the gain grows);
+        empty otherwise.
+    """
+
+    parameter: str
+    unit: str
+    values: np.ndarray
+    loci: np.ndarray
+    labels: tuple[str, ...]
+    zeros: np.ndarray
+
+    def pole_zero_data(self) -> control.PoleZeroData:
+        """As python-control's data object (draw with :func:`control.root_locus_plot` or
+        :func:`control.pole_zero_plot`); ``gains`` are the parameter values."""
+        return control.PoleZeroData(self.loci[0], self.zeros, gains=self.values, loci=self.loci,
+                                    sort_loci=False, sysname=f"root locus in {self.parameter}")
+
+    def max_real_part(self, *, exclude_rigid: bool = False) -> np.ndarray:
+        """Largest real part (1/s) at each value, over all loci or over the non-rigid ones."""
+        keep = [not (exclude_rigid and is_rigid(label)) for label in self.labels]
+        return self.loci[:, keep].real.max(axis=1)
+
+    def as_dict(self) -> dict:
+        """JSON-ready: ``{parameter, unit, values, loci: [{label, real, imag}], zeros: {real, imag}}``."""
+        return {
+            "parameter": self.parameter,
+            "unit": self.unit,
+            "values": [float(v) for v in self.values],
+            "loci": [
+                {"label": label, "real": [float(x) for x in self.loci[:, j].real],
+                 "imag": [float(x) for x in self.loci[:, j].imag]}
+                for j, label in enumerate(self.labels)
+            ],
+            "zeros": {"real": [float(z.real) for z in self.zeros], "imag": [float(z.imag) for z in self.zeros]},
+        }
+
+
+def default_span(name: str, model: BoomModel, gimbal: GimbalLoop, wheel: WheelLoop) -> tuple[float, float]:
+    """Default range of a parameter: gains from 0 to ten times their value (or the default loop's),
+    the delay from 0.01 s to 2 s, plant parameters from half to twice their value."""
+    check_parameter(name)
+    if name in GAINS:
+        loop, default = (gimbal, DEFAULT_GIMBAL_LOOP) if GAINS[name] == "gimbal" else (wheel, DEFAULT_WHEEL_LOOP)
+        value = getattr(loop, name) or getattr(default, name)
+        return (0.0, 10.0 * value) if value > 0 else (10.0 * value, 0.0)
+    if name == "delay":
+        return 0.01, 2.0
+    value = {"tip_mass": model.config.tip.mass, "boom_length": model.config.boom.length,
+             "vehicle_inertia": model.config.vehicle.pitch_inertia}[name]
+    return 0.5 * value, 2.0 * value
+
+
+def parameter_grid(span, points: int = 101) -> np.ndarray:
+    """``points`` values over ``span = (lo, hi)``: logarithmic when ``0 < lo`` and ``hi / lo > 10``, a
+    zero then logarithmic over four decades when ``lo == 0 < hi``, linear otherwise."""
+    lo, hi = (check_finite("range start", span[0]), check_finite("range end", span[1]))
+    if not hi > lo:
+        raise ParameterError(f"range must have LO < HI, got {lo!r}:{hi!r}")
+    if isinstance(points, bool) or not isinstance(points, int) or points < 2:
+        raise ParameterError(f"points must be an integer >= 2, got {points!r}")
+    if lo > 0 and hi / lo > 10:
+        return np.geomspace(lo, hi, points)
+    if lo == 0:
+        return np.concatenate([[0.0], np.geomspace(hi * 1e-4, hi, points - 1)])
+    return np.linspace(lo, hi, points)
+
+
+def _loop_zeros(family: _Family) -> np.ndarray:
+    """Finite zeros of ``c^T (sI - A_0)^-1 b`` when the gain's ``dA = b c^T`` has rank one."""
+    if family.name not in GAINS:
+        return np.zeros(0, dtype=complex)
+    A0, dA, _ = family._affine
+    U, s, Vt = np.linalg.svd(dA)
+    if s[0] == 0.0 or (len(s) > 1 and s[1] > 1e-10 * s[0]):
+        return np.zeros(0, dtype=complex)
+    b, c = U[:, 0] * s[0], Vt[0]
+    n = A0.shape[0]
+    P = np.block([[A0, b[:, None]], [c[None, :], np.zeros((1, 1))]])
+    Q = np.zeros((n + 1, n + 1))
+    Q[:n, :n] = np.eye(n)
+    z = scipy.linalg.eigvals(P, Q)
+    scale = max(float(np.max(np.abs(np.linalg.eigvals(A0)))), 1e-300)
+    return z[np.isfinite(z) & (np.abs(z) < 1e8 * scale)]
+
+
+def root_locus(model: BoomModel, parameter: str = "D_B", values=None, *, gimbal: GimbalLoop | None = None,
+               wheel: WheelLoop | None = None, span=None, points: int = 101, refine: bool = True,
+               rtol: float = 0.05, max_points: int = 2000) -> RootLocus:
+    """Closed-loop poles against one parameter, as continuous labelled loci.
+
+    Parameters
+    ----------
+    model : BoomModel
+    parameter : str
+        One of :data:`PARAMETERS`: ``K_B`` (N m/rad), ``D_B`` (N m s), ``K_W`` (N m/rad), ``D_W`` (s),
+        ``delay`` (s), ``tip_mass`` (kg), ``boom_length`` (m), ``vehicle_inertia`` (kg m^2).
+    values : array_like, optional
+        The values (SI), monotonic; more are inserted where the poles move fast (``refine``).
+    gimbal, wheel : GimbalLoop, WheelLoop or None
+        The loops (``None``: open); the parameter replaces its own field.
+    span : (float, float), optional
+        Range for :func:`parameter_grid` when ``values`` is not given (default :func:`default_span`).
+    points : int
+        Number of values of that grid.
+    refine, rtol, max_points
+        See :func:`track`.
+
+    Returns
+    -------
+    RootLocus
+
+    Examples
+    --------
+    >>> import reactionboom as rb
+    >>> model = rb.BoomModel(rb.nominal(), n_modes=4)
+    >>> rl = root_locus(model, "D_B", [0.0, 1.0, 3.7])
+    >>> rl.labels[0], rl.loci.shape[1]
+    ('wheel', 13)
+    """
+    check_model(model)
+    check_parameter(parameter)
+    gimbal, wheel = check_loops(gimbal, wheel)
+    if values is None:
+        values = parameter_grid(default_span(parameter, model, gimbal, wheel) if span is None else span, points)
+    values = np.atleast_1d(np.asarray(values, dtype=float))
+    if values.ndim != 1 or len(values) < 1:
+        raise ParameterError("values must be a 1-D sequence of parameter values")
+    diffs = np.diff(values)
+    if not (np.all(diffs > 0) or np.all(diffs < 0)):
+        raise ParameterError("values must be strictly monotonic")
+    family = _Family(model, parameter, gimbal, wheel)
+    for v in values:
+        family.check(v)
+    start, labels = labelled_poles(*family.setup(values[0]))
+    v, loci = track(family.matrix, values, start, refine=refine, rtol=rtol, max_points=max_points)
+    return RootLocus(parameter, PARAMETERS[parameter], v, loci, tuple(labels), _loop_zeros(family))
+
+
+def pole_grid(model: BoomModel, first: str, first_values, second: str, second_values, *,
+              gimbal: GimbalLoop | None = None, wheel: WheelLoop | None = None, chunk: int = 256) -> np.ndarray:
+    """Closed-loop poles over a grid of two gains, ``poles[i, j]`` at ``(first_values[i], second_values[j])``.
+
+    The closed-loop matrix is affine in each gain and at most bilinear in two (``K_W D_W``), so it is
+    assembled from four matrices and the eigenvalues computed in batches (unordered per point).
+    """
+    check_model(model)
+    gimbal, wheel = check_loops(gimbal, wheel)
+    for name in (first, second):
+        if name not in GAINS:
+            raise ParameterError(f"pole_grid runs over loop gains ({', '.join(GAINS)}), got {name!r}")
+    if first == second:
+        raise ParameterError(f"pole_grid needs two different gains, got {first!r} twice")
+    x = np.asarray(first_values, dtype=float).ravel()
+    y = np.asarray(second_values, dtype=float).ravel()
+
+    def matrix(a, b):
+        g, w = gimbal, wheel
+        for name, value in ((first, a), (second, b)):
+            if GAINS[name] == "gimbal":
+                g = dataclasses.replace(g, **{name: value})
+            else:
+                w = dataclasses.replace(w, **{name: value})
+        return closed_loop(model, g, w).A
+
+    A00, A10, A01, A11 = matrix(0, 0), matrix(1, 0), matrix(0, 1), matrix(1, 1)
+    dx, dy, dxy = A10 - A00, A01 - A00, A11 - A10 - A01 + A00
+    X, Y = np.meshgrid(x, y, indexing="ij")
+    X, Y = X.ravel(), Y.ravel()
+    n = A00.shape[0]
+    out = np.empty((len(X), n), dtype=complex)
+    for k in range(0, len(X), chunk):
+        a, b = X[k : k + chunk, None, None], Y[k : k + chunk, None, None]
+        out[k : k + chunk] = np.linalg.eigvals(A00 + a * dx + b * dy + (a * b) * dxy)
+    return out.reshape(len(x), len(y), n)
+
+
+# --- grid lines of the s-plane ---------------------------------------------------------------------
+DEFAULT_DAMPING_LINES = (0.005, 0.02, 0.05, 0.1, 0.2, 0.4, 0.7)
+
+
+def s_plane_grid(xlim, ylim, *, damping=DEFAULT_DAMPING_LINES, frequencies=None, n: int = 181) -> list[dict]:
+    """Constant-damping rays and constant-natural-frequency arcs in the left half of a window.
+
+    Parameters
+    ----------
+    xlim, ylim : (float, float)
+        The window (1/s).
+    damping : sequence of float
+        Damping ratios of the rays ``s = w (-zeta +- j sqrt(1 - zeta^2))``.
+    frequencies : sequence of float, optional
+        Natural frequencies (rad/s) of the arcs; default: 1-2-5 steps inside the window.
+
+    Returns
+    -------
+    list of dict
+        ``{"kind": "damping" | "frequency", "value": float, "real": ndarray, "imag": ndarray}``.
+    """
+    (x0, x1), (y0, y1) = xlim, ylim
+    radius = math.hypot(max(abs(x0), abs(x1)), max(abs(y0), abs(y1)))
+    if not radius > 0:
+        raise ParameterError("the window has no extent")
+    lines = []
+    for zeta in damping:
+        if not 0 <= zeta <= 1:
+            raise ParameterError(f"damping ratios must lie in [0, 1], got {zeta!r}")
+        r = np.linspace(0.0, radius, n)
+        for sign in (1.0, -1.0):
+            lines.append({"kind": "damping", "value": float(zeta), "real": -zeta * r,
+                          "imag": sign * math.sqrt(1 - zeta**2) * r})
+    if frequencies is None:
+        top = 10 ** math.floor(math.log10(radius))
+        frequencies = [m * top * 10**e for e in (-2, -1, 0) for m in (1, 2, 5) if m * top * 10**e <= radius]
+    for w in frequencies:
+        phi = np.linspace(0.5 * math.pi, 1.5 * math.pi, n)
+        lines.append({"kind": "frequency", "value": float(w), "real": w * np.cos(phi), "imag": w * np.sin(phi)})
+    return lines
+
+
+# --- the delay study -------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class StabilityLimit:
+    """A stability limit of the gimbal rate loop.
+
+    Attributes
+    ----------
+    parameter : str
+        ``"D_B"`` (for a given delay) or ``"delay"`` (for a given ``D_B``).
+    value : float
+        The limit: every watched pole is stable below it (``math.inf`` if none was found up to the search
+        bound, 0 if unstable at once).
+    bracket : (float, float)
+        Stable at the first value, unstable at the second (to the bisection tolerance).
+    mode : str or None
+        Label of the locus that crosses the imaginary axis first.
+    frequency : float
+        Its frequency at the crossing ``|Im s|`` (rad/s); NaN when none.
+    fixed : float
+        The other quantity (the delay in s, or ``D_B`` in N m s).
+    """
+
+    parameter: str
+    value: float
+    bracket: tuple[float, float]
+    mode: str | None
+    frequency: float
+    fixed: float
+
+
+def _watched_max(poles: np.ndarray, labels) -> tuple[float, int]:
+    """Largest relative real part over the non-rigid poles, and the index of that pole."""
+    rel = poles.real / np.maximum(np.abs(poles), 1e-300)
+    rel = np.where([not is_rigid(label) for label in labels], rel, -np.inf)
+    k = int(np.argmax(rel))
+    return float(rel[k]), k
+
+
+def _limit(family: _Family, grid: np.ndarray, *, rtol: float, fixed: float) -> StabilityLimit:
+    start, labels = labelled_poles(*family.setup(grid[0]))
+    values, loci = track(family.matrix, grid, start)
+    unstable = [_watched_max(p, labels)[0] > STABILITY_TOLERANCE for p in loci]
+    if unstable[0]:
+        k = _watched_max(loci[0], labels)[1]
+        return StabilityLimit(family.name, 0.0, (0.0, float(values[0])), labels[k], float(abs(loci[0][k].imag)),
+                              fixed)
+    if not any(unstable):
+        return StabilityLimit(family.name, math.inf, (float(values[-1]), math.inf), None, math.nan, fixed)
+    i = unstable.index(True)
+    lo, hi, poles_lo, poles_hi = values[i - 1], values[i], loci[i - 1], loci[i]
+    while hi - lo > rtol * hi:
+        mid = _midpoint(lo, hi)
+        _, segment = track(family.matrix, [lo, mid], poles_lo)
+        if _watched_max(segment[-1], labels)[0] > STABILITY_TOLERANCE:
+            hi, poles_hi = mid, segment[-1]
+        else:
+            lo, poles_lo = mid, segment[-1]
+    k = _watched_max(poles_hi, labels)[1]
+    return StabilityLimit(family.name, float(lo), (float(lo), float(hi)), labels[k], float(abs(poles_hi[k].imag)),
+                          fixed)
+
+
+def _study_loops(delay, D_B, K_B, pade_order, roll_off, wheel):
+    if roll_off is not None and not isinstance(roll_off, RollOff):
+        raise ParameterError(f"roll_off must be a RollOff or None, got {type(roll_off).__name__}")
+    gimbal = GimbalLoop(K_B=K_B, D_B=D_B, delay=delay, pade_order=pade_order, roll_off=roll_off)
+    return check_loops(gimbal, wheel)
+
+
+def max_rate_gain(model: BoomModel, delay: float, *, roll_off: RollOff | None = None, K_B: float = 0.0,
+                  pade_order: int = DEFAULT_PADE_ORDER, wheel: WheelLoop | None = None, upper: float = 1e4,
+                  rtol: float = 1e-6) -> StabilityLimit:
+    """Largest gimbal-rate gain ``D_B`` keeping every flexible mode stable, for a rate pick-off delay.
+
+    The watched poles (all but rigid, wheel and libration: :func:`is_rigid`) are followed from
+    ``D_B = 0`` over a logarithmic grid up to ``upper``; the first grid interval where one crosses
+    into the right half-plane is bisected (geometrically) until its width is below ``rtol`` times
+    its end.  Without delay and filter the collocated loop never crosses (``value`` is infinite).
+
+    Parameters
+    ----------
+    model : BoomModel
+    delay : float
+        Rate pick-off delay (s), Pade of order ``pade_order``.
+    roll_off : RollOff, optional
+        Roll-off of the rate path.
+    K_B : float
+        Attitude gain held during the study (N m/rad; default 0: the rate loop alone).
+    wheel : WheelLoop, optional
+        The wheel loop (default open).
+    upper : float
+        Largest ``D_B`` searched (N m s).
+    rtol : float
+        Relative width of the final bracket.
+    """
+    check_model(model)
+    delay = check_finite("delay", delay, nonnegative=True)
+    upper = check_finite("upper", upper, positive=True)
+    gimbal, wheel = _study_loops(delay, 0.0, K_B, pade_order, roll_off, wheel)
+    family = _Family(model, "D_B", gimbal, wheel)
+    grid = np.concatenate([[0.0], np.geomspace(upper * 1e-8, upper, 49)])
+    return _limit(family, grid, rtol=rtol, fixed=delay)
+
+
+def max_delay(model: BoomModel, D_B: float, *, roll_off: RollOff | None = None, K_B: float = 0.0,
+              pade_order: int = DEFAULT_PADE_ORDER, wheel: WheelLoop | None = None, upper: float = 10.0,
+              rtol: float = 1e-6) -> StabilityLimit:
+    """Largest rate pick-off delay (s) keeping every flexible mode stable with rate gain ``D_B``.
+
+    As :func:`max_rate_gain`, over a logarithmic grid of delays from ``upper * 1e-5`` to ``upper``
+    (s); at the first delay the loop is assumed to be what the collocated loop is without delay.
+    """
+    check_model(model)
+    D_B = check_finite("D_B", D_B)
+    upper = check_finite("upper", upper, positive=True)
+    gimbal, wheel = _study_loops(upper, D_B, K_B, pade_order, roll_off, wheel)
+    family = _Family(model, "delay", gimbal, wheel)
+    grid = np.geomspace(upper * 1e-5, upper, 51)
+    return _limit(family, grid, rtol=rtol, fixed=D_B)
