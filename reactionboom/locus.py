@@ -504,6 +504,12 @@ class StabilityLimit:
         Its frequency at the crossing ``|Im s|`` (rad/s); NaN when none.
     fixed : float
         The other quantity (the delay in s, or ``D_B`` in N m s).
+    truncation_limited : bool
+        Whether the limiting mode is one of the model's two highest flexible modes: then the limit belongs
+        to the truncated modal basis, not to the boom (the Ritz estimates of the top modes are the worst,
+        and a cantilever basis puts a spurious stiff mode there with an inflated gimbal-rate residue).
+    note : str
+        The verdict in words (what sets the limit, and what to do when it is the truncation).
     """
 
     parameter: str
@@ -512,6 +518,8 @@ class StabilityLimit:
     mode: str | None
     frequency: float
     fixed: float
+    truncation_limited: bool = False
+    note: str = ""
 
 
 def _watched_max(poles: np.ndarray, labels) -> tuple[float, int]:
@@ -522,16 +530,34 @@ def _watched_max(poles: np.ndarray, labels) -> tuple[float, int]:
     return float(rel[k]), k
 
 
+def _verdict(model: BoomModel, mode: str | None, frequency: float) -> tuple[bool, str]:
+    """``(truncation_limited, note)`` of a limit set by the locus labelled ``mode``."""
+    if mode is None:
+        return False, "no limit up to the search bound"
+    n = model.n_modes
+    top = (f"flexible {n - 1}", f"flexible {n}") if n > 1 else ("flexible 1",)
+    where = f"{mode} at {frequency / (2.0 * math.pi):.4g} Hz"
+    if mode in top:
+        return True, (f"set by the highest modelled modes ({where}): not converged in n_modes = {n}; add modes or "
+                      "use basis pin-free-tip, or roll off")
+    return False, f"set by {where}, below the two highest modelled modes"
+
+
+def _result(family: _Family, value: float, bracket, mode: str | None, frequency: float,
+            fixed: float) -> StabilityLimit:
+    truncated, note = _verdict(family.model, mode, frequency)
+    return StabilityLimit(family.name, value, bracket, mode, frequency, fixed, truncated, note)
+
+
 def _limit(family: _Family, grid: np.ndarray, *, rtol: float, fixed: float) -> StabilityLimit:
     start, labels = labelled_poles(*family.setup(grid[0]))
     values, loci = track(family.matrix, grid, start)
     unstable = [_watched_max(p, labels)[0] > STABILITY_TOLERANCE for p in loci]
     if unstable[0]:
         k = _watched_max(loci[0], labels)[1]
-        return StabilityLimit(family.name, 0.0, (0.0, float(values[0])), labels[k], float(abs(loci[0][k].imag)),
-                              fixed)
+        return _result(family, 0.0, (0.0, float(values[0])), labels[k], float(abs(loci[0][k].imag)), fixed)
     if not any(unstable):
-        return StabilityLimit(family.name, math.inf, (float(values[-1]), math.inf), None, math.nan, fixed)
+        return _result(family, math.inf, (float(values[-1]), math.inf), None, math.nan, fixed)
     i = unstable.index(True)
     lo, hi, poles_lo, poles_hi = values[i - 1], values[i], loci[i - 1], loci[i]
     while hi - lo > rtol * hi:
@@ -542,8 +568,7 @@ def _limit(family: _Family, grid: np.ndarray, *, rtol: float, fixed: float) -> S
         else:
             lo, poles_lo = mid, segment[-1]
     k = _watched_max(poles_hi, labels)[1]
-    return StabilityLimit(family.name, float(lo), (float(lo), float(hi)), labels[k], float(abs(poles_hi[k].imag)),
-                          fixed)
+    return _result(family, float(lo), (float(lo), float(hi)), labels[k], float(abs(poles_hi[k].imag)), fixed)
 
 
 def _study_loops(delay, D_B, K_B, pade_order, roll_off, wheel):
@@ -562,6 +587,12 @@ def max_rate_gain(model: BoomModel, delay: float, *, roll_off: RollOff | None = 
     ``D_B = 0`` over a logarithmic grid up to ``upper``; the first grid interval where one crosses
     into the right half-plane is bisected (geometrically) until its width is below ``rtol`` times
     its end.  Without delay and filter the collocated loop never crosses (``value`` is infinite).
+
+    Unfiltered, every mode tolerates about the same rate gain (the collocated residues grow like the
+    frequencies), so the *least* converged mode tends to set the limit: for the default model (16
+    cantilever-with-tip modes) its top mode sits at 6.0 Hz instead of 3.45 Hz with a fifty times too large
+    gimbal-rate residue, and gives 0.0028 N m s at 0.1 s against 0.068 N m s for 30 pin-free-tip modes.
+    :attr:`StabilityLimit.truncation_limited` flags a limit set by one of the two highest modelled modes.
 
     Parameters
     ----------

@@ -199,6 +199,25 @@ def flexible_max(model, gimbal):
 def test_no_delay_no_filter_has_no_rate_limit(model8):
     lim = max_rate_gain(model8, 0.0)
     assert lim.value == math.inf and lim.mode is None
+    assert not lim.truncation_limited and lim.note == "no limit up to the search bound"
+
+
+def test_truncation_flag_of_the_delay_study():
+    """The default basis (16 cantilever-with-tip modes) puts its top gimbal-free mode at 6.0 Hz instead of
+    3.45 Hz with a fifty times too large gimbal-rate residue, and that mode sets the unfiltered rate limit at
+    0.1 s: flagged.  The 1 mHz roll-off moves the limit to the first mode, and 30 pin-free-tip modes converge
+    it (0.068 N m s, set below their top two modes): neither flagged."""
+    model = rb.BoomModel(rb.nominal())
+    lim = max_rate_gain(model, 0.1)
+    assert lim.truncation_limited and lim.mode == "flexible 16"
+    assert 0.0025 < lim.value < 0.003
+    assert "highest modelled modes" in lim.note and "n_modes = 16" in lim.note and "pin-free-tip" in lim.note
+    assert max_delay(model, 0.1).truncation_limited  # the other study carries the flag too
+    filtered = max_rate_gain(model, 0.1, roll_off=DEFAULT_GIMBAL_LOOP.roll_off)
+    assert not filtered.truncation_limited and filtered.mode == "flexible 1" and "flexible 1" in filtered.note
+    converged = max_rate_gain(rb.BoomModel(rb.nominal(), n_modes=30, basis="pin-free-tip"), 0.1)
+    assert not converged.truncation_limited and converged.mode not in ("flexible 29", "flexible 30")
+    assert 0.065 < converged.value < 0.072 and converged.value > 20 * lim.value
 
 
 def first_order_rate_limits(model, delay):

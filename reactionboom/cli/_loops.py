@@ -1,12 +1,14 @@
-"""``reactionboom rlocus``: root locus of the gimbal or wheel loop; shared loop options."""
+"""``reactionboom rlocus`` and ``reactionboom margins``: root locus and margins of the gimbal or wheel loop;
+shared loop options."""
 
 from __future__ import annotations
 
 import dataclasses
+import math
 
 from ..errors import ReactionBoomError
 from ..units import TIME, TORQUE, parse_quantity
-from ._common import add_model_options, build_model, print_json
+from ._common import add_model_options, build_model, finite_or_none, print_json
 
 #: ``--gains`` names and their dimensions (the values are SI numbers or quantity strings).
 GAIN_DIMENSIONS = {"K_B": TORQUE, "D_B": (1, 2, -1), "K_W": TORQUE, "D_W": TIME}
@@ -102,6 +104,125 @@ def register(sub) -> None:
     p.add_argument("-o", "--output", metavar="FILE", default=None, help="write the plot (.png, .svg or .pdf)")
     p.add_argument("--json", action="store_true", help="print the parameter values and the loci as JSON")
     p.set_defaults(func=run)
+    register_margins(sub)
+
+
+def register_margins(sub) -> None:
+    p = sub.add_parser(
+        "margins",
+        help="gain, phase, delay and disk margins of the gimbal or wheel loop, per flexible mode too",
+        description="Margins of one loop broken at the plant input (T_B or T_W), the other loop closed, from "
+        "state-space frequency responses of L on a grid refined around its lightly damped poles and zeros: "
+        "every phase crossing (gain margins, upward and downward), every gain crossing (phase and delay "
+        "margins), the gain margin at each flexible resonance, the symmetric disk margin and the closed-loop "
+        "poles with mode labels (damp table). For the gimbal loop also the delay study's rate-gain limit "
+        "(D_B alone, K_B held) with its truncation flag. Frequencies in Hz.",
+    )
+    p.add_argument("--loop", choices=list(LOOP_PARAMETERS), default="gimbal",
+                   help="the loop broken at the plant input (default gimbal)")
+    add_gains_option(p)
+    p.add_argument("--delay", metavar="S", type=float, default=None, help="rate pick-off delay (s)")
+    p.add_argument("--no-roll-off", metavar="LOOP", action="append", choices=list(LOOP_PARAMETERS), default=[],
+                   help="drop that loop's roll-off filter (gimbal: the rate path's, wheel: the angle signal's); "
+                   "may be repeated")
+    add_model_options(p)
+    p.add_argument("-o", "--output", metavar="FILE", default=None,
+                   help="write the Bode plot of L with its crossings marked (.png, .svg or .pdf)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run_margins)
+
+
+def _rate_limit(model, gimbal, wheel):
+    """The delay study for the given gimbal loop: the largest D_B with K_B, delay, roll-off, wheel held."""
+    from ..locus import max_rate_gain
+
+    return max_rate_gain(model, gimbal.delay, roll_off=gimbal.roll_off, K_B=gimbal.K_B,
+                         pade_order=gimbal.pade_order, wheel=wheel)
+
+
+def _rate_limit_dict(limit) -> dict:
+    return {"D_B_max": finite_or_none(limit.value), "delay_s": limit.fixed, "mode": limit.mode,
+            "frequency_hz": finite_or_none(limit.frequency / _TWO_PI),
+            "truncation_limited": limit.truncation_limited, "note": limit.note}
+
+
+def _gm(g: float) -> str:
+    db = f"{20 * math.log10(g):+9.2f}" if 0 < g < math.inf else f"{'-':>9}"
+    return f"{g:>13.6g} {db}"
+
+
+def print_margins(result, limit=None) -> None:
+    """The text report of ``reactionboom margins``."""
+    from ..margins import damp_table
+    from ._modes import print_poles
+
+    hz = 1.0 / _TWO_PI
+    port = "T_B" if result.loop == "gimbal" else "T_W"
+    print(f"{result.loop} loop broken at {port} (L = -torque returned / torque injected, closed loop 1 + L); "
+          f"frequencies in Hz")
+    print(result.note)
+    print(f"phase crossings (arg L = -180 deg): {len(result.phase_crossings)}")
+    print(f"{'frequency':>14} {'gain margin':>13} {'dB':>9}  direction")
+    for c in result.phase_crossings:
+        print(f"{c.frequency_hz:>14.6g} {_gm(c.gain_margin)}  {c.direction}")
+    print(f"gain crossings (|L| = 1): {len(result.gain_crossings)}")
+    print(f"{'frequency':>14} {'phase margin (deg)':>19} {'delay margin (s)':>17}")
+    for c in result.gain_crossings:
+        print(f"{c.frequency_hz:>14.6g} {c.phase_margin:>19.4f} {c.delay_margin:>17.6g}")
+    print("gain margin at each flexible resonance (phase crossing of largest |L| in the mode's band)")
+    print(f"{'mode':<13}{'f_n':>12} {'crossing':>12} {'gain margin':>13} {'dB':>9}")
+    for m in result.modes:
+        crossing = f"{m.frequency_hz:>12.6g}" if math.isfinite(m.frequency) else f"{'none':>12}"
+        print(f"{m.label:<13}{m.natural_frequency_hz:>12.6g} {crossing} {_gm(m.gain_margin)}")
+    lo, hi = result.lower_gain_margin, result.gain_margin
+    print(f"static gain k in the loop stable for {lo:.6g} < k < {hi:.6g}")
+    if math.isfinite(result.delay_margin):
+        print(f"delay margin {result.delay_margin:.6g} s at {result.delay_margin_frequency * hz:.6g} Hz; "
+              f"phase margin {result.phase_margin:.4f} deg")
+    else:
+        print("delay margin: none (|L| never crosses 1)")
+    d = result.disk
+    print(f"disk margin (symmetric): alpha = {d.alpha:.6g} (max |S - T| = {d.peak:.6g} at {d.frequency_hz:.6g} Hz); "
+          f"gain {d.gain_margin[0]:.4g} to {d.gain_margin[1]:.4g} ({d.gain_margin_db[0]:+.2f} / "
+          f"{d.gain_margin_db[1]:+.2f} dB), phase +-{d.phase_margin:.2f} deg")
+    if limit is not None:
+        value = "none up to the search bound" if not math.isfinite(limit.value) else f"D_B < {limit.value:.6g} N m s"
+        flag = "  [truncation-limited]" if limit.truncation_limited else ""
+        print(f"delay study (rate gain alone, K_B held, delay {limit.fixed:g} s): {value}; {limit.note}{flag}")
+    print("closed-loop poles (damp)")
+    print_poles(damp_table(result.poles))
+
+
+def run_margins(args) -> int:
+    from ..margins import margins
+
+    if args.output is not None:
+        from ..plots._common import check_figure_path
+
+        check_figure_path(args.output)
+    gimbal, wheel = loops_from_args(args)
+    if "gimbal" in args.no_roll_off:
+        gimbal = dataclasses.replace(gimbal, roll_off=None)
+    if "wheel" in args.no_roll_off:
+        wheel = dataclasses.replace(wheel, roll_off=None)
+    model = build_model(args)
+    result = margins(model, args.loop, gimbal=gimbal, wheel=wheel)
+    limit = _rate_limit(model, gimbal, wheel) if args.loop == "gimbal" else None
+    if args.output:
+        from ..plots.margins import margins_plot, save_figure
+
+        try:
+            save_figure(margins_plot(result), args.output)
+        except OSError as exc:
+            raise ReactionBoomError(f"cannot write -o {args.output!r}: {exc.strerror}") from None
+    if args.json:
+        out = {"basis": model.basis, "n_modes": model.n_modes, **result.as_dict()}
+        if limit is not None:
+            out["rate_gain_limit"] = _rate_limit_dict(limit)
+        print_json(out)
+        return 0
+    print_margins(result, limit)
+    return 0
 
 
 def _parameter(args) -> str:

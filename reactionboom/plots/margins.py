@@ -1,0 +1,106 @@
+"""Bode plot of a loop transfer with its margins marked (data: :func:`reactionboom.margins.margins`)."""
+
+from __future__ import annotations
+
+import math
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from ..errors import ParameterError
+from ..margins import Margins
+from ._common import save_figure
+
+__all__ = ["crossing_marks", "margins_plot", "save_figure"]
+
+
+def crossing_marks(result: Margins) -> dict[str, np.ndarray]:
+    """Where :func:`margins_plot` puts its markers (Hz, dB, deg on the plotted, unwrapped branch).
+
+    Returns
+    -------
+    dict
+        ``phase_hz, phase_db, phase_deg`` for the phase crossings (``phase_db = -20 log10`` of the gain
+        margin, ``phase_deg`` the odd multiple of 180 deg nearest the unwrapped phase there) and ``gain_hz,
+        gain_deg`` for the gain crossings (the unwrapped phase there, ``-180 + PM`` on its branch).
+    """
+    if not isinstance(result, Margins):
+        raise ParameterError(f"result must be a Margins, got {type(result).__name__}")
+    b = result.bode
+    keep = np.isfinite(b.phase_deg)
+    f, phase = b.frequency_hz[keep], b.phase_deg[keep]
+    pc = [c for c in result.phase_crossings if c.frequency > 0]
+    phase_hz = np.array([c.frequency_hz for c in pc])
+    near = np.interp(phase_hz, f, phase) if len(pc) else np.zeros(0)
+    gain_hz = np.array([c.frequency_hz for c in result.gain_crossings])
+    near_gain = np.interp(gain_hz, f, phase) if len(gain_hz) else np.zeros(0)
+    pm = np.array([c.phase_margin for c in result.gain_crossings])
+    return {
+        "phase_hz": phase_hz,
+        "phase_db": np.array([-20.0 * math.log10(c.gain_margin) for c in pc]),
+        "phase_deg": 360.0 * np.round((near + 180.0) / 360.0) - 180.0,
+        "gain_hz": gain_hz,
+        "gain_deg": 360.0 * np.round((near_gain - (pm - 180.0)) / 360.0) + pm - 180.0,
+    }
+
+
+def margins_plot(result: Margins, *, fmin: float | None = None, fmax: float | None = None, title: str | None = None):
+    """Magnitude (dB) and unwrapped phase (deg) of ``L`` against frequency (Hz), with the 0 dB and
+    odd-multiple-of-180 deg lines, phase crossings (gain margins) and gain crossings (phase margins) marked,
+    and the flexible resonances as faint vertical lines.
+
+    Parameters
+    ----------
+    result : Margins
+    fmin, fmax : float, optional
+        Frequency window (Hz); default the whole grid.
+    title : str, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    marks = crossing_marks(result)
+    b = result.bode
+    f = b.frequency_hz
+    lo = f[0] if fmin is None else fmin
+    hi = f[-1] if fmax is None else fmax
+    if not 0 < lo < hi:
+        raise ParameterError(f"fmin must be positive and below fmax (Hz), got {fmin!r}, {fmax!r}")
+    window = (f >= lo) & (f <= hi)
+    fig, (ax_m, ax_p) = plt.subplots(2, 1, figsize=(8, 6), sharex=True, layout="constrained")
+    mag = np.where(np.isfinite(b.magnitude_db), b.magnitude_db, np.nan)
+    ax_m.semilogx(f[window], mag[window], color="k", lw=1.1)
+    ax_p.semilogx(f[window], b.phase_deg[window], color="k", lw=1.1)
+    ax_m.axhline(0.0, color="tab:green", lw=0.8, ls="--")
+    phase = b.phase_deg[window & np.isfinite(b.phase_deg)]
+    if phase.size:
+        for k in range(math.floor((phase.min() + 180) / 360), math.ceil((phase.max() + 180) / 360) + 1):
+            ax_p.axhline(360.0 * k - 180.0, color="tab:green", lw=0.8, ls="--")
+    for m in result.modes:
+        if lo <= m.natural_frequency_hz <= hi:
+            for ax in (ax_m, ax_p):
+                ax.axvline(m.natural_frequency_hz, color="0.85", lw=0.6, zorder=0)
+    inside = (marks["phase_hz"] >= lo) & (marks["phase_hz"] <= hi)
+    up = inside & (marks["phase_db"] < 0)
+    down = inside & (marks["phase_db"] >= 0)
+    ax_m.plot(marks["phase_hz"][up], marks["phase_db"][up], "v", color="tab:red", ls="none",
+              label="phase crossing: upward gain margin")
+    ax_m.plot(marks["phase_hz"][down], marks["phase_db"][down], "^", color="tab:purple", ls="none",
+              label="phase crossing: downward gain margin")
+    ax_p.plot(marks["phase_hz"][inside], marks["phase_deg"][inside], "o", mfc="none", color="tab:red", ls="none")
+    g_inside = (marks["gain_hz"] >= lo) & (marks["gain_hz"] <= hi)
+    ax_m.plot(marks["gain_hz"][g_inside], np.zeros(int(np.sum(g_inside))), "s", color="tab:blue", ls="none",
+              label="gain crossing")
+    ax_p.plot(marks["gain_hz"][g_inside], marks["gain_deg"][g_inside], "s", color="tab:blue", ls="none")
+    ax_m.set_ylabel("|L| (dB)")
+    ax_p.set_ylabel("arg L (deg)")
+    ax_p.set_xlabel("frequency (Hz)")
+    for ax in (ax_m, ax_p):
+        ax.grid(True, which="both", alpha=0.3)
+    ax_m.legend(loc="best", fontsize=8)
+    dm = result.delay_margin
+    subtitle = (f"GM {result.lower_gain_margin:.3g} to {result.gain_margin:.3g}, PM {result.phase_margin:.1f} deg, "
+                f"DM {dm:.3g} s, disk alpha {result.disk.alpha:.3g}")
+    ax_m.set_title(title or f"{result.loop} loop broken at the plant input: {subtitle}", fontsize=10)
+    return fig

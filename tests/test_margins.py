@@ -1,0 +1,364 @@
+"""Margins of the gimbal and wheel loops checked against closed-loop eigenvalues: scaling the loop by a reported
+gain margin, or delaying it by a reported delay margin, puts a pole on the imaginary axis at the reported
+frequency; the disk margin against an independent ||S - T||_inf; the damp table; the plot's data; the CLI."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+
+import control
+import numpy as np
+import pytest
+
+import reactionboom as rb
+from reactionboom.cli import main
+from reactionboom.errors import ParameterError
+from reactionboom.locus import closed_loop_poles
+from reactionboom.loops import (
+    DEFAULT_GIMBAL_LOOP,
+    DEFAULT_WHEEL_LOOP,
+    GimbalLoop,
+    WheelLoop,
+    closed_loop,
+    loop_transfer,
+    pade_delay,
+)
+from reactionboom.margins import DiskMargin, margins
+from reactionboom.params import Orbit
+
+HZ = 2 * math.pi
+G, W = DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP
+
+#: The variations of the issue: with and without the gimbal roll-off, delays 0.1 and 0.5 s, both loops broken.
+CASES = {
+    "gimbal default (roll-off, 0.1 s)": ("gimbal", G, W),
+    "gimbal roll-off, 0.5 s": ("gimbal", dataclasses.replace(G, delay=0.5), W),
+    "gimbal no roll-off, 0.1 s (unstable)": ("gimbal", dataclasses.replace(G, roll_off=None), W),
+    "gimbal no roll-off, 0.5 s, D_B = 0.002": (
+        "gimbal", dataclasses.replace(G, roll_off=None, D_B=0.002, delay=0.5), W),
+    "wheel default": ("wheel", G, W),
+    "wheel no roll-off": ("wheel", G, dataclasses.replace(W, roll_off=None)),
+}
+
+
+@pytest.fixture(scope="module")
+def model():
+    return rb.BoomModel(rb.nominal())
+
+
+@pytest.fixture(scope="module")
+def results(model):
+    return {name: margins(model, loop, gimbal=g, wheel=w) for name, (loop, g, w) in CASES.items()}
+
+
+def pole_on_axis(A: np.ndarray, frequency: float) -> complex:
+    """The eigenvalue of ``A`` nearest ``j frequency``."""
+    lam = np.linalg.eigvals(A)
+    return complex(lam[np.argmin(np.abs(lam - 1j * frequency))])
+
+
+def strictly_stable(A: np.ndarray, exclude: float = 0.0) -> bool:
+    """Every eigenvalue of ``A`` (away from the origin) in the open left half-plane."""
+    lam = np.linalg.eigvals(A)
+    lam = lam[np.abs(lam) > exclude]
+    return bool(np.all(lam.real < -1e-10 * np.abs(lam)))
+
+
+# --- gain margins: a pole on the axis ------------------------------------------------------------------
+@pytest.mark.parametrize("name", list(CASES))
+def test_each_gain_margin_puts_a_pole_on_the_axis_at_its_frequency(model, results, name):
+    """``control.feedback(k L, 1)`` with ``k`` the reported margin of a crossing has an eigenvalue at ``j w``
+    (w the reported frequency), for every crossing whose margin is below 1e7 (above it ``k B C`` swamps A)."""
+    loop, g, w = CASES[name]
+    result = results[name]
+    L = loop_transfer(model, loop, g, w)
+    checked = 0
+    for c in result.phase_crossings:
+        if c.gain_margin > 1e7:
+            continue
+        s = pole_on_axis(control.feedback(c.gain_margin * L, 1).A, c.frequency)
+        assert abs(s.real) <= 1e-7 * abs(s), (c, s)
+        assert abs(abs(s.imag) / c.frequency - 1) <= 1e-6, (c, s)
+        checked += 1
+    if name == "wheel no roll-off":  # its phase never reaches -180 deg: unconditionally gain-stable
+        assert result.phase_crossings == () and result.gain_margin == math.inf and result.lower_gain_margin == 0
+    else:
+        assert checked >= 2
+
+
+def test_scaling_the_controller_gains_is_scaling_the_loop(model, results):
+    """Scaling K_B and D_B themselves (the closed loop rebuilt by interconnect) by the first flexible mode's
+    margin puts that mode on the imaginary axis: the pole there continues from "flexible 1"."""
+    mode = results["gimbal default (roll-off, 0.1 s)"].modes[0]
+    assert mode.label == "flexible 1" and 3 < mode.gain_margin < 4
+    k = mode.gain_margin
+    scaled = dataclasses.replace(G, K_B=k * G.K_B, D_B=k * G.D_B)
+    poles = closed_loop_poles(model, scaled, W)
+    p = min(poles, key=lambda p: abs(p.value - 1j * mode.frequency))
+    assert p.label == "flexible 1"
+    assert abs(p.value.real) <= 1e-7 * abs(p.value) and abs(p.value.imag / mode.frequency - 1) <= 1e-6
+
+
+@pytest.mark.parametrize("name", ["gimbal default (roll-off, 0.1 s)", "gimbal no roll-off, 0.5 s, D_B = 0.002",
+                                  "wheel default"])
+def test_the_gain_range_is_exactly_the_stable_range(model, results, name):
+    """Just inside (lower, upper) the closed loop is stable, just outside it is not: no crossing is missed."""
+    loop, g, w = CASES[name]
+    result = results[name]
+    assert result.stable
+    L = loop_transfer(model, loop, g, w)
+    lower, upper = result.lower_gain_margin, result.gain_margin
+    assert 0 < lower < 1 < upper
+    inside = [lower * 1.001, 1.0] + ([upper * 0.999] if math.isfinite(upper) else [1e3])
+    outside = [lower * 0.999] + ([upper * 1.001] if math.isfinite(upper) else [])
+    for k in inside:
+        assert strictly_stable(control.feedback(k * L, 1).A), k
+    for k in outside:
+        assert not strictly_stable(control.feedback(k * L, 1).A), k
+
+
+# --- delay margin -------------------------------------------------------------------------------------
+@pytest.mark.parametrize("name", ["gimbal default (roll-off, 0.1 s)", "gimbal roll-off, 0.5 s",
+                                  "gimbal no roll-off, 0.5 s, D_B = 0.002", "wheel default", "wheel no roll-off"])
+def test_delay_margin_makes_the_loop_marginal_at_the_gain_crossover(model, results, name):
+    """With a Pade delay of order 10 (exact to 1e-20 at ``w DM < 1.5``) equal to the delay margin at the plant
+    input, the closed loop has a pole at ``j w_c``; 1 % less delay is stable, 1 % more unstable."""
+    loop, g, w = CASES[name]
+    result = results[name]
+    L = loop_transfer(model, loop, g, w)
+    dm, wc = result.delay_margin, result.delay_margin_frequency
+    assert 0 < dm < math.inf and wc * dm < 1.5
+
+    def delayed(tau):
+        return control.feedback(control.series(control.ss(*pade_delay(tau, 10)), L), 1).A
+
+    s = pole_on_axis(delayed(dm), wc)
+    assert abs(s.real) <= 1e-6 * abs(s) and abs(abs(s.imag) / wc - 1) <= 1e-6
+    assert strictly_stable(delayed(0.99 * dm))
+    assert not strictly_stable(delayed(1.01 * dm))
+    # the exact delay in the frequency domain: L(j w_c) e^{-j w_c DM} = -1
+    g_c = control.frequency_response(L, [wc]).complex.ravel()[0]
+    assert abs(g_c * np.exp(-1j * wc * dm) + 1) < 1e-9
+
+
+def test_phase_margin_and_delay_margin_agree(results):
+    for name, result in results.items():
+        for c in result.gain_crossings:
+            assert -180 < c.phase_margin <= 180
+            assert c.delay_margin == pytest.approx(math.radians(c.phase_margin % 360) / c.frequency, rel=1e-14), name
+
+
+# --- disk margin --------------------------------------------------------------------------------------
+@pytest.mark.parametrize("name", ["gimbal default (roll-off, 0.1 s)", "wheel default", "wheel no roll-off"])
+def test_disk_margin_against_a_dense_grid(model, results, name):
+    """alpha = 2 / ||S - T||_inf, the peak against python-control's dense-LU response on 20,000 points around
+    it; the guaranteed gain range lies inside the exact stable range and the disk phase margin below the PM."""
+    loop, g, w = CASES[name]
+    result = results[name]
+    L = loop_transfer(model, loop, g, w)
+    omega = np.geomspace(result.disk.frequency / 30, result.disk.frequency * 30, 20000)
+    G_ = control.frequency_response(L, omega).complex.ravel()
+    dense = np.max(np.abs((1 - G_) / (1 + G_)))
+    assert result.disk.peak >= dense * (1 - 1e-9)
+    assert result.disk.peak == pytest.approx(dense, rel=1e-6)
+    assert result.disk.alpha == pytest.approx(2 / dense, rel=1e-6)
+    low, high = result.disk.gain_margin
+    assert result.lower_gain_margin < low < 1 < high < result.gain_margin
+    assert low * high == pytest.approx(1.0, rel=1e-12)  # symmetric in dB
+    assert result.disk.phase_margin < abs(result.phase_margin)
+
+
+def test_disk_margin_formulas():
+    """alpha = 1 gives the gain range [1/3, 3] and +-2 atan(1/2) = 53.13 deg (Seiler et al. 2020, sigma = 0)."""
+    d = DiskMargin.of(2.0, 1.0)
+    assert d.alpha == 1.0
+    assert d.gain_margin == pytest.approx((1 / 3, 3.0), rel=1e-15)
+    assert d.phase_margin == pytest.approx(53.130102354155978, rel=1e-14)
+    assert DiskMargin.of(math.inf, 1.0).gain_margin == (1.0, 1.0)
+
+
+# --- crossings against an independent dense evaluation ----------------------------------------------------
+def test_crossings_against_python_control_on_a_dense_grid(model, results):
+    """Every sign change of Im L with Re L < 0 (and of |L| - 1) on 20,000 log-spaced points from 1e-6 to 0.3 Hz
+    (python-control's dense LU) is a reported crossing, and no reported crossing there is missing."""
+    result = results["gimbal default (roll-off, 0.1 s)"]
+    L = loop_transfer(model, "gimbal", G, W)
+    omega = HZ * np.geomspace(1e-6, 0.3, 20000)
+    g = control.frequency_response(L, omega).complex.ravel()
+    i = np.flatnonzero((np.sign(g.imag[:-1]) != np.sign(g.imag[1:])) & (g.real[:-1] < 0))
+    reported = np.array([c.frequency for c in result.phase_crossings if omega[0] < c.frequency < omega[-1]])
+    assert len(i) == len(reported) >= 8
+    assert np.all((omega[i] <= reported) & (reported <= omega[i + 1]))
+    i = np.flatnonzero(np.sign(np.abs(g[:-1]) - 1) != np.sign(np.abs(g[1:]) - 1))
+    reported = np.array([c.frequency for c in result.gain_crossings])
+    assert len(i) == len(reported) == 1 and omega[i[0]] <= reported[0] <= omega[i[0] + 1]
+    # at each crossing python-control agrees: phase -180 deg, |L| = 1 / GM
+    pc = [c for c in result.phase_crossings if c.gain_margin < 1e6]
+    gc = control.frequency_response(L, [c.frequency for c in pc]).complex.ravel()
+    np.testing.assert_allclose(np.abs(np.angle(gc, deg=True)), 180.0, atol=1e-6)
+    np.testing.assert_allclose(1 / np.abs(gc), [c.gain_margin for c in pc], rtol=1e-8)
+
+
+# --- per-mode margins -----------------------------------------------------------------------------------
+def test_mode_bands_tile_and_each_margin_is_its_bands_least(model, results):
+    result = results["gimbal default (roll-off, 0.1 s)"]
+    flexible = [p for p in model.poles() if p.label.startswith("flexible") and p.value.imag > 0]
+    assert [m.label for m in result.modes] == [p.label for p in flexible]
+    for a, b in zip(result.modes[:-1], result.modes[1:], strict=True):
+        assert a.band[1] == b.band[0] == pytest.approx(math.sqrt(a.natural_frequency * b.natural_frequency))
+    for m in result.modes:
+        assert m.band[0] < m.natural_frequency < m.band[1]
+        inside = [c.gain_margin for c in result.phase_crossings if m.band[0] <= c.frequency < m.band[1]]
+        assert m.gain_margin == (min(inside) if inside else math.inf)
+    # the roll-off gain-stabilises every mode; the first sets the loop's margin, the others are far larger
+    first = result.modes[0]
+    assert first.gain_margin == result.gain_margin
+    assert abs(first.frequency / first.natural_frequency - 1) < 0.01
+    assert all(m.gain_margin > 10 * first.gain_margin for m in result.modes[1:])
+    # the wheel loop does not cross -180 deg near any flexible mode (its speed loop makes L ~ 1/s there)
+    assert all(m.gain_margin == math.inf for m in results["wheel default"].modes)
+
+
+def test_unstable_loop_is_reported_unstable_and_its_crossings_still_place_poles(results):
+    """Without the roll-off D_B = 3.7 N m s is fifty times the unfiltered rate limit: unstable, said so,
+    and the top mode's margin is below one (a gain decrease would stabilise it)."""
+    result = results["gimbal no roll-off, 0.1 s (unstable)"]
+    assert not result.stable and "UNSTABLE" in result.note
+    assert min(m.gain_margin for m in result.modes) < 1
+    assert results["gimbal no roll-off, 0.5 s, D_B = 0.002"].stable
+
+
+def test_orbit_off_leaves_the_momentum_pole_out_of_the_verdict():
+    """With the orbit off the total angular momentum is conserved: one closed-loop pole stays at the origin
+    for every gain; the loop is otherwise stable and the margins hold."""
+    model = rb.BoomModel(dataclasses.replace(rb.nominal(), orbit=Orbit(0.0)), n_modes=6)
+    result = margins(model, "gimbal")
+    assert result.neutral == 1 and result.stable and "origin" in result.note
+    L = loop_transfer(model, "gimbal", G, W)
+    lam = np.linalg.eigvals(control.feedback(result.gain_margin * L, 1).A)
+    assert np.min(np.abs(lam)) < 1e-10
+    c = next(c for c in result.phase_crossings if c.gain_margin == result.gain_margin)
+    s = pole_on_axis(control.feedback(c.gain_margin * L, 1).A, c.frequency)
+    assert abs(s.real) <= 1e-7 * abs(s) and abs(abs(s.imag) / c.frequency - 1) <= 1e-6
+
+
+# --- damp table ----------------------------------------------------------------------------------------
+def test_damp_table_is_the_closed_loop_eigenvalues_with_labels(model, results):
+    result = results["gimbal default (roll-off, 0.1 s)"]
+    lam = np.linalg.eigvals(closed_loop(model, G, W).A)
+    poles = np.array([p.value for p in result.poles])
+    assert len(poles) == len(lam)
+    for s in lam:
+        assert np.min(np.abs(poles - s)) <= 1e-9 * max(abs(s), 1e-6)
+    rows = result.as_dict()["closed_loop_poles"]
+    for row, p in zip(rows, result.poles, strict=True):
+        assert row["natural_frequency_hz"] == pytest.approx(abs(p.value) / HZ, rel=1e-15)
+        assert row["damping_ratio"] == pytest.approx(-p.value.real / abs(p.value), rel=1e-15)
+    labels = {p.label for p in result.poles}
+    assert {"flexible 1", "flexible 16", "libration 1", "delay", "filter"} <= labels
+    f1 = [r for r in rows if r["label"] == "flexible 1"]
+    assert len(f1) == 2 and 0 < f1[0]["damping_ratio"] < rb.nominal().damping.ratio  # the roll-off's phase lag
+
+
+def test_arguments_are_checked(model):
+    with pytest.raises(ParameterError, match="'gimbal' or 'wheel'"):
+        margins(model, "pitch")
+    with pytest.raises(ParameterError, match="K_B, D_B all zero"):
+        margins(model, "gimbal", gimbal=GimbalLoop(K_B=0.0, D_B=0.0))
+    with pytest.raises(ParameterError, match="no loop to break"):
+        margins(model, "wheel", wheel=None)
+    with pytest.raises(ParameterError, match="BoomModel"):
+        margins(rb.nominal(), "gimbal")
+    with pytest.raises(ParameterError, match="GimbalLoop"):
+        margins(model, "gimbal", gimbal=WheelLoop(K_W=1.0, D_W=1.0))
+    with pytest.raises(TypeError):
+        margins(model, "gimbal", G, W)  # options are keyword-only
+
+
+# --- plot data ------------------------------------------------------------------------------------------
+def test_plot_marks_sit_on_the_curves(results):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from reactionboom.plots.margins import crossing_marks, margins_plot
+
+    result = results["gimbal default (roll-off, 0.1 s)"]
+    marks = crossing_marks(result)
+    b = result.bode
+    assert len(marks["phase_hz"]) == len(result.phase_crossings)
+    np.testing.assert_allclose(marks["phase_db"], [-c.gain_margin_db for c in result.phase_crossings], rtol=1e-14)
+    # every phase mark on an odd multiple of 180 deg, on the plotted (unwrapped) branch
+    assert np.all(np.abs((marks["phase_deg"] + 180) % 360) < 1e-9)
+    keep = np.isfinite(b.phase_deg)
+    plotted = np.interp(marks["phase_hz"], b.frequency_hz[keep], b.phase_deg[keep])
+    assert np.all(np.abs(plotted - marks["phase_deg"]) < 45)
+    assert (marks["gain_deg"][0] - result.phase_margin + 180) % 360 == pytest.approx(0, abs=1e-9)
+    fig = margins_plot(result, fmin=1e-6, fmax=1.0)
+    assert len(fig.axes) == 2 and fig.axes[0].get_legend() is not None
+    with pytest.raises(ParameterError, match="fmin"):
+        margins_plot(result, fmin=1.0, fmax=0.1)
+
+
+# --- command line -----------------------------------------------------------------------------------------
+def run(capsys, *argv):
+    status = main(list(argv))
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def test_cli_margins_json_equals_the_function(capsys, results):
+    status, out, err = run(capsys, "margins", "--loop", "gimbal", "--json")
+    assert status == 0 and err == ""
+    data = json.loads(out)
+    result = results["gimbal default (roll-off, 0.1 s)"]
+    assert data["loop"] == "gimbal" and data["stable"] is True and data["n_modes"] == 16
+    assert data["gain_margin"] == pytest.approx(result.gain_margin, rel=1e-12)
+    assert data["delay_margin_s"] == pytest.approx(result.delay_margin, rel=1e-12)
+    assert data["disk_margin"]["alpha"] == pytest.approx(result.disk.alpha, rel=1e-12)
+    assert [m["label"] for m in data["modes"]][:2] == ["flexible 1", "flexible 2"]
+    assert data["modes"][0]["gain_margin_db"] == pytest.approx(20 * math.log10(result.modes[0].gain_margin))
+    assert len(data["phase_crossings"]) == len(result.phase_crossings)
+    assert len(data["closed_loop_poles"]) == len(result.poles)
+    limit = data["rate_gain_limit"]
+    assert limit["mode"] == "flexible 1" and limit["truncation_limited"] is False and limit["D_B_max"] > 12
+
+
+def test_cli_margins_text_and_plot(capsys, tmp_path):
+    path = tmp_path / "L.png"
+    status, out, err = run(capsys, "margins", "--loop", "wheel", "--modes", "6", "-o", str(path))
+    assert status == 0 and err == "" and path.stat().st_size > 1000
+    for text in ("wheel loop broken at T_W", "phase crossings", "gain crossings", "flexible 6", "delay margin",
+                 "disk margin (symmetric)", "closed-loop poles (damp)", "libration 2"):
+        assert text in out
+    assert "delay study" not in out  # the rate-gain study belongs to the gimbal loop
+
+
+def test_cli_margins_gains_delay_and_no_roll_off(capsys):
+    status, out, _ = run(capsys, "margins", "--gains", "K_B=4e-3,D_B=3.7", "--delay", "0.5", "--json")
+    assert status == 0
+    data = json.loads(out)
+    assert data["stable"] is True and data["rate_gain_limit"]["delay_s"] == 0.5
+    # unfiltered, the default basis's top mode sets the delay study: flagged where the study is printed
+    status, out, _ = run(capsys, "margins", "--no-roll-off", "gimbal", "--gains", "D_B=0.002", "--delay", "0.5")
+    assert status == 0 and "closed loop stable" in out
+    assert "[truncation-limited]" in out and "flexible 16" in out and "pin-free-tip" in out
+    status, out, _ = run(capsys, "margins", "--no-roll-off", "gimbal", "--json")
+    data = json.loads(out)
+    assert data["stable"] is False and "UNSTABLE" in data["note"]
+    assert data["rate_gain_limit"]["truncation_limited"] is True
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["margins", "--loop", "pitch"], "invalid choice"),
+    (["margins", "--gains", "K_B=0,D_B=0"], "no loop to break"),
+    (["margins", "--gains", "D_B=fast"], "--gains"),
+    (["margins", "--delay", "-1"], "--delay"),
+    (["margins", "-o", "plot.jpg"], ".png, .svg or .pdf"),
+    (["margins", "--no-roll-off", "rate"], "invalid choice"),
+])
+def test_cli_bad_input_is_one_line_and_status_2(capsys, argv, message):
+    status, out, err = run(capsys, *argv)
+    assert status == 2 and out == ""
+    assert err.count("\n") == 1 and message in err
