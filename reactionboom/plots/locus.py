@@ -17,8 +17,13 @@ __all__ = ["locus_window", "root_locus_plot", "save_figure"]
 
 
 def locus_window(locus: RootLocus, *, max_frequency: float | None = None) -> tuple[tuple, tuple]:
-    """``(xlim, ylim)`` (1/s) framing the loci whose poles stay within ``max_frequency`` (rad/s)."""
-    s = locus.loci.ravel()
+    """``(xlim, ylim)`` (1/s) framing the loci whose poles stay within ``max_frequency`` (rad/s).
+
+    By default the plant's loci (every label but ``"delay"`` and ``"filter"``): the far-away poles of
+    a Pade delay would otherwise squash the lightly damped boom modes against the imaginary axis.
+    """
+    plant = [j for j, label in enumerate(locus.labels) if label not in ("delay", "filter")]
+    s = locus.loci[:, plant].ravel() if plant and max_frequency is None else locus.loci.ravel()
     if max_frequency is not None:
         if not max_frequency > 0:
             raise ParameterError(f"max_frequency must be positive, got {max_frequency!r}")
