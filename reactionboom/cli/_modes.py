@@ -29,13 +29,19 @@ def register(sub) -> None:
         "frequency (Hz) and damping ratio, labelled by mode (wheel, rigid, libration, flexible k). "
         "With --closed-loop, the poles with both loops closed (gains from the --config file's "
         "[gimbal_loop]/[wheel_loop] tables, the defaults, or --gains), each labelled with the open-loop "
-        "mode it continues from (or delay, filter for controller states).",
+        "mode it continues from (or delay, filter for controller states). With --check SPEC.toml, the poles "
+        "are checked against the spec's bounds (reactionboom.testing: one table per mode group, e.g. [flexible] "
+        "min_damping = 0.0025) and one OK/FAIL line is printed per bound: exit status 0 when all hold, 1 when "
+        "any is broken, 2 on bad input. The spec's own [gimbal_loop]/[wheel_loop] tables, if any, override the "
+        "--config file's.",
     )
     add_model_options(p)
     p.add_argument("--closed-loop", action="store_true", help="close the gimbal and wheel loops")
     p.add_argument("--gains", metavar="K_B=..,D_B=..,K_W=..,D_W=..", default=None,
                    help="loop gains with --closed-loop (SI: K_B, K_W in N*m/rad, D_B in N*m*s, D_W in s)")
-    p.add_argument("--json", action="store_true", help="print one JSON list")
+    p.add_argument("--check", metavar="SPEC.toml", default=None,
+                   help="check the poles against a spec file's bounds (exit 1 when one is broken)")
+    p.add_argument("--json", action="store_true", help="print one JSON list (with --check: the report)")
     p.set_defaults(func=run_poles)
 
 
@@ -101,6 +107,8 @@ def print_poles(rows) -> None:
 
 
 def run_poles(args) -> int:
+    if args.check is not None:
+        return _check_poles(args)
     if args.closed_loop:
         from ..locus import closed_loop_poles
         from ._loops import loops_from_args
@@ -118,3 +126,45 @@ def run_poles(args) -> int:
     else:
         print_poles(rows)
     return 0
+
+
+def _check_poles(args) -> int:
+    """``poles --check SPEC``: the bounds of a spec file on the (closed-loop) poles and their groups."""
+    import dataclasses
+
+    from ..testing import check_spec, load_spec
+
+    spec = load_spec(args.check)
+    model = build_model(args)
+    if args.closed_loop:
+        from ..loops import loops_from_dict
+        from ..tuning import pole_groups
+        from ._loops import loops_from_args, parse_gains
+
+        gimbal, wheel = loops_from_args(args)
+        if spec.loop_tables:
+            gains = parse_gains(args.gains) if args.gains else {}
+            gimbal, wheel = loops_from_dict(spec.loop_tables, source=spec.source, gimbal=gimbal, wheel=wheel)
+            gimbal = dataclasses.replace(gimbal, **{k: v for k, v in gains.items() if k in ("K_B", "D_B")})
+            wheel = dataclasses.replace(wheel, **{k: v for k, v in gains.items() if k in ("K_W", "D_W")})
+        poles = pole_groups(model, gimbal, wheel)
+        what = (f"closed loop: K_B {gimbal.K_B:.6g} N*m/rad, D_B {gimbal.D_B:.6g} N*m*s, delay {gimbal.delay:g} s; "
+                f"K_W {wheel.K_W:.6g} N*m/rad, D_W {wheel.D_W:.6g} s")
+    else:
+        if args.gains is not None:
+            from ._loops import LoopOptionError
+
+            raise LoopOptionError("--gains needs --closed-loop")
+        if spec.loop_tables:
+            from ._loops import LoopOptionError
+
+            raise LoopOptionError(f"{spec.source} gives loop tables: check it with --closed-loop")
+        poles = model.poles()
+        what = "open loop"
+    report = check_spec(spec, poles)
+    if args.json:
+        print_json({**report.as_dict(), "model": f"{model.n_modes} {model.basis} modes", "design": what})
+    else:
+        print(f"{spec.source}: {what}; {model.n_modes} {model.basis} modes")
+        print(report.text())
+    return 0 if report.ok else 1

@@ -1,0 +1,323 @@
+"""``reactionboom tune`` (gains to requirements) and ``reactionboom step`` (time responses)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from ..errors import ReactionBoomError, check_finite
+from ..units import DIMENSIONLESS, FORCE, RATE, TIME, TORQUE, parse_quantity
+from ._common import add_model_options, build_model, model_config, print_json
+
+_TWO_PI = 2.0 * math.pi
+
+
+class TuneOptionError(ReactionBoomError, ValueError):
+    """Malformed ``tune`` or ``step`` options."""
+
+
+def _quantity(option: str, text, dimension, *, positive=False, nonnegative=False) -> float:
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        try:
+            value = parse_quantity(text, dimension)
+        except ReactionBoomError as exc:
+            raise TuneOptionError(f"{option}: {exc}") from None
+    try:
+        return check_finite(option, value, positive=positive, nonnegative=nonnegative)
+    except ReactionBoomError as exc:
+        raise TuneOptionError(str(exc)) from None
+
+
+# --- tune -------------------------------------------------------------------------------------------
+def register(sub) -> None:
+    p = sub.add_parser(
+        "tune",
+        help="tune the gimbal and/or wheel loop gains to requirements",
+        description="Tune the loop gains to requirements (reactionboom.tuning): rigid-body synthesis, then a "
+        "refinement on the full flexible model. Prints every requirement with its achieved value and OK/FAIL; "
+        "exit status 0 when all are met, 1 when they cannot all be met (the reason is printed), 2 on bad input. "
+        "With --loop gimbal or wheel, the other loop comes from the --config file's [gimbal_loop]/[wheel_loop] "
+        "tables (the defaults when absent). --write-config writes the satellite and the tuned loops as a "
+        "configuration file every other command reads with --config.",
+    )
+    p.add_argument("--loop", choices=("gimbal", "wheel", "both"), default="both",
+                   help="the loop(s) to tune (default both)")
+    g = p.add_argument_group("gimbal-loop requirements")
+    g.add_argument("--bandwidth-hz", metavar="HZ", default=None,
+                   help="attitude bandwidth, -3 dB of theta/theta_c (Hz; default 2e-4)")
+    g.add_argument("--settling-time", metavar="S", default=None,
+                   help="attitude 2%% settling time instead of a bandwidth (s, or '2 h')")
+    g.add_argument("--rigid-damping", metavar="Z", type=float, default=None,
+                   help="least damping ratio of the attitude poles (default 0.7)")
+    g.add_argument("--delay", metavar="S", default=None, help="rate pick-off delay (s; default 0.1)")
+    g.add_argument("--gimbal-rolloff", choices=("place", "keep", "none"), default="place",
+                   help="rate-path low-pass: place its corner (default), keep the --config file's, or none")
+    w = p.add_argument_group("wheel-loop requirements")
+    w.add_argument("--libration-damping", metavar="Z", type=float, default=None,
+                   help="least damping ratio of the wheel-loop poles, the boom libration (default 0.5)")
+    w.add_argument("--rolloff-factor", metavar="F", default=None,
+                   help="wheel-loop low-pass corner over the orbital rate (default 20; 'none' for no filter)")
+    w.add_argument("--wheel-speed-limit", metavar="RAD_S", default=None,
+                   help="largest wheel speed after the disturbance (rad/s, or e.g. '500 rev/min'; default 50)")
+    w.add_argument("--disturbance", choices=("torque", "thrust"), default="torque",
+                   help="the disturbance of the wheel-speed limit: a constant torque on the boom or a thrust firing")
+    w.add_argument("--disturbance-level", metavar="X", default=None,
+                   help="its size: N*m for a torque (default 1e-4), N for a thrust (default 1e-3)")
+    w.add_argument("--firing", metavar="S", default=None, help="length of a thrust firing (s; default 600)")
+    b = p.add_argument_group("both loops")
+    b.add_argument("--min-gain-margin", metavar="G", type=float, default=None,
+                   help="least gain margin at every flexible resonance, a factor (default 2)")
+    b.add_argument("--min-flexible-damping", metavar="Z", type=float, default=None,
+                   help="least damping ratio of every flexible mode (default 0.0025)")
+    b.add_argument("--lowpass-order", type=int, choices=(1, 2), default=2, help="order of the low-pass filters")
+    add_model_options(p)
+    p.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    p.add_argument("--write-config", metavar="FILE", default=None,
+                   help="write the satellite and the tuned loops as a TOML configuration file")
+    p.add_argument("--no-diagnose", action="store_true",
+                   help="when infeasible, skip the search for the limiting bandwidth or damping")
+    p.set_defaults(func=run_tune)
+    p = sub.add_parser(
+        "step",
+        help="closed-loop time response: attitude step, thrust firing or disturbance torque, linear or nonlinear",
+        description="Closed-loop response (reactionboom.response) with the loops of --config (or the defaults, "
+        "--gains, --delay): linear (Pade delay, exact propagation) or, with --nonlinear, the full equations of "
+        "motion with the exact rate pick-off delay and the rate quantum. Prints peaks and final values; -o draws "
+        "the plot (.png/.svg/.pdf), --csv writes the signals with their units in the header.",
+    )
+    p.add_argument("--kind", choices=("attitude", "thrust", "disturbance"), default="attitude",
+                   help="attitude-command step (rad), thrust firing (N) or boom disturbance torque (N*m)")
+    p.add_argument("--amplitude", metavar="X", default=None,
+                   help="the step's size: rad or '30 deg'; N; N*m (defaults 1e-3 rad, 1e-3 N, 1e-4 N*m)")
+    p.add_argument("--duration", metavar="S", default=None, help="length of the response (s, or '6 h')")
+    p.add_argument("--on-time", metavar="S", default=None,
+                   help="make the input a pulse of this length (s; default: a step, or 600 s for a thrust)")
+    p.add_argument("--points", metavar="N", type=int, default=2001, help="number of samples (default 2001)")
+    p.add_argument("--nonlinear", action="store_true",
+                   help="the nonlinear closed loop (exact delay, quantum); its cost grows with the modes' "
+                   "frequencies (--modes 4 runs hours of flight in seconds)")
+    p.add_argument("--quantum", metavar="Q", default="0", help="rate quantum of the pick-off (rad/s), --nonlinear")
+    p.add_argument("--step", metavar="H", default=None, help="integrator step (s), --nonlinear")
+    from ._loops import add_gains_option
+
+    add_gains_option(p)
+    p.add_argument("--delay", metavar="S", type=float, default=None, help="rate pick-off delay (s)")
+    add_model_options(p)
+    p.add_argument("-o", "--output", metavar="FILE", default=None, help="write the plot (.png, .svg or .pdf)")
+    p.add_argument("--csv", metavar="FILE", default=None, help="write the signals as CSV")
+    p.add_argument("--json", action="store_true", help="print peaks and final values as JSON")
+    p.set_defaults(func=run_step)
+
+
+def _damping(option, value):
+    if value is None:
+        return None
+    if not (math.isfinite(value) and 0 < value < 1):
+        raise TuneOptionError(f"{option} must be a damping ratio between 0 and 1, got {value!r}")
+    return value
+
+
+def _requirements(args, config_loops) -> tuple[dict, dict, dict]:
+    """Keyword arguments of the gimbal tuner, the wheel tuner and the shared ones."""
+    from ..tuning import DISTURBANCES
+
+    gimbal, shared, wheel = {}, {}, {}
+    if args.bandwidth_hz is not None and args.settling_time is not None:
+        raise TuneOptionError("give --bandwidth-hz or --settling-time, not both")
+    if args.bandwidth_hz is not None:
+        gimbal["bandwidth_hz"] = _quantity("--bandwidth-hz", args.bandwidth_hz, RATE, positive=True)
+        if not _is_number(args.bandwidth_hz):
+            gimbal["bandwidth_hz"] /= _TWO_PI  # a quantity string is in rad/s; the option is Hz
+    if args.settling_time is not None:
+        gimbal["settling_time"] = _quantity("--settling-time", args.settling_time, TIME, positive=True)
+    if args.rigid_damping is not None:
+        gimbal["rigid_damping"] = _damping("--rigid-damping", args.rigid_damping)
+    if args.delay is not None:
+        gimbal["delay"] = _quantity("--delay", args.delay, TIME, nonnegative=True)
+    if args.gimbal_rolloff == "none":
+        gimbal["roll_off"] = None
+    elif args.gimbal_rolloff == "keep":
+        gimbal["roll_off"] = config_loops[0].roll_off
+        if gimbal["roll_off"] is None:
+            raise TuneOptionError("--gimbal-rolloff keep: the configured gimbal loop has no roll-off")
+    if args.libration_damping is not None:
+        wheel["libration_damping"] = _damping("--libration-damping", args.libration_damping)
+    if args.rolloff_factor is not None:
+        wheel["rolloff_factor"] = None if str(args.rolloff_factor).lower() == "none" else \
+            _quantity("--rolloff-factor", args.rolloff_factor, DIMENSIONLESS, positive=True)
+    if args.wheel_speed_limit is not None:
+        wheel["wheel_speed_limit"] = _quantity("--wheel-speed-limit", args.wheel_speed_limit, RATE, positive=True)
+    if args.disturbance not in DISTURBANCES:  # pragma: no cover - argparse checks
+        raise TuneOptionError(f"--disturbance must be one of {', '.join(DISTURBANCES)}")
+    wheel["disturbance"] = args.disturbance
+    if args.disturbance_level is not None:
+        dim = TORQUE if args.disturbance == "torque" else FORCE
+        wheel["disturbance_level"] = _quantity("--disturbance-level", args.disturbance_level, dim)
+    if args.firing is not None:
+        wheel["firing"] = _quantity("--firing", args.firing, TIME, positive=True)
+    if args.min_gain_margin is not None:
+        if not (math.isfinite(args.min_gain_margin) and args.min_gain_margin > 1):
+            raise TuneOptionError(f"--min-gain-margin must exceed 1 (a factor), got {args.min_gain_margin!r}")
+        shared["min_gain_margin"] = args.min_gain_margin
+    if args.min_flexible_damping is not None:
+        shared["min_flexible_damping"] = _damping("--min-flexible-damping", args.min_flexible_damping)
+    shared["lowpass_order"] = args.lowpass_order
+    shared["diagnose"] = not args.no_diagnose
+    return gimbal, wheel, shared
+
+
+def _is_number(text) -> bool:
+    try:
+        float(text)
+    except (TypeError, ValueError):
+        return False
+    return True
+
+
+def _check_unused(args, wheel, gimbal):
+    """Refuse requirement options of the loop that is not tuned."""
+    if args.loop == "gimbal":
+        given = [k for k in ("libration_damping", "rolloff_factor", "wheel_speed_limit", "disturbance_level", "firing")
+                 if k in wheel]
+        if given:
+            option = given[0].replace("_", "-")
+            raise TuneOptionError(f"--{option} is a wheel-loop requirement; use --loop wheel or both")
+    if args.loop == "wheel":
+        given = [k for k in gimbal if k != "roll_off"] + (["gimbal_rolloff"] if args.gimbal_rolloff != "place" else [])
+        if given:
+            raise TuneOptionError(f"--{given[0].replace('_', '-')} is a gimbal-loop requirement; use --loop gimbal or "
+                                  "both")
+
+
+def run_tune(args) -> int:
+    from ..loops import load_loops
+    from ..tuning import tune_gimbal_loop, tune_loops, tune_wheel_loop
+
+    if args.write_config is not None:
+        path = Path(args.write_config)
+        if path.suffix.lower() != ".toml":
+            raise TuneOptionError(f"--write-config must name a .toml file, got {args.write_config!r}")
+    config_loops = load_loops(args.config)
+    gimbal, wheel, shared = _requirements(args, config_loops)
+    _check_unused(args, wheel, gimbal)
+    no_lowpass = ("roll_off" in gimbal and gimbal["roll_off"] is None) or (
+        "rolloff_factor" in wheel and wheel["rolloff_factor"] is None)
+    if args.write_config is not None and no_lowpass:
+        raise TuneOptionError("--write-config cannot write a loop without a low-pass (the configuration tables "
+                              "merge with the default loops, which carry one); drop 'none' or --write-config")
+    model = build_model(args)
+    if args.loop == "gimbal":
+        shared.pop("lowpass_order")
+        result = tune_gimbal_loop(model, wheel=config_loops[1], lowpass_order=args.lowpass_order, **gimbal, **shared)
+    elif args.loop == "wheel":
+        result = tune_wheel_loop(model, gimbal=config_loops[0], **wheel, **shared)
+    else:
+        result = tune_loops(model, **gimbal, **wheel, **shared)
+    if args.write_config is not None:
+        _write_config(args, model, result)
+    if args.json:
+        out = result.as_dict()
+        out.update(basis=model.basis, n_modes=model.n_modes, written=args.write_config)
+        print_json(out)
+    else:
+        print(result.report())
+        if args.write_config is not None:
+            print(f"wrote {args.write_config} (read it with --config)")
+    return 0 if result.feasible else 1
+
+
+def config_toml(config) -> str:
+    """The satellite of a :class:`~reactionboom.params.Config` as configuration tables (SI, exact)."""
+    from ..params import StemTube
+
+    b, v = config.boom, config.vehicle
+    lines = ["[boom]", f'length = "{b.length!r} m"']
+    if isinstance(b.section, StemTube):
+        s = b.section
+        lines += [f'diameter = "{s.diameter!r} m"', f'thickness = "{s.thickness!r} m"',
+                  f'density = "{s.density!r} kg/m^3"', f'modulus = "{s.modulus!r} Pa"']
+    else:
+        lines += [f'mass_per_length = "{b.mass_per_length!r} kg/m"', f'bending_stiffness = "{b.EI!r} N*m^2"']
+    lines += ["", "[tip]", f'mass = "{config.tip.mass!r} kg"', "", "[vehicle]", f'mass = "{v.mass!r} kg"',
+              f'pitch_inertia = "{v.pitch_inertia!r} kg*m^2"', f'roll_inertia = "{v.roll_inertia!r} kg*m^2"']
+    if v.yaw_inertia is not None:
+        lines.append(f'yaw_inertia = "{v.yaw_inertia!r} kg*m^2"')
+    g1, g2 = v.gimbal_offset
+    lines += [f'gimbal_offset = ["{g1!r} m", "{g2!r} m"]', "", "[wheel]",
+              f'inertia = "{config.wheel.inertia!r} kg*m^2"', "", "[orbit]", f'rate = "{config.orbit.rate!r} rad/s"',
+              "", "[damping]", f"ratio = {config.damping.ratio!r}", ""]
+    return "\n".join(lines)
+
+
+def _write_config(args, model, result) -> None:
+    from ..tuning import loops_toml
+
+    header = (f"reactionboom tune --loop {args.loop}: {model.n_modes} {model.basis} modes "
+              f"(give the same --modes/--basis to the other commands)\n") + result._config_comment()
+    text = loops_toml(result.gimbal, result.wheel, comment=header) + "\n" + config_toml(model_config(args))
+    try:
+        Path(args.write_config).write_text(text)
+    except OSError as exc:
+        raise ReactionBoomError(f"cannot write --write-config {args.write_config!r}: {exc.strerror}") from None
+
+
+# --- step -------------------------------------------------------------------------------------------
+_AMPLITUDE_DIMENSIONS = {"attitude": DIMENSIONLESS, "thrust": FORCE, "disturbance": TORQUE}
+
+
+def run_step(args) -> int:
+    from ..response import AMPLITUDE_UNITS, SIGNAL_UNITS, SIGNALS, linear_response, nonlinear_response
+    from ._loops import loops_from_args
+
+    if args.output is not None:
+        from ..plots._common import check_figure_path
+
+        check_figure_path(args.output)
+    if args.points < 2:
+        raise TuneOptionError(f"--points must be at least 2, got {args.points}")
+    amplitude = None if args.amplitude is None else _quantity("--amplitude", args.amplitude,
+                                                              _AMPLITUDE_DIMENSIONS[args.kind])
+    if amplitude == 0.0:
+        raise TuneOptionError("--amplitude must be non-zero")
+    duration = None if args.duration is None else _quantity("--duration", args.duration, TIME, positive=True)
+    on_time = None if args.on_time is None else _quantity("--on-time", args.on_time, TIME, positive=True)
+    quantum = _quantity("--quantum", args.quantum, RATE, nonnegative=True)
+    step = None if args.step is None else _quantity("--step", args.step, TIME, positive=True)
+    if not args.nonlinear and (quantum > 0 or step is not None):
+        raise TuneOptionError("--quantum and --step need --nonlinear")
+    gimbal, wheel = loops_from_args(args)
+    model = build_model(args)
+    options = dict(kind=args.kind, amplitude=amplitude, duration=duration, points=args.points, on_time=on_time)
+    if args.nonlinear:
+        resp = nonlinear_response(model, gimbal, wheel, quantum=quantum, step=step, **options)
+    else:
+        resp = linear_response(model, gimbal, wheel, **options)
+    if args.csv is not None:
+        resp.to_csv(args.csv)
+    if args.output is not None:
+        from ..plots.response import response_plot, save_figure
+
+        size = f"{resp.amplitude:g} {AMPLITUDE_UNITS[resp.kind]}"
+        title = f"{resp.kind} response ({'nonlinear' if resp.nonlinear else 'linear'}), amplitude {size}"
+        try:
+            save_figure(response_plot(resp, title=title), args.output)
+        except OSError as exc:
+            raise ReactionBoomError(f"cannot write -o {args.output!r}: {exc.strerror}") from None
+    summary = resp.summary()
+    if args.json:
+        print_json({**summary, "basis": model.basis, "n_modes": model.n_modes})
+        return 0
+    pulse = f", pulse of {resp.on_time:g} s" if resp.on_time else ""
+    size = f"{resp.amplitude:g} {AMPLITUDE_UNITS[resp.kind]}"
+    print(f"{resp.kind} step of {size}{pulse}, {resp.time[-1]:g} s, {len(resp.time)} samples; "
+          f"{model.n_modes} {model.basis} modes; {resp.method}")
+    print(f"{'signal':<9}{'unit':>8}{'peak':>14}{'final':>14}")
+    for n in SIGNALS:
+        print(f"{n:<9}{SIGNAL_UNITS[n]:>8}{resp.peak(n):>14.6g}{resp.final(n):>14.6g}")
+    ts = summary["theta_settling_time"]
+    if args.kind == "attitude":
+        print(f"attitude 2% settling time: {'not settled' if ts is None else f'{ts:.6g} s'}")
+    return 0
+

@@ -1,0 +1,226 @@
+"""Time responses: the exact-propagation linear response, the nonlinear integrator (against
+loops.simulate in its linear mode, against solve_ivp on the equations of motion, step halving), linear
+against nonlinear for a small step and a large slew, the rate quantum, CSV, plots and ``reactionboom step``."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import math
+
+import matplotlib
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import reactionboom as rb
+from reactionboom import loops, response
+from reactionboom.cli import main
+from reactionboom.errors import ParameterError
+from reactionboom.loops import DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP
+from reactionboom.response import compare, linear_response, matching_linear, nonlinear_response
+
+matplotlib.use("Agg")
+
+G, W = DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP
+
+
+@pytest.fixture(scope="module")
+def model4():
+    return rb.BoomModel(rb.nominal(), n_modes=4)
+
+
+@pytest.fixture(scope="module")
+def pinned4():
+    """Pinned-free-with-tip modes: the relaxation converges in a few sweeps even for large slews."""
+    return rb.BoomModel(rb.nominal(), n_modes=4, basis="pin-free-tip")
+
+
+# --- linear ---------------------------------------------------------------------------------------------
+def test_linear_step_settles_at_the_static_gain(model4):
+    r = linear_response(model4, G, W, amplitude=1e-3, duration=3e5, points=3001)
+    sys = loops.closed_loop(model4, G, W, inputs=["theta_c"], outputs=["theta"])
+    dc = float((sys.C @ np.linalg.solve(-sys.A, sys.B) + sys.D)[0, 0])
+    assert r.final("theta") == pytest.approx(1e-3 * dc, rel=1e-6)
+    assert r["time"][0] == 0 and r["theta"][0] == 0
+    assert r.operating_point["theta"] == pytest.approx(math.radians(-1.13), abs=2e-3)
+
+
+def test_pulse_is_a_step_minus_a_delayed_step(model4):
+    """Linearity, and the pulse's end handled exactly between samples."""
+    on = 537.3
+    pulse = linear_response(model4, G, W, kind="thrust", amplitude=1e-3, on_time=on, duration=6000, points=601)
+    step = linear_response(model4, G, W, kind="thrust", amplitude=1e-3, on_time=1e9, duration=6000 + on,
+                           points=60001)
+    t = pulse.time
+    for name in ("theta", "eps", "omega_w"):
+        late = np.interp(t - on, step.time, step[name]) * (t >= on)
+        want = np.interp(t, step.time, step[name]) - late
+        assert np.allclose(pulse[name], want, atol=1e-6 * np.abs(want).max())
+
+
+def test_exact_delay_and_pade_agree(model4):
+    a = linear_response(model4, G, W, amplitude=1e-4, duration=300, points=301)
+    b = linear_response(model4, G, W, amplitude=1e-4, duration=300, points=301, delay="exact")
+    assert compare(a, b).relative_error["theta"] < 1e-4
+
+
+# --- the nonlinear integrator -------------------------------------------------------------------------
+def test_integrator_without_remainder_is_loops_simulate(model4):
+    t = np.linspace(0, 200, 201)
+    sim = loops.simulate(model4, t, G, W, inputs={"theta_c": 1e-4}, outputs=list(response.SIGNALS),
+                         steps_per_delay=1)
+    loop = response._NonlinearLoop(model4, G, W, quantum=0.0, step=0.1)
+    n = 2000
+    w = response._excitation("attitude", 1e-4, None, loop.h, n)
+    _, y, _, _ = loop.sweep(np.zeros(loop.n), w, np.zeros((n + 1, loop.nx)), 0, np.zeros(n + 1), 0.0)
+    y = y[::10]
+    assert np.max(np.abs(y - sim.outputs.T) / np.abs(sim.outputs).max(axis=1)) < 1e-10
+
+
+def test_nonlinear_loop_against_solve_ivp_on_the_equations_of_motion():
+    """No delay (an ODE): the exponential integrator against DOP853 on BoomDynamics.rhs plus the filters
+    and control laws written out here, for a 10 deg slew."""
+    model = rb.BoomModel(rb.nominal(), n_modes=2, basis="pin-free-tip")
+    g = dataclasses.replace(G, delay=0.0)
+    amp, T = math.radians(10), 300.0
+    nl = nonlinear_response(model, g, W, amplitude=amp, duration=T, points=301, rtol=1e-12, step=0.05)
+    d = model.dynamics
+    x0, u0 = model.equilibrium()
+    nx = len(x0)
+    Af, Bf, Cf, Df, _ = loops._series(g.roll_off.blocks())
+    Aw, Bw, Cw, Dw, _ = loops._series(W.roll_off.blocks())
+    y0 = d.outputs(x0)
+    phi0 = y0[0] + y0[2]
+
+    def rhs(t, s):
+        x, xf, xw = s[:nx], s[nx : nx + 2], s[nx + 2 :]
+        theta, _, eps, eps_dot, _, omega_w = d.outputs(x)
+        rate = (Cf @ xf + Df[:, 0] * eps_dot)[0]
+        phi = theta + eps - phi0
+        angle = (Cw @ xw + Dw[:, 0] * phi)[0]
+        T_B = u0[0] + g.K_B * (theta - y0[0] - amp) - g.D_B * rate
+        T_W = W.K_W * (angle - W.D_W * (omega_w - y0[5]))
+        return np.concatenate([d.rhs(x, np.array([T_B, T_W, 0.0, 0.0])), Af @ xf + Bf[:, 0] * eps_dot,
+                               Aw @ xw + Bw[:, 0] * phi])
+
+    sol = solve_ivp(rhs, (0, T), np.concatenate([x0, np.zeros(4)]), method="DOP853", rtol=1e-11, atol=1e-14,
+                    t_eval=nl.time)
+    Y = d.outputs(sol.y[:nx].T) - y0
+    for i, name in enumerate(("theta", "beta", "eps", "eps_dot", "delta", "omega_w")):
+        assert np.max(np.abs(Y[:, i] - nl[name])) <= 1e-7 * np.max(np.abs(Y[:, i])), name
+
+
+def test_nonlinear_step_halving(pinned4):
+    """The hold's error is second order in the step: halving it changes a slew by far less than the step."""
+    a = nonlinear_response(pinned4, G, W, amplitude=math.radians(10), duration=600, points=61, step=0.1)
+    b = nonlinear_response(pinned4, G, W, amplitude=math.radians(10), duration=600, points=61, step=0.05)
+    assert compare(b, a).max_error["theta"] < 1e-6 * math.radians(10)
+
+
+# --- linear against nonlinear ----------------------------------------------------------------------------
+def test_small_step_nonlinear_agrees_with_linear(model4):
+    """1e-4 rad step, quantum 0, exact delay both ways: the state's departure is far below the step."""
+    nl = nonlinear_response(model4, G, W, amplitude=1e-4, duration=2000, points=201)
+    lin = matching_linear(model4, G, W, nl)
+    c = compare(lin, nl)
+    assert c.attitude_error < 1e-3
+    for name in ("theta", "eps", "omega_w", "T_B"):
+        assert c.relative_error[name] < 1e-3, name
+    # the Pade-delay linear response is the same to the delay approximation's accuracy
+    assert compare(matching_linear(model4, G, W, nl, delay="pade"), lin).relative_error["theta"] < 1e-4
+
+
+def test_large_slew_departs_through_the_gimbal_offset_geometry(pinned4):
+    """30 deg: the nonlinear attitude departs from the linear one by ~0.5 % of the slew in transit; with
+    the gimbal joint at the vehicle's mass centre the same slew stays linear to 1e-4 of it, so the
+    departure is the offset's geometry (the vehicle-boom inertia coupling changes as the boom turns)."""
+    amp = math.radians(30)
+    nl = nonlinear_response(pinned4, G, W, amplitude=amp, duration=3000, points=301)
+    c = compare(matching_linear(pinned4, G, W, nl), nl)
+    assert 2e-3 < c.attitude_error < 2e-2
+    cfg = rb.nominal()
+    centred = rb.BoomModel(dataclasses.replace(cfg, vehicle=dataclasses.replace(cfg.vehicle, gimbal_offset=(0.0, 0.0))),
+                           n_modes=4, basis="pin-free-tip")
+    nl0 = nonlinear_response(centred, G, W, amplitude=amp, duration=3000, points=301)
+    assert compare(matching_linear(centred, G, W, nl0), nl0).attitude_error < 1e-4
+
+
+def test_rate_quantum_removes_the_rate_damping_of_small_motions(pinned4):
+    """A quantum larger than twice the gimbal rate reads zero: the attitude loop keeps K_B alone and
+    rings (undamped by the rate term); a tiny quantum changes nothing."""
+    lin_peak = linear_response(pinned4, G, W, amplitude=1e-4, duration=3000, points=301).peak("eps_dot")
+    coarse = nonlinear_response(pinned4, G, W, amplitude=1e-4, duration=3000, points=301, quantum=4 * lin_peak)
+    assert np.all(np.abs(coarse.absolute("eps_dot")) < 2 * lin_peak + 1)  # runs
+    c = compare(matching_linear(pinned4, G, W, coarse), coarse)
+    assert c.attitude_error > 0.3
+    fine = nonlinear_response(pinned4, G, W, amplitude=1e-4, duration=3000, points=301, quantum=1e-6 * lin_peak)
+    assert compare(matching_linear(pinned4, G, W, fine), fine).attitude_error < 1e-3
+
+
+# --- results, CSV, plots -----------------------------------------------------------------------------
+def test_response_csv_and_summary(tmp_path, model4):
+    r = linear_response(model4, G, W, kind="disturbance", amplitude=1e-5, duration=1e4, points=11)
+    path = r.to_csv(tmp_path / "r.csv")
+    with path.open() as fh:
+        rows = list(csv.reader(fh))
+    assert rows[0] == ["time_s", "theta_rad", "beta_rad", "eps_rad", "eps_dot_rad_s", "delta_m", "omega_w_rad_s",
+                       "T_B_Nm", "T_W_Nm"]
+    assert len(rows) == 12 and float(rows[-1][0]) == 1e4
+    summary = json.loads(json.dumps(r.summary(), allow_nan=False))
+    assert summary["omega_w_peak"] == pytest.approx(r.peak("omega_w"))
+
+
+def test_response_arguments_are_checked(model4):
+    with pytest.raises(ParameterError, match="kind"):
+        linear_response(model4, G, W, kind="slew")
+    with pytest.raises(ParameterError, match="points"):
+        linear_response(model4, G, W, points=1)
+    with pytest.raises(ParameterError, match="delay"):
+        linear_response(model4, G, W, delay="none")
+    with pytest.raises(ParameterError, match="quantum"):
+        nonlinear_response(model4, G, W, quantum=-1.0, duration=10)
+
+
+def test_response_plot_data_and_figure(model4):
+    from reactionboom.plots.response import response_panels, response_plot
+
+    lin = linear_response(model4, G, W, duration=2000, points=101)
+    nl = nonlinear_response(model4, G, W, duration=2000, points=101)
+    panels = response_panels([lin, nl])
+    assert [p["signals"] for p in panels] == [("theta",), ("eps",), ("delta",), ("omega_w",), ("T_B", "T_W")]
+    assert len(panels[-1]["lines"]) == 4 and panels[0]["time_unit"] == "min"
+    fig = response_plot([lin, nl])
+    assert len(fig.axes) == 5
+    assert fig.axes[-1].get_xlabel() == "time (min)"
+
+
+# --- the command line --------------------------------------------------------------------------------
+def test_cli_step_writes_csv_and_plot(tmp_path, capsys):
+    out, table = tmp_path / "step.png", tmp_path / "step.csv"
+    assert main(["step", "--duration", "2000", "--points", "101", "-o", str(out), "--csv", str(table)]) == 0
+    text = capsys.readouterr().out
+    assert "attitude step of 0.001" in text and "theta" in text
+    assert out.stat().st_size > 1000
+    assert table.read_text().splitlines()[0].startswith("time_s,theta_rad,")
+
+
+def test_cli_step_nonlinear_json(capsys):
+    argv = ["step", "--kind", "attitude", "--amplitude", "10 deg", "--duration", "300", "--points", "31",
+            "--nonlinear", "--basis", "pin-free-tip", "--modes", "2", "--json"]
+    assert main(argv) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["nonlinear"] is True and data["amplitude"] == pytest.approx(math.radians(10))
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["step", "--quantum", "1e-6"], "need --nonlinear"),
+    (["step", "--kind", "thrust", "--amplitude", "1 N*m"], "--amplitude"),
+    (["step", "--amplitude", "0"], "non-zero"),
+    (["step", "-o", "plot.jpg"], ".png, .svg or .pdf"),
+    (["step", "--duration", "-5"], "positive"),
+])
+def test_cli_step_bad_input_is_status_2(capsys, argv, message):
+    assert main(argv) == 2
+    assert message in capsys.readouterr().err
