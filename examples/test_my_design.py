@@ -1,0 +1,49 @@
+"""The CI check a design would commit: its closed-loop poles stay where the requirements put them.
+
+Run with ``python -m pytest examples/test_my_design.py`` from the repository root.  ``design.toml`` is
+the output of ``reactionboom tune --write-config examples/design.toml``: the satellite and the tuned
+``[gimbal_loop]`` / ``[wheel_loop]`` gains.  The first test checks the requirements' bounds on the poles
+(any change of the gains, the filters or the satellite that breaks one fails with the offending poles
+listed); the second pins the poles of the tuned design (any change that moves them fails).
+"""
+
+from pathlib import Path
+
+import reactionboom as rb
+from reactionboom.loops import load_loops
+from reactionboom.testing import assert_poles_near, assert_poles_within
+from reactionboom.tuning import pole_groups
+
+DESIGN = Path(__file__).with_name("design.toml")
+
+
+def design_poles():
+    """The closed loop's poles, labelled, with their groups (attitude, wheel-loop, flexible, delay)."""
+    model = rb.BoomModel(rb.load_config(DESIGN))  # 16 cantilever-with-tip modes, as tuned
+    gimbal, wheel = load_loops(DESIGN)
+    return pole_groups(model, gimbal, wheel)
+
+
+def test_poles_within_the_requirements():
+    poles = design_poles()
+    assert_poles_within(poles, min_damping=0.7, only="attitude")  # rigid damping
+    assert_poles_within(poles, min_damping=0.5, only="wheel-loop")  # libration damping
+    assert_poles_within(poles, min_damping=0.0025, only="flexible")  # every boom mode
+    assert_poles_within(poles, max_real_part=-1e-6)  # all stable, with a margin (1/s)
+
+
+# pinned from the tuned design (reactionboom.tuning.pole_groups on design.toml), upper half-plane
+EXPECTED = [
+    ("wheel", -1.1239612622e-04 + 0.0000000000e00j),  # 1.789e-05 Hz, zeta 1
+    ("libration 2", -1.3399246758e-04 + 2.3146389940e-04j),  # boom libration, 4.257e-05 Hz, zeta 0.501
+    ("libration 1", -7.1559827913e-04 + 7.2719243154e-04j),  # attitude pair, 1.624e-04 Hz, zeta 0.7014
+    ("filter", -9.2587192589e-04 + 1.0938372314e-03j),  # angle filter, 2.281e-04 Hz, zeta 0.6461
+    ("filter", -3.9717971288e-03 + 3.7747837654e-03j),  # rate filter, 8.721e-04 Hz, zeta 0.7249
+    ("flexible 1", -3.6360126514e-04 + 8.5630192709e-02j),  # 0.01363 Hz, zeta 0.0042
+    ("flexible 2", -1.6808934691e-03 + 3.3960259376e-01j),  # 0.05405 Hz, zeta 0.0049
+    ("flexible 3", -3.8055274140e-03 + 7.6288632427e-01j),  # 0.1214 Hz, zeta 0.0050
+]
+
+
+def test_poles_near_the_pinned_design():
+    assert_poles_near(design_poles(), EXPECTED, rtol=1e-6)
