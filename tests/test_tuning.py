@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -320,6 +321,20 @@ def test_cli_tune_writes_a_config_the_other_commands_read(tmp_path, capsys):
     tuned = tune_wheel_loop(model_of())
     want = sorted(abs(p.value) for p in tuned.poles())
     assert np.allclose(sorted(r["natural_frequency_hz"] * HZ for r in rows), want, rtol=1e-7)
+
+
+def test_the_example_design_is_what_tune_writes(tmp_path, capsys):
+    """examples/design.toml (the file README and examples/test_my_design.py use) is the output of
+    ``reactionboom tune --loop both --write-config``: re-tuning the default model reproduces its loops."""
+    example = Path(__file__).parents[1] / "examples" / "design.toml"
+    out = tmp_path / "design.toml"
+    assert main(["tune", "--loop", "both", "--write-config", str(out)]) == 0
+    capsys.readouterr()
+    assert rb.load_config(out) == rb.load_config(example)
+    for a, b, gains in zip(load_loops(out), load_loops(example), (("K_B", "D_B"), ("K_W", "D_W")), strict=True):
+        for name in gains:
+            assert getattr(a, name) == pytest.approx(getattr(b, name), rel=1e-9)
+        assert a == dataclasses.replace(b, **{name: getattr(a, name) for name in gains})  # filters, delay
 
 
 def test_cli_tune_exit_status_1_when_infeasible(capsys):
