@@ -46,7 +46,7 @@ TORQUE = (1, 2, -2)
 FORCE = (1, 1, -2)
 
 DIMENSION_NAMES = {
-    DIMENSIONLESS: "dimensionless",
+    DIMENSIONLESS: "dimensionless number or angle (rad, deg)",
     MASS: "mass (kg)",
     LENGTH: "length (m)",
     TIME: "time (s)",
