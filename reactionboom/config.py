@@ -230,3 +230,25 @@ def load_config(path=None) -> Config:
     if path is None:
         return nominal()
     return config_from_dict(read_toml(path), source=str(path))
+
+
+def config_toml(config) -> str:
+    """The satellite of a :class:`~reactionboom.params.Config` as configuration tables (SI, exact): the
+    inverse of :func:`config_from_dict`."""
+    b, v = config.boom, config.vehicle
+    lines = ["[boom]", f'length = "{b.length!r} m"']
+    if isinstance(b.section, StemTube):
+        s = b.section
+        lines += [f'diameter = "{s.diameter!r} m"', f'thickness = "{s.thickness!r} m"',
+                  f'density = "{s.density!r} kg/m^3"', f'modulus = "{s.modulus!r} Pa"']
+    else:
+        lines += [f'mass_per_length = "{b.mass_per_length!r} kg/m"', f'bending_stiffness = "{b.EI!r} N*m^2"']
+    lines += ["", "[tip]", f'mass = "{config.tip.mass!r} kg"', "", "[vehicle]", f'mass = "{v.mass!r} kg"',
+              f'pitch_inertia = "{v.pitch_inertia!r} kg*m^2"', f'roll_inertia = "{v.roll_inertia!r} kg*m^2"']
+    if v.yaw_inertia is not None:
+        lines.append(f'yaw_inertia = "{v.yaw_inertia!r} kg*m^2"')
+    g1, g2 = v.gimbal_offset
+    lines += [f'gimbal_offset = ["{g1!r} m", "{g2!r} m"]', "", "[wheel]",
+              f'inertia = "{config.wheel.inertia!r} kg*m^2"', "", "[orbit]", f'rate = "{config.orbit.rate!r} rad/s"',
+              "", "[damping]", f"ratio = {config.damping.ratio!r}", ""]
+    return "\n".join(lines)

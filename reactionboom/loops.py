@@ -713,6 +713,8 @@ def _loop_values(source: str, table: str, entries) -> dict:
             if isinstance(value, bool) or not isinstance(value, int):
                 raise ConfigError(f"{where}: expected an integer")
             out[key] = value
+        elif key == "lowpass_frequency" and isinstance(value, str) and value.strip().lower() == "none":
+            out[key] = None  # no low-pass
         elif key in _LIST_KEYS:
             items = value if isinstance(value, list) else [value]
             out[key] = [_loop_quantity(where, v, schema[key]) for v in items]
@@ -756,7 +758,8 @@ def loops_from_dict(data: dict, *, source: str = "<config>", gimbal: GimbalLoop 
 
     Keys of ``[gimbal_loop]``: ``K_B`` (torque per radian: ``"4e-3 N*m/rad"``), ``D_B``
     (``"3.7 N*m*s"``), ``delay`` (``"0.1 s"``), ``pade_order`` (integer), ``lowpass_frequency``
-    (``"1e-3 Hz"``), ``lowpass_order`` (1 or 2), ``notch_frequency`` (a frequency or a list),
+    (``"1e-3 Hz"``, or ``"none"``: no low-pass), ``lowpass_order`` (1 or 2), ``notch_frequency``
+    (a frequency or a list),
     ``notch_zero_damping``, ``notch_pole_damping`` (numbers, one or one per notch); of
     ``[wheel_loop]``: ``K_W``, ``D_W`` (``"0.019 s"``) and the same filter keys.  Bare numbers are SI
     (a frequency in rad/s).  Errors name the file, the key, the value and what is accepted.
@@ -792,3 +795,60 @@ def load_loops(path=None) -> tuple[GimbalLoop, WheelLoop]:
     from .config import read_toml
 
     return loops_from_dict(read_toml(path), source=str(path))
+
+
+# --- configuration output: the inverse of loops_from_dict ----------------------------------------------
+def loop_table(loop) -> dict:
+    """A loop as the entries of its configuration table (SI numbers: rad/s for frequencies; a loop
+    without a low-pass has ``lowpass_frequency`` ``None``, written ``"none"``)."""
+    if isinstance(loop, GimbalLoop):
+        out = {"K_B": loop.K_B, "D_B": loop.D_B, "delay": loop.delay, "pade_order": loop.pade_order}
+    elif isinstance(loop, WheelLoop):
+        out = {"K_W": loop.K_W, "D_W": loop.D_W}
+    else:
+        raise ParameterError(f"expected a GimbalLoop or WheelLoop, got {type(loop).__name__}")
+    f = RollOff() if loop.roll_off is None else loop.roll_off
+    out["lowpass_frequency"] = f.lowpass_frequency
+    if f.lowpass_frequency is not None:
+        out["lowpass_order"] = f.lowpass_order
+    if f.notches:  # none: the default loops have none either
+        out["notch_frequency"] = [n.frequency for n in f.notches]
+        out["notch_zero_damping"] = [n.zero_damping for n in f.notches]
+        out["notch_pole_damping"] = [n.pole_damping for n in f.notches]
+    return out
+
+
+def _hz_text(w: float) -> str:
+    """``w`` (rad/s) in Hz with the fewest digits that read back to the same ``w``."""
+    for digits in range(1, 18):
+        text = f"{w / _HZ:.{digits}g}"
+        if float(text) * _HZ == w:
+            return text
+    return repr(w / _HZ)
+
+
+def _toml_value(key: str, value) -> str:
+    if value is None:
+        return '"none"'
+    if isinstance(value, list):
+        return "[" + ", ".join(_toml_value(key, v) for v in value) + "]"
+    if isinstance(value, int):
+        return str(value)
+    if key in ("lowpass_frequency", "notch_frequency"):
+        return f'"{_hz_text(value)} Hz"'
+    unit = {"K_B": "N*m/rad", "K_W": "N*m/rad", "D_B": "N*m*s", "D_W": "s", "delay": "s"}.get(key)
+    return f'"{value!r} {unit}"' if unit else repr(value)
+
+
+def loops_toml(gimbal: GimbalLoop | None, wheel: WheelLoop | None, *, comment: str = "") -> str:
+    """``[gimbal_loop]`` and ``[wheel_loop]`` tables that :func:`load_loops` (and every command's
+    ``--config``) reads back to the same loops (every gain, the delay and the filter, exactly; no
+    low-pass is ``"none"``).  A loop given as ``None`` (open) is written with zero gains."""
+    out = [f"# {line}" for line in comment.splitlines()]
+    for table, loop, default in (("gimbal_loop", gimbal, dataclasses.replace(DEFAULT_GIMBAL_LOOP, K_B=0.0, D_B=0.0)),
+                                 ("wheel_loop", wheel, dataclasses.replace(DEFAULT_WHEEL_LOOP, K_W=0.0, D_W=0.0))):
+        loop = default if loop is None else loop
+        out.append(f"[{table}]")
+        out += [f"{k} = {_toml_value(k, v)}" for k, v in loop_table(loop).items()]
+        out.append("")
+    return "\n".join(out)

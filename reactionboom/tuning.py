@@ -108,6 +108,8 @@ from .loops import (
     WheelLoop,
     check_model,
     closed_loop,
+    loop_table,
+    loops_toml,
     open_loop_poles,
     rigid_body_gimbal_gains,
     rigid_body_wheel_gains,
@@ -403,57 +405,6 @@ def _describe_roll_off(f: RollOff | None) -> str:
         parts.append(f"order-{f.lowpass_order} low-pass at {f.lowpass_frequency / _HZ:.6g} Hz")
     parts += [f"notch at {n.frequency / _HZ:.6g} Hz" for n in f.notches]
     return "roll-off " + " and ".join(parts)
-
-
-# --- configuration output ---------------------------------------------------------------------------
-def loop_table(loop) -> dict:
-    """A loop as the entries of its configuration table (SI numbers: rad/s for frequencies)."""
-    if isinstance(loop, GimbalLoop):
-        out = {"K_B": loop.K_B, "D_B": loop.D_B, "delay": loop.delay, "pade_order": loop.pade_order}
-    elif isinstance(loop, WheelLoop):
-        out = {"K_W": loop.K_W, "D_W": loop.D_W}
-    else:
-        raise ParameterError(f"expected a GimbalLoop or WheelLoop, got {type(loop).__name__}")
-    f = loop.roll_off
-    if f is not None and f.lowpass_frequency is not None:
-        out["lowpass_frequency"] = f.lowpass_frequency
-        out["lowpass_order"] = f.lowpass_order
-    if f is not None and f.notches:
-        out["notch_frequency"] = [n.frequency for n in f.notches]
-        out["notch_zero_damping"] = [n.zero_damping for n in f.notches]
-        out["notch_pole_damping"] = [n.pole_damping for n in f.notches]
-    return out
-
-
-def _toml_value(key: str, value) -> str:
-    units = {"K_B": "N*m/rad", "K_W": "N*m/rad", "D_B": "N*m*s", "D_W": "s", "delay": "s"}
-    if isinstance(value, list):
-        return "[" + ", ".join(_toml_value(key, v) for v in value) + "]"
-    if isinstance(value, int):
-        return str(value)
-    if key in units:
-        return f'"{value!r} {units[key]}"'
-    if key in ("lowpass_frequency", "notch_frequency"):
-        return f'"{value / _HZ:.10g} Hz"'
-    return f"{value:.10g}"
-
-
-def loops_toml(gimbal: GimbalLoop | None, wheel: WheelLoop | None, *, comment: str = "") -> str:
-    """``[gimbal_loop]`` and ``[wheel_loop]`` tables for :func:`reactionboom.loops.load_loops` (and every
-    command's ``--config``).  A loop given as ``None`` (open) is written with zero gains."""
-    out = [f"# {line}" for line in comment.splitlines()]
-    for table, loop, default in (("gimbal_loop", gimbal, dataclasses.replace(DEFAULT_GIMBAL_LOOP, K_B=0.0, D_B=0.0)),
-                                 ("wheel_loop", wheel, dataclasses.replace(DEFAULT_WHEEL_LOOP, K_W=0.0, D_W=0.0))):
-        loop = default if loop is None else loop
-        if loop.roll_off is None or loop.roll_off.lowpass_frequency is None:
-            # the tables are merged with the default loops, which carry a low-pass: a loop without one
-            # cannot be written (the format has no "no low-pass" key)
-            raise ParameterError(f"[{table}] cannot express a loop without a low-pass (the configuration format "
-                                 "merges it with the default loop, which has one); give the loop a low-pass")
-        out.append(f"[{table}]")
-        out += [f"{k} = {_toml_value(k, v)}" for k, v in loop_table(loop).items()]
-        out.append("")
-    return "\n".join(out)
 
 
 def pole_groups(model: BoomModel, gimbal: GimbalLoop | None = None, wheel: WheelLoop | None = None):
@@ -1812,5 +1763,5 @@ __all__ = [
     "DEFAULT_BANDWIDTH_HZ", "DEFAULT_DELAY", "DEFAULT_LIBRATION_DAMPING", "DEFAULT_MIN_FLEXIBLE_DAMPING",
     "DEFAULT_MIN_GAIN_MARGIN", "DEFAULT_RIGID_DAMPING", "DEFAULT_ROLLOFF_FACTOR", "DEFAULT_WHEEL_SPEED_LIMIT",
     "GROUPS", "FlexibleMargin", "Requirement", "TuningError", "TuningResult", "attitude_bandwidth", "flexible_margins",
-    "loop_table", "loops_toml", "pole_groups", "track_subset", "tune_gimbal_loop", "tune_loops", "tune_wheel_loop",
+    "pole_groups", "track_subset", "tune_gimbal_loop", "tune_loops", "tune_wheel_loop",
 ]

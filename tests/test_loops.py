@@ -25,7 +25,9 @@ from reactionboom.loops import (
     RollOff,
     WheelLoop,
     closed_loop,
+    load_loops,
     loop_transfer,
+    loops_toml,
     pade_delay,
     rigid_body_gimbal_gains,
     rigid_body_wheel_gains,
@@ -443,3 +445,27 @@ def test_bad_loop_tables_name_file_key_and_value(tmp_path, table, line, message)
 def test_loop_table_must_be_a_table(tmp_path):
     with pytest.raises(ConfigError, match=r"\[gimbal_loop\] must be a table"):
         loops.loops_from_dict({"gimbal_loop": 3}, source="x.toml")
+
+
+@pytest.mark.parametrize("roll_off", [
+    None,
+    RollOff(),
+    RollOff(lowpass_frequency=2 * math.pi * 1e-3, lowpass_order=1),
+    RollOff(lowpass_frequency=2 * math.pi * 1e-3, notches=(Notch(0.0856, 0.01, 0.5), Notch(0.34, 0.02, 0.3))),
+    RollOff(notches=(Notch(0.0856),)),
+])
+def test_loops_written_as_tables_read_back_the_same(tmp_path, roll_off):
+    """loops_toml is the inverse of load_loops for every filter the format can hold (no low-pass, notches);
+    a loop without a filter reads back without one, not with the default loop's low-pass."""
+    gimbal = GimbalLoop(K_B=2.1852414786521e-3, D_B=1.9169497448390933, delay=0.25, pade_order=3, roll_off=roll_off)
+    wheel = WheelLoop(K_W=1.1437466560780957e-3, D_W=0.019484198664363697, roll_off=roll_off)
+    path = tmp_path / "loops.toml"
+    path.write_text(loops_toml(gimbal, wheel))
+
+    def essence(loop):
+        f = loop.roll_off if loop.roll_off is not None and loop.roll_off.n_states else None
+        filt = None if f is None else (f.lowpass_frequency, f.lowpass_order if f.lowpass_frequency else None,
+                                       tuple(dataclasses.astuple(n) for n in f.notches))
+        return dataclasses.replace(loop, roll_off=None), filt
+
+    assert [essence(x) for x in load_loops(path)] == [essence(gimbal), essence(wheel)]

@@ -309,6 +309,18 @@ def test_tuned_loops_round_trip_through_a_configuration_file(tmp_path, wheel4):
         assert a.roll_off.lowpass_frequency == pytest.approx(b.roll_off.lowpass_frequency, rel=1e-12)
 
 
+def test_cli_tune_writes_a_loop_without_a_low_pass(tmp_path, capsys):
+    """``--rolloff-factor none --write-config``: the wheel loop without a filter is written as
+    ``lowpass_frequency = "none"`` and read back without one (not merged with the default's low-pass)."""
+    out = tmp_path / "open.toml"
+    assert main(["tune", "--loop", "wheel", "--modes", "4", "--rolloff-factor", "none", "--write-config", str(out),
+                 "--no-diagnose"]) in (0, 1)
+    capsys.readouterr()
+    assert 'lowpass_frequency = "none"' in out.read_text()
+    _, wheel = load_loops(out)
+    assert wheel.roll_off is None or wheel.roll_off.n_states == 0
+
+
 def test_cli_tune_writes_a_config_the_other_commands_read(tmp_path, capsys):
     out = tmp_path / "tuned.toml"
     status = main(["tune", "--loop", "wheel", "--modes", "4", "--write-config", str(out), "--json"])
@@ -353,7 +365,6 @@ def test_cli_tune_exit_status_1_when_infeasible(capsys):
     (["tune", "--rigid-damping", "1.2"], "damping ratio between 0 and 1"),
     (["tune", "--write-config", "out.json"], ".toml"),
     (["tune", "--wheel-speed-limit", "5 m"], "--wheel-speed-limit"),
-    (["tune", "--loop", "wheel", "--rolloff-factor", "none", "--write-config", "x.toml"], "without a low-pass"),
 ])
 def test_cli_tune_bad_input_is_status_2(capsys, argv, message):
     assert main(argv) == 2

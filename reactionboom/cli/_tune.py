@@ -202,11 +202,6 @@ def run_tune(args) -> int:
     config_loops = load_loops(args.config)
     gimbal, wheel, shared = _requirements(args, config_loops)
     _check_unused(args, wheel, gimbal)
-    no_lowpass = ("roll_off" in gimbal and gimbal["roll_off"] is None) or (
-        "rolloff_factor" in wheel and wheel["rolloff_factor"] is None)
-    if args.write_config is not None and no_lowpass:
-        raise TuneOptionError("--write-config cannot write a loop without a low-pass (the configuration tables "
-                              "merge with the default loops, which carry one); drop 'none' or --write-config")
     model = build_model(args)
     if args.loop == "gimbal":
         shared.pop("lowpass_order")
@@ -228,31 +223,9 @@ def run_tune(args) -> int:
     return 0 if result.feasible else 1
 
 
-def config_toml(config) -> str:
-    """The satellite of a :class:`~reactionboom.params.Config` as configuration tables (SI, exact)."""
-    from ..params import StemTube
-
-    b, v = config.boom, config.vehicle
-    lines = ["[boom]", f'length = "{b.length!r} m"']
-    if isinstance(b.section, StemTube):
-        s = b.section
-        lines += [f'diameter = "{s.diameter!r} m"', f'thickness = "{s.thickness!r} m"',
-                  f'density = "{s.density!r} kg/m^3"', f'modulus = "{s.modulus!r} Pa"']
-    else:
-        lines += [f'mass_per_length = "{b.mass_per_length!r} kg/m"', f'bending_stiffness = "{b.EI!r} N*m^2"']
-    lines += ["", "[tip]", f'mass = "{config.tip.mass!r} kg"', "", "[vehicle]", f'mass = "{v.mass!r} kg"',
-              f'pitch_inertia = "{v.pitch_inertia!r} kg*m^2"', f'roll_inertia = "{v.roll_inertia!r} kg*m^2"']
-    if v.yaw_inertia is not None:
-        lines.append(f'yaw_inertia = "{v.yaw_inertia!r} kg*m^2"')
-    g1, g2 = v.gimbal_offset
-    lines += [f'gimbal_offset = ["{g1!r} m", "{g2!r} m"]', "", "[wheel]",
-              f'inertia = "{config.wheel.inertia!r} kg*m^2"', "", "[orbit]", f'rate = "{config.orbit.rate!r} rad/s"',
-              "", "[damping]", f"ratio = {config.damping.ratio!r}", ""]
-    return "\n".join(lines)
-
-
 def _write_config(args, model, result) -> None:
-    from ..tuning import loops_toml
+    from ..config import config_toml
+    from ..loops import loops_toml
 
     header = (f"reactionboom tune --loop {args.loop}: {model.n_modes} {model.basis} modes "
               f"(give the same --modes/--basis to the other commands)\n") + result._config_comment()
