@@ -19,7 +19,7 @@ import pytest
 
 import reactionboom
 from reactionboom import units
-from reactionboom.config import OTHER_TABLES, SCHEMA, config_from_dict, load_config
+from reactionboom.config import OTHER_TABLES, SCHEMA, config_from_dict, config_toml, load_config
 from reactionboom.errors import ConfigError, ParameterError
 from reactionboom.params import Section, StemTube
 from reactionboom.units import SIDEREAL_DAY
@@ -442,3 +442,14 @@ def test_source_name_in_config_from_dict():
         config_from_dict({"tip": {"mass": -1}}, source="my-source")
     with pytest.raises(ConfigError, match="expected tables"):
         config_from_dict([1, 2])
+
+
+def test_config_toml_reads_back_exactly(nom):
+    """config_toml is the inverse of config_from_dict: every value, SI, to the last bit (tube or direct
+    section, yaw inertia given or not)."""
+    import tomllib
+
+    direct = dataclasses.replace(nom.boom, section=Section(mass_per_length=0.0167321, EI=5.35123))
+    yawed = dataclasses.replace(nom.vehicle, yaw_inertia=3.3e3, gimbal_offset=(0.1, -2.5))
+    for config in (nom, dataclasses.replace(nom, boom=direct), dataclasses.replace(nom, vehicle=yawed)):
+        assert config_from_dict(tomllib.loads(config_toml(config))) == config
