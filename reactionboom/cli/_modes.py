@@ -135,6 +135,13 @@ def _check_poles(args) -> int:
     from ..testing import check_spec, load_spec
 
     spec = load_spec(args.check)
+    if not args.closed_loop:
+        from ._loops import LoopOptionError
+
+        if args.gains is not None:
+            raise LoopOptionError("--gains needs --closed-loop")
+        if spec.loop_tables:
+            raise LoopOptionError(f"{spec.source} gives loop tables: check it with --closed-loop")
     model = build_model(args)
     if args.closed_loop:
         from ..loops import loops_from_dict
@@ -151,14 +158,6 @@ def _check_poles(args) -> int:
         what = (f"closed loop: K_B {gimbal.K_B:.6g} N*m/rad, D_B {gimbal.D_B:.6g} N*m*s, delay {gimbal.delay:g} s; "
                 f"K_W {wheel.K_W:.6g} N*m/rad, D_W {wheel.D_W:.6g} s")
     else:
-        if args.gains is not None:
-            from ._loops import LoopOptionError
-
-            raise LoopOptionError("--gains needs --closed-loop")
-        if spec.loop_tables:
-            from ._loops import LoopOptionError
-
-            raise LoopOptionError(f"{spec.source} gives loop tables: check it with --closed-loop")
         poles = model.poles()
         what = "open loop"
     report = check_spec(spec, poles)
