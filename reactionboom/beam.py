@@ -327,11 +327,6 @@ class ModeSet:
         """``F_i'(0)`` (n,): zero for clamped-free modes."""
         return self.shapes([0.0], 1)[:, 0]
 
-    @functools.cached_property
-    def tip_slope(self) -> np.ndarray:
-        """``F_i'(1)`` (n,)."""
-        return self.shapes([1.0], 1)[:, 0]
-
 
 @functools.lru_cache(maxsize=64)
 def _mode_set(bc: str, n: int, mu: float) -> ModeSet:
