@@ -40,6 +40,8 @@ DESIGN = str(ROOT / "examples" / "design.toml")
 SPEC = str(ROOT / "examples" / "poles_spec.toml")
 RTOL = 1e-4
 ATOL = 1e-10
+#: Keys that measure the computer, not the design (compared for presence only).
+WALL_CLOCK = {"elapsed_s"}
 
 #: name -> argv (each with --json).  The README's examples, and each command on the example design.
 COMMANDS = {
@@ -88,8 +90,11 @@ def compare(a, b, path="$"):
         else:
             assert math.isclose(a, b, rel_tol=RTOL, abs_tol=ATOL), f"{path}: {a!r} != {b!r}"
     elif isinstance(a, dict):
-        assert isinstance(b, dict) and list(a) == list(b), f"{path}: keys {list(a)} != {list(b) if isinstance(b, dict) else b!r}"
+        assert isinstance(b, dict), f"{path}: {b!r} is not an object"
+        assert list(a) == list(b), f"{path}: keys {list(a)} != {list(b)}"
         for k in a:
+            if k in WALL_CLOCK:
+                continue
             compare(a[k], b[k], f"{path}.{k}")
     elif isinstance(a, list):
         assert isinstance(b, list) and len(a) == len(b), f"{path}: lengths differ"
