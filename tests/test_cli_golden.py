@@ -77,7 +77,8 @@ def run(argv) -> tuple[int, object]:
     out = io.StringIO()
     with contextlib.redirect_stdout(out):
         status = main(list(argv))
-    return status, json.loads(out.getvalue())
+    # file names are printed as given; the repository may be cloned anywhere
+    return status, json.loads(out.getvalue().replace(json.dumps(str(ROOT))[1:-1], "<repo>"))
 
 
 def compare(a, b, path="$"):
