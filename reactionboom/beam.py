@@ -22,38 +22,33 @@ Boundary conditions (the root is at ``xi = 0``, the free end with the tip mass a
 The tip condition is the point mass's equation of motion, ``EI w'''(L) = M_T w_tt(L)``; with
 ``mu = 1`` it reproduces the published clamped-free ``lambda^2 = 1.557298, 16.25009, 50.89584``.
 
-Numerical traps avoided (DESIGN.md section 1): shapes are written in the bounded basis
-``cos(l xi), sin(l xi), exp(-l xi), exp(-l (1 - xi))`` with coefficients in closed form, so there is
-no ``cosh - cos`` cancellation and no overflow at mode 100 (``l ~ 315``); the characteristic
-equations are divided by ``cosh`` and solved by Brent's method in brackets that interlacing makes
-exact: adding a tip mass lowers every eigenvalue toward those of the problem with the tip pinned, so
-``lambda_n(mu)`` lies in ``(lambda_n(inf), lambda_n(0)]`` (pinned-free) and
-``(lambda_{n-1}(inf), lambda_n(0)]`` (clamped-free).
+Each boundary condition is one :class:`BoundaryCondition` entry of :data:`BOUNDARY_CONDITIONS`
+(its frequency equation, its root brackets and its shapes); :func:`register_boundary_condition`
+adds one, and :func:`mode_set` and everything above it use it without further edits.
+
+Numerical traps avoided (docs/numerical-methods.md, "Stable beam shapes and roots"): shapes are
+written in the bounded basis ``cos(l xi), sin(l xi), exp(-l xi), exp(-l (1 - xi))`` with
+coefficients in closed form, so there is no ``cosh - cos`` cancellation and no overflow at mode
+100 (``l ~ 315``); the characteristic equations are divided by ``cosh`` and solved by Brent's
+method in brackets that interlacing makes exact: adding a tip mass lowers every eigenvalue toward
+those of the problem with the tip pinned, so ``lambda_n(mu)`` lies in
+``(lambda_n(inf), lambda_n(0)]`` (pinned-free) and ``(lambda_{n-1}(inf), lambda_n(0)]``
+(clamped-free).
 """
 
 from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import brentq
 
 from .errors import ParameterError, check_finite
 
-#: Boundary conditions of the root (the free end carries the tip mass).
-BOUNDARY_CONDITIONS = ("pinned-free", "clamped-free")
-
 _GAUSS_POINTS = 20
-
-
-def _check_bc(bc) -> str:
-    if bc not in BOUNDARY_CONDITIONS:
-        raise ParameterError(
-            f"bc must be one of {', '.join(repr(b) for b in BOUNDARY_CONDITIONS)}, got {bc!r}"
-        )
-    return bc
 
 
 def _check_n(n) -> int:
@@ -120,26 +115,219 @@ def _clamped_free_uniform_roots(n: int) -> tuple[float, ...]:
     return tuple(_root(_clamped_free_equation, k - 1, 0.0, math.pi, 0.0) for k in range(1, n + 1))
 
 
-def _roots(bc: str, n: int, mu: float) -> tuple[np.ndarray, np.ndarray]:
-    """Integer shifts k and offsets delta of the first n flexible roots ``k pi + delta``."""
-    if bc == "pinned-free":
-        shift = np.arange(1, n + 1)
-        upper = _tip_pinned_roots(n)
+def _phase(shift: np.ndarray, delta: np.ndarray):
+    """``lambda``, ``sin lambda``, ``cos lambda`` (to full relative precision) and ``exp(-lambda)``."""
+    lam = shift * np.pi + delta
+    sign = np.where(shift % 2, -1.0, 1.0)
+    return lam, sign * np.sin(delta), sign * np.cos(delta), np.exp(-lam)
+
+
+def _pinned_free_coefficients(shift: np.ndarray, delta: np.ndarray, mu: float):
+    # sin(l xi) + sin(l) sinh(l xi) / sinh(l); tip value 2 sin(l)
+    lam, s, _, e = _phase(shift, delta)
+    k = s / (1.0 - e * e)
+    return np.stack([np.zeros_like(lam), np.ones_like(lam), -k * e, k], axis=1), 2.0 * s
+
+
+def _clamped_free_coefficients(shift: np.ndarray, delta: np.ndarray, mu: float):
+    # cosh(l xi) - cos(l xi) + b (sinh(l xi) - sin(l xi)), b = -(cosh l + cos l)/(sinh l + sin l);
+    # tip value 2 (cosh l sin l - cos l sinh l) / (sinh l + sin l), where on a root
+    # sin l - cos l tanh l = (sech l + cos l) / (mu l)
+    lam, s, c, e = _phase(shift, delta)
+    den = 1.0 - e * e + 2.0 * s * e
+    coef = np.stack(
+        [-np.ones_like(lam), (1.0 + e * e + 2.0 * c * e) / den, (1.0 + (s + c) * e) / den, (s - c - e) / den],
+        axis=1,
+    )
+    # the direct form cancels for heavy tips, the root relation is round-off over mu l for light ones
+    sech = 2.0 * e / (1.0 + e * e)
+    heavy = mu * lam > 1.0
+    tip = np.where(
+        heavy,
+        2.0 * (1.0 + e * e) * (sech + c) / (np.where(heavy, mu * lam, 1.0) * den),
+        2.0 * (s * (1.0 + e * e) - c * (1.0 - e * e)) / den,
+    )
+    return coef, tip
+
+
+@dataclass(frozen=True)
+class BoundaryCondition:
+    """One root condition of the boom (the free end at ``xi = 1`` carries the tip mass): a registry entry.
+
+    An entry holds what the mode library needs to know about the condition, as functions of a root
+    held as ``lambda = k pi + delta`` (integer shift ``k``, offset ``delta``); :func:`mode_set` and
+    everything above it work with any registered entry (:func:`register_boundary_condition`).
+
+    Attributes
+    ----------
+    name : str
+        Registry key, e.g. ``"pinned-free"``.
+    equation : callable
+        ``equation(delta, k, mu) -> float``: the frequency equation, divided by ``cosh lambda`` so
+        that it stays bounded.
+    uniform_roots : callable
+        ``uniform_roots(n) -> (shift, delta)``: the first ``n`` flexible roots of the uniform boom
+        (``mu = 0``), shift an integer array and delta a tuple.  They are the upper brackets of the
+        roots with a tip mass.
+    tip_pinned_roots : callable
+        ``tip_pinned_roots(n) -> delta``: the lower brackets, in the same shifts, the roots of the
+        problem with the tip pinned (``mu -> inf``).  Adding a tip mass lowers every root toward
+        them (interlacing), so ``lambda_i(mu)`` lies in ``(lower_i, upper_i]``.
+    coefficients : callable
+        ``coefficients(shift, delta, mu) -> (coef, tip)``: coefficients ``(n, 4)`` of the bounded
+        basis ``cos(l xi), sin(l xi), exp(-l xi), exp(-l (1 - xi))`` and the shapes' tip values
+        ``(n,)``, by which they are divided.
+    """
+
+    name: str
+    equation: Callable[[float, int, float], float] = field(repr=False)
+    uniform_roots: Callable[[int], tuple[np.ndarray, tuple[float, ...]]] = field(repr=False)
+    tip_pinned_roots: Callable[[int], tuple[float, ...]] = field(repr=False)
+    coefficients: Callable[[np.ndarray, np.ndarray, float], tuple[np.ndarray, np.ndarray]] = field(repr=False)
+
+    def roots(self, n: int, mu: float) -> tuple[np.ndarray, np.ndarray]:
+        """Integer shifts k and offsets delta of the first n flexible roots ``k pi + delta``."""
+        shift, upper = self.uniform_roots(n)
         if mu == 0.0:
             return shift, np.array(upper)
-        # bracket (k pi, upper]: the tip held gives pinned-pinned, k pi
-        delta = [_root(_pinned_free_equation, k, 0.0, hi, mu) for k, hi in zip(shift, upper, strict=True)]
+        lower = self.tip_pinned_roots(n)
+        delta = [_root(self.equation, k, lo, hi, mu) for k, lo, hi in zip(shift, lower, upper, strict=True)]
         return shift, np.array(delta)
-    shift = np.arange(0, n)
-    upper = _clamped_free_uniform_roots(n)
-    if mu == 0.0:
-        return shift, np.array(upper)
-    # bracket (clamped-pinned root of the mode below, upper]: the tip held gives clamped-pinned
-    lower = (0.0, *_tip_pinned_roots(n - 1)) if n > 1 else (0.0,)
-    delta = [
-        _root(_clamped_free_equation, k, lo, hi, mu) for k, lo, hi in zip(shift, lower, upper, strict=True)
-    ]
-    return shift, np.array(delta)
+
+
+# pinned-free: the rigid rotation about the pin (lambda = 0) is not counted, so mode k sits in
+# (k pi, k pi + pi/2]; the tip held gives pinned-pinned, k pi.
+PINNED_FREE = BoundaryCondition(
+    name="pinned-free",
+    equation=_pinned_free_equation,
+    uniform_roots=lambda n: (np.arange(1, n + 1), _tip_pinned_roots(n)),
+    tip_pinned_roots=lambda n: (0.0,) * n,
+    coefficients=_pinned_free_coefficients,
+)
+
+# clamped-free: mode k sits in ((k - 1) pi, k pi); the tip held gives clamped-pinned,
+# whose roots are those of tan l = tanh l, one mode lower.
+CLAMPED_FREE = BoundaryCondition(
+    name="clamped-free",
+    equation=_clamped_free_equation,
+    uniform_roots=lambda n: (np.arange(0, n), _clamped_free_uniform_roots(n)),
+    tip_pinned_roots=lambda n: (0.0, *_tip_pinned_roots(n - 1)) if n > 1 else (0.0,),
+    coefficients=_clamped_free_coefficients,
+)
+
+#: The registry of boundary conditions: ``name -> BoundaryCondition``, in registration order.
+BOUNDARY_CONDITIONS: dict[str, BoundaryCondition] = {}
+
+
+def register_boundary_condition(bc: BoundaryCondition) -> BoundaryCondition:
+    """Add ``bc`` to :data:`BOUNDARY_CONDITIONS` under ``bc.name``; returns it.
+
+    Raises
+    ------
+    ParameterError
+        If ``bc`` is not a :class:`BoundaryCondition` or its name is taken (modes are cached by
+        name, so an entry is never replaced).
+    """
+    if not isinstance(bc, BoundaryCondition):
+        raise ParameterError(f"a boundary condition must be a BoundaryCondition, got {type(bc).__name__}")
+    if bc.name in BOUNDARY_CONDITIONS:
+        raise ParameterError(f"boundary condition {bc.name!r} is already registered")
+    BOUNDARY_CONDITIONS[bc.name] = bc
+    return bc
+
+
+register_boundary_condition(PINNED_FREE)
+register_boundary_condition(CLAMPED_FREE)
+
+
+def boundary_condition(bc) -> BoundaryCondition:
+    """The registered :class:`BoundaryCondition` named ``bc``.
+
+    Raises
+    ------
+    ParameterError
+        Naming the registered conditions, if ``bc`` is none of them.
+    """
+    if bc not in BOUNDARY_CONDITIONS:
+        raise ParameterError(
+            f"bc must be one of {', '.join(repr(b) for b in BOUNDARY_CONDITIONS)}, got {bc!r}"
+        )
+    return BOUNDARY_CONDITIONS[bc]
+
+
+@dataclass(frozen=True)
+class ModalBasis:
+    """A named family of boom modes for an assumed-modes model: a registry entry (:data:`BASES`).
+
+    The shapes are the modes of the uniform boom for a registered boundary condition, computed
+    without the tip mass or with it.  Any such set is admissible for a Rayleigh-Ritz model; they
+    differ in how fast they converge (docs/model.md, "Modal bases").  :func:`register_basis` adds
+    one; :class:`reactionboom.model.BoomDynamics`, ``BoomModel``, the convergence study and the CLI
+    then accept its name.
+
+    Attributes
+    ----------
+    name : str
+        Registry key (the ``basis`` of ``BoomModel`` and ``--basis`` of the CLI).
+    boundary_condition : str
+        A key of :data:`BOUNDARY_CONDITIONS`.
+    tip_mass : bool
+        Whether the shapes are those of the boom with its tip mass or of the uniform boom (the tip
+        mass then enters through the model's mass matrix only).
+    """
+
+    name: str
+    boundary_condition: str
+    tip_mass: bool
+
+    def __post_init__(self):
+        boundary_condition(self.boundary_condition)
+        if not isinstance(self.tip_mass, bool):
+            raise ParameterError(f"tip_mass must be True or False, got {self.tip_mass!r}")
+
+    def mode_set(self, n: int, tip_mass_ratio: float) -> ModeSet:
+        """The first ``n`` modes of this basis for a boom of tip-mass ratio ``M_T / (m L)``."""
+        return mode_set(self.boundary_condition, n, tip_mass_ratio if self.tip_mass else 0.0)
+
+
+#: The registry of modal bases, ``name -> ModalBasis``, in registration order (iterating gives the
+#: names: the CLI's ``--basis`` choices, the convergence study's rows).
+BASES: dict[str, ModalBasis] = {}
+
+
+def register_basis(basis: ModalBasis) -> ModalBasis:
+    """Add ``basis`` to :data:`BASES` under ``basis.name``; returns it.
+
+    Raises
+    ------
+    ParameterError
+        If ``basis`` is not a :class:`ModalBasis` or its name is taken.
+    """
+    if not isinstance(basis, ModalBasis):
+        raise ParameterError(f"a modal basis must be a ModalBasis, got {type(basis).__name__}")
+    if basis.name in BASES:
+        raise ParameterError(f"basis {basis.name!r} is already registered")
+    BASES[basis.name] = basis
+    return basis
+
+
+register_basis(ModalBasis("pin-free", "pinned-free", tip_mass=False))  # the paper's
+register_basis(ModalBasis("cantilever", "clamped-free", tip_mass=False))
+register_basis(ModalBasis("pin-free-tip", "pinned-free", tip_mass=True))
+register_basis(ModalBasis("cantilever-tip", "clamped-free", tip_mass=True))
+
+
+def modal_basis(basis) -> ModalBasis:
+    """The registered :class:`ModalBasis` named ``basis``.
+
+    Raises
+    ------
+    ParameterError
+        Naming the accepted values, if ``basis`` is not registered.
+    """
+    if basis not in BASES:
+        raise ParameterError(f"basis must be one of {', '.join(repr(b) for b in BASES)}, got {basis!r}")
+    return BASES[basis]
 
 
 def frequency_parameters(bc: str, n: int, mass_ratio: float = 0.0) -> np.ndarray:
@@ -147,8 +335,9 @@ def frequency_parameters(bc: str, n: int, mass_ratio: float = 0.0) -> np.ndarray
 
     Parameters
     ----------
-    bc : {"pinned-free", "clamped-free"}
-        Root condition; the free end carries the tip mass.
+    bc : str
+        Root condition, a key of :data:`BOUNDARY_CONDITIONS` (``"pinned-free"``,
+        ``"clamped-free"``); the free end carries the tip mass.
     n : int
         Number of flexible modes (the pinned-free rigid rotation is not counted).
     mass_ratio : float
@@ -160,42 +349,6 @@ def frequency_parameters(bc: str, n: int, mass_ratio: float = 0.0) -> np.ndarray
         ``lambda_1 < ... < lambda_n``; ``omega_i = lambda_i^2 sqrt(EI / (m L^4))``.
     """
     return mode_set(bc, n, mass_ratio).lambdas.copy()
-
-
-def _coefficients(bc: str, shift: np.ndarray, delta: np.ndarray, mu: float) -> np.ndarray:
-    """Coefficients (n, 4) of ``cos(l xi), sin(l xi), exp(-l xi), exp(-l (1 - xi))``, tip value 1.
-
-    Both shapes follow from the root condition and ``F''(1) = 0`` alone, so they hold for any tip
-    mass; ``lambda`` carries the tip mass.  The tip value is written without cancellation: for
-    heavy tips it is ~ 1 / (mu lambda) of the shape's scale.
-    """
-    lam = shift * np.pi + delta
-    sign = np.where(shift % 2, -1.0, 1.0)
-    s, c = sign * np.sin(delta), sign * np.cos(delta)
-    e = np.exp(-lam)
-    if bc == "pinned-free":
-        # sin(l xi) + sin(l) sinh(l xi) / sinh(l); tip value 2 sin(l)
-        k = s / (1.0 - e * e)
-        coef = np.stack([np.zeros_like(lam), np.ones_like(lam), -k * e, k], axis=1)
-        tip = 2.0 * s
-    else:
-        # cosh(l xi) - cos(l xi) + b (sinh(l xi) - sin(l xi)), b = -(cosh l + cos l)/(sinh l + sin l);
-        # tip value 2 (cosh l sin l - cos l sinh l) / (sinh l + sin l), where on a root
-        # sin l - cos l tanh l = (sech l + cos l) / (mu l)
-        den = 1.0 - e * e + 2.0 * s * e
-        coef = np.stack(
-            [-np.ones_like(lam), (1.0 + e * e + 2.0 * c * e) / den, (1.0 + (s + c) * e) / den, (s - c - e) / den],
-            axis=1,
-        )
-        # the direct form cancels for heavy tips, the root relation is round-off over mu l for light ones
-        sech = 2.0 * e / (1.0 + e * e)
-        heavy = mu * lam > 1.0
-        tip = np.where(
-            heavy,
-            2.0 * (1.0 + e * e) * (sech + c) / (np.where(heavy, mu * lam, 1.0) * den),
-            2.0 * (s * (1.0 + e * e) - c * (1.0 - e * e)) / den,
-        )
-    return coef / tip[:, None]
 
 
 def _basis(shift: np.ndarray, delta: np.ndarray, xi: np.ndarray, derivative: int) -> np.ndarray:
@@ -242,7 +395,7 @@ class ModeSet:
     Attributes
     ----------
     bc : str
-        ``"pinned-free"`` or ``"clamped-free"``.
+        Name of the boundary condition (a key of :data:`BOUNDARY_CONDITIONS`).
     mass_ratio : float
         Tip-mass ratio ``mu`` the modes were computed with.
     lambdas : numpy.ndarray
@@ -330,9 +483,11 @@ class ModeSet:
 
 @functools.lru_cache(maxsize=64)
 def _mode_set(bc: str, n: int, mu: float) -> ModeSet:
-    shift, delta = _roots(bc, n, mu)
+    condition = BOUNDARY_CONDITIONS[bc]
+    shift, delta = condition.roots(n, mu)
     lam = shift * np.pi + delta
-    coef = _coefficients(bc, shift, delta, mu)
+    coef, tip = condition.coefficients(shift, delta, mu)
+    coef = coef / tip[:, None]
     for a in (shift, delta, lam, coef):
         a.setflags(write=False)
     return ModeSet(bc=bc, mass_ratio=mu, lambdas=lam, _shift=shift, _delta=delta, _coef=coef)
@@ -347,7 +502,7 @@ def mode_set(bc: str, n: int, mass_ratio: float = 0.0) -> ModeSet:
     >>> [round(float(x), 6) for x in modes.lambdas]
     [1.875104, 4.694091, 7.854757]
     """
-    return _mode_set(_check_bc(bc), _check_n(n), check_finite("mass_ratio", mass_ratio, nonnegative=True))
+    return _mode_set(boundary_condition(bc).name, _check_n(n), check_finite("mass_ratio", mass_ratio, nonnegative=True))
 
 
 def natural_frequencies(bc: str, n: int, *, length: float, mass_per_length: float, EI: float,
@@ -359,7 +514,8 @@ def natural_frequencies(bc: str, n: int, *, length: float, mass_per_length: floa
 
     Parameters
     ----------
-    bc : {"pinned-free", "clamped-free"}
+    bc : str
+        A key of :data:`BOUNDARY_CONDITIONS` (``"pinned-free"``, ``"clamped-free"``).
     n : int
         Number of flexible modes.
     length : float

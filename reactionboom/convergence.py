@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import beam, fem
-from .model import BASES, BoomDynamics, check_basis, check_n_modes, modal_frequencies
+from .model import BASES, BoomDynamics, check_n_modes, modal_frequencies
 from .params import Config, Orbit
 
 DEFAULT_MODE_COUNTS = (1, 2, 4, 8, 12, 16)
@@ -72,7 +72,7 @@ def _padded(values: np.ndarray, k: int) -> np.ndarray:
     return out
 
 
-def convergence_table(config: Config, *, bases=tuple(BASES), mode_counts=DEFAULT_MODE_COUNTS, k: int = 4,
+def convergence_table(config: Config, *, bases=None, mode_counts=DEFAULT_MODE_COUNTS, k: int = 4,
                       n_elements: int = fem.DEFAULT_ELEMENTS) -> ConvergenceTable:
     """Convergence of every basis to the FE referee (orbit off).
 
@@ -80,7 +80,8 @@ def convergence_table(config: Config, *, bases=tuple(BASES), mode_counts=DEFAULT
     ----------
     config : Config
         The satellite; its orbit rate is set to 0 for the comparison.
-    bases : sequence of str
+    bases : sequence of str, optional
+        Names of registered bases (default: every basis of :data:`reactionboom.model.BASES`).
     mode_counts : sequence of int
     k : int
         Number of resonances and antiresonances compared.
@@ -89,16 +90,21 @@ def convergence_table(config: Config, *, bases=tuple(BASES), mode_counts=DEFAULT
     """
     if not isinstance(config, Config):
         raise TypeError(f"config must be a reactionboom Config, got {type(config).__name__}")
-    bases = tuple(check_basis(b) for b in bases)
-    mode_counts = tuple(check_n_modes(n) for n in mode_counts)
     k = check_n_modes(k)
     free_space = dataclasses.replace(config, orbit=Orbit(0.0))
+    # the models first: BoomDynamics validates each basis and mode count before the costly referee
+    mode_counts = tuple(mode_counts)
+    models = {
+        basis: [BoomDynamics(free_space, n_modes=n, basis=basis) for n in mode_counts]
+        for basis in (tuple(BASES) if bases is None else tuple(bases))
+    }
+    if models:
+        mode_counts = tuple(dyn.n_modes for dyn in next(iter(models.values())))
     ref = fem.system_frequencies(free_space, n_elements=n_elements, n_modes=k)
     res, anti = {}, {}
-    for basis in bases:
+    for basis, dynamics in models.items():
         rows_r, rows_a = [], []
-        for n in mode_counts:
-            dyn = BoomDynamics(free_space, n_modes=n, basis=basis)
+        for dyn in dynamics:
             rows_r.append(_padded(modal_frequencies(dyn, "free").flexible, k) / ref.free - 1)
             rows_a.append(_padded(modal_frequencies(dyn, "locked").flexible, k) / ref.locked - 1)
         res[basis], anti[basis] = np.array(rows_r), np.array(rows_a)

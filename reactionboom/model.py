@@ -67,16 +67,10 @@ import numpy as np
 import scipy.linalg
 
 from . import beam
+from .beam import BASES as BASES  # the registry of modal bases, re-exported (beam.ModalBasis)
+from .beam import modal_basis
 from .errors import ParameterError, check_finite
 from .params import Config
-
-#: Modal bases: ``name -> (boundary condition, with tip mass)``.
-BASES = {
-    "pin-free": ("pinned-free", False),
-    "cantilever": ("clamped-free", False),
-    "pin-free-tip": ("pinned-free", True),
-    "cantilever-tip": ("clamped-free", True),
-}
 
 #: Default modal basis and mode count: the accurate model.  Chosen from the convergence study
 #: against the finite-element referee (README, "Which modal basis"): with the tip mass in the
@@ -94,12 +88,12 @@ OUTPUT_UNITS = {"theta": "rad", "beta": "rad", "eps": "rad", "eps_dot": "rad/s",
 
 
 def check_basis(basis) -> str:
-    if basis not in BASES:
-        raise ParameterError(f"basis must be one of {', '.join(repr(b) for b in BASES)}, got {basis!r}")
-    return basis
+    """``basis`` if it names a registered basis (:data:`BASES`), else :class:`ParameterError`."""
+    return modal_basis(basis).name
 
 
 def check_n_modes(n_modes) -> int:
+    """``n_modes`` as an int, or :class:`ParameterError` unless it is a positive integer."""
     if isinstance(n_modes, bool) or not isinstance(n_modes, int | np.integer) or n_modes < 1:
         raise ParameterError(f"n_modes must be a positive integer (number of flexible modes), got {n_modes!r}")
     return int(n_modes)
@@ -148,10 +142,12 @@ class ModalData:
 
 def modal_data(config: Config, basis: str, n_modes: int) -> ModalData:
     """Modal integrals of ``n_modes`` shapes of ``basis`` for the boom of ``config``."""
-    bc, with_tip = BASES[check_basis(basis)]
-    n_modes = check_n_modes(n_modes)
+    return _modal_data(config, modal_basis(basis), check_n_modes(n_modes))
+
+
+def _modal_data(config: Config, basis: beam.ModalBasis, n_modes: int) -> ModalData:
     L, m, MT = config.boom.length, config.boom.mass_per_length, config.tip.mass
-    modes = beam.mode_set(bc, n_modes, config.tip_mass_ratio if with_tip else 0.0)
+    modes = basis.mode_set(n_modes, config.tip_mass_ratio)
     sp0, sp1, sp2 = modes.slope_product
     return ModalData(
         root_slope=modes.root_slope / L,
@@ -249,8 +245,10 @@ class BoomDynamics:
         The satellite (:func:`reactionboom.nominal`, :func:`reactionboom.load_config`).
     n_modes : int
         Number of flexible boom modes N.
-    basis : {"pin-free", "cantilever", "pin-free-tip", "cantilever-tip"}
-        Uniform-boom pinned-free (the paper's) or clamped-free modes, or the same with the tip mass.
+    basis : str
+        A key of :data:`BASES`: ``"pin-free"`` (uniform-boom pinned-free modes, the paper's),
+        ``"cantilever"`` (clamped-free), ``"pin-free-tip"`` or ``"cantilever-tip"`` (the same with
+        the tip mass), or a basis added with :func:`reactionboom.beam.register_basis`.
     beta0 : float
         Boom angle relative to the vehicle at the operating point (rad).
     omega_w0 : float
@@ -265,11 +263,12 @@ class BoomDynamics:
         if not isinstance(config, Config):
             raise ParameterError(f"config must be a reactionboom Config, got {type(config).__name__}")
         self.config = config
-        self.basis = check_basis(basis)
-        self.n_modes = check_n_modes(n_modes)
+        self.n_modes = check_n_modes(n_modes)  # the one check of n_modes and basis (BoomModel passes them on)
+        modal = modal_basis(basis)
+        self.basis = modal.name
         self.beta0 = check_finite("beta0", beta0)
         self.omega_w0 = check_finite("omega_w0", omega_w0)
-        self.modes = modal_data(config, basis, n_modes)
+        self.modes = _modal_data(config, modal, self.n_modes)
         if not isinstance(foreshortening, bool):
             raise ParameterError(f"foreshortening must be True or False, got {foreshortening!r}")
         self.foreshortening = foreshortening

@@ -33,8 +33,6 @@ from .model import (
     OUTPUTS,
     BoomDynamics,
     ModalFrequencies,
-    check_basis,
-    check_n_modes,
     flexible_modes,
     modal_frequencies,
     reduced_mechanics,
@@ -97,7 +95,7 @@ class BoomModel:
                  beta0: float = 0.0):
         if not isinstance(config, Config):
             raise ParameterError(f"config must be a reactionboom Config, got {type(config).__name__}")
-        self.dynamics = BoomDynamics(config, n_modes=check_n_modes(n_modes), basis=check_basis(basis), beta0=beta0)
+        self.dynamics = BoomDynamics(config, n_modes=n_modes, basis=basis, beta0=beta0)  # validates both
 
     def __repr__(self) -> str:
         d = self.dynamics

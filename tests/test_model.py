@@ -99,8 +99,8 @@ def test_kinetic_energy_matches_a_direct_sum_over_the_masses(basis):
     n = 6
     dyn = BoomDynamics(config, n_modes=n, basis=basis)
     rng = np.random.default_rng(1)
-    bc, with_tip = BASES[basis]
-    modes = beam.mode_set(bc, n, config.tip_mass_ratio if with_tip else 0.0)
+    entry = BASES[basis]
+    modes = beam.mode_set(entry.boundary_condition, n, config.tip_mass_ratio if entry.tip_mass else 0.0)
     for _ in range(3):
         q = np.concatenate([[rng.uniform(-1, 1), rng.uniform(-2, 2)], np.zeros(n)])
         nu = rng.normal(size=n + 3) * np.r_[0.01, 0.01, 0.1 * np.ones(n), 1.0]
