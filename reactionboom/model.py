@@ -73,7 +73,7 @@ from .errors import ParameterError, check_finite
 from .params import Config
 
 #: Default modal basis and mode count: the accurate model.  Chosen from the convergence study
-#: against the finite-element referee (README, "Which modal basis"): with the tip mass in the
+#: against the finite-element referee (docs/model.md, "Modal bases"): with the tip mass in the
 #: clamped-free shapes, 16 modes give the first four resonances and antiresonances to better than
 #: 1e-6 relative.  The paper's model is ``n_modes=4, basis="pin-free"``.
 DEFAULT_BASIS = "cantilever-tip"
