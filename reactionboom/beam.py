@@ -215,8 +215,31 @@ CLAMPED_FREE = BoundaryCondition(
     coefficients=_clamped_free_coefficients,
 )
 
+
+class _Registry(dict):
+    """Entries of one kind by name, in registration order (iterating gives the names); never replaced,
+    since what is built from an entry is cached by its name."""
+
+    def __init__(self, kind: type, noun: str, key: str):
+        super().__init__()
+        self.kind, self.noun, self.key = kind, noun, key
+
+    def add(self, entry):
+        if not isinstance(entry, self.kind):
+            raise ParameterError(f"a {self.noun} must be a {self.kind.__name__}, got {type(entry).__name__}")
+        if entry.name in self:
+            raise ParameterError(f"{self.noun} {entry.name!r} is already registered")
+        self[entry.name] = entry
+        return entry
+
+    def lookup(self, name):
+        if name not in self:
+            raise ParameterError(f"{self.key} must be one of {', '.join(repr(k) for k in self)}, got {name!r}")
+        return self[name]
+
+
 #: The registry of boundary conditions: ``name -> BoundaryCondition``, in registration order.
-BOUNDARY_CONDITIONS: dict[str, BoundaryCondition] = {}
+BOUNDARY_CONDITIONS = _Registry(BoundaryCondition, "boundary condition", "bc")
 
 
 def register_boundary_condition(bc: BoundaryCondition) -> BoundaryCondition:
@@ -228,12 +251,7 @@ def register_boundary_condition(bc: BoundaryCondition) -> BoundaryCondition:
         If ``bc`` is not a :class:`BoundaryCondition` or its name is taken (modes are cached by
         name, so an entry is never replaced).
     """
-    if not isinstance(bc, BoundaryCondition):
-        raise ParameterError(f"a boundary condition must be a BoundaryCondition, got {type(bc).__name__}")
-    if bc.name in BOUNDARY_CONDITIONS:
-        raise ParameterError(f"boundary condition {bc.name!r} is already registered")
-    BOUNDARY_CONDITIONS[bc.name] = bc
-    return bc
+    return BOUNDARY_CONDITIONS.add(bc)
 
 
 register_boundary_condition(PINNED_FREE)
@@ -248,11 +266,7 @@ def boundary_condition(bc) -> BoundaryCondition:
     ParameterError
         Naming the registered conditions, if ``bc`` is none of them.
     """
-    if bc not in BOUNDARY_CONDITIONS:
-        raise ParameterError(
-            f"bc must be one of {', '.join(repr(b) for b in BOUNDARY_CONDITIONS)}, got {bc!r}"
-        )
-    return BOUNDARY_CONDITIONS[bc]
+    return BOUNDARY_CONDITIONS.lookup(bc)
 
 
 @dataclass(frozen=True)
@@ -292,7 +306,7 @@ class ModalBasis:
 
 #: The registry of modal bases, ``name -> ModalBasis``, in registration order (iterating gives the
 #: names: the CLI's ``--basis`` choices, the convergence study's rows).
-BASES: dict[str, ModalBasis] = {}
+BASES = _Registry(ModalBasis, "modal basis", "basis")
 
 
 def register_basis(basis: ModalBasis) -> ModalBasis:
@@ -303,12 +317,7 @@ def register_basis(basis: ModalBasis) -> ModalBasis:
     ParameterError
         If ``basis`` is not a :class:`ModalBasis` or its name is taken.
     """
-    if not isinstance(basis, ModalBasis):
-        raise ParameterError(f"a modal basis must be a ModalBasis, got {type(basis).__name__}")
-    if basis.name in BASES:
-        raise ParameterError(f"basis {basis.name!r} is already registered")
-    BASES[basis.name] = basis
-    return basis
+    return BASES.add(basis)
 
 
 register_basis(ModalBasis("pin-free", "pinned-free", tip_mass=False))  # the paper's
@@ -325,9 +334,7 @@ def modal_basis(basis) -> ModalBasis:
     ParameterError
         Naming the accepted values, if ``basis`` is not registered.
     """
-    if basis not in BASES:
-        raise ParameterError(f"basis must be one of {', '.join(repr(b) for b in BASES)}, got {basis!r}")
-    return BASES[basis]
+    return BASES.lookup(basis)
 
 
 def frequency_parameters(bc: str, n: int, mass_ratio: float = 0.0) -> np.ndarray:

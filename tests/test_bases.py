@@ -82,7 +82,7 @@ def test_an_unknown_basis_names_the_accepted_values(registries):
 
 
 def test_bad_entries_are_refused(registries):
-    with pytest.raises(ParameterError, match="basis 'pin-free' is already registered"):
+    with pytest.raises(ParameterError, match="modal basis 'pin-free' is already registered"):
         register_basis(ModalBasis("pin-free", "pinned-free", tip_mass=False))
     with pytest.raises(ParameterError, match="a modal basis must be a ModalBasis"):
         register_basis(("toy", "pinned-free", False))
