@@ -65,6 +65,15 @@ class ConvergenceTable:
             },
         }
 
+    def plot(self, **kwargs):
+        """Draw the worst errors against the number of modes; returns the :class:`control.ControlPlot`.
+
+        Keywords go to :func:`reactionboom.plots.convergence.convergence_plot`.  The plot module is imported
+        here, by name, so that this module stays below the plots (and matplotlib) in the layers."""
+        import importlib
+
+        return importlib.import_module("reactionboom.plots.convergence").convergence_plot(self, **kwargs)
+
 
 def _padded(values: np.ndarray, k: int) -> np.ndarray:
     out = np.full(k, np.nan)
@@ -135,6 +144,15 @@ class InertiaSweep:
     def resonance_gap(self) -> np.ndarray:
         """``resonance / pinned-free - 1``."""
         return self.resonances_hz / self.pin_free_hz - 1
+
+    def plot(self, **kwargs):
+        """Draw the gaps against the vehicle's inertia factor; returns the :class:`control.ControlPlot`.
+
+        Keywords go to :func:`reactionboom.plots.convergence.inertia_sweep_plot`.  The plot module is imported
+        here, by name, so that this module stays below the plots (and matplotlib) in the layers."""
+        import importlib
+
+        return importlib.import_module("reactionboom.plots.convergence").inertia_sweep_plot(self, **kwargs)
 
 
 def inertia_sweep(config: Config, factors, *, n_modes: int, basis: str, k: int = 4) -> InertiaSweep:

@@ -565,6 +565,14 @@ class BodeData:
     input: str
     output: str
 
+    def plot(self, **kwargs):
+        """Draw the Bode plot; returns the :class:`control.ControlPlot`.
+
+        Keywords go to :func:`reactionboom.plots.bode.bode_plot`."""
+        from .plots.bode import bode_plot
+
+        return bode_plot(self, **kwargs)
+
 
 def bode_data(sys: control.StateSpace, omega=None, *, input="T_B", output="eps_dot") -> BodeData:
     """Magnitude, phase, resonances and antiresonances of one channel.

@@ -302,6 +302,14 @@ class RootLocus:
             "zeros": {"real": [float(z.real) for z in self.zeros], "imag": [float(z.imag) for z in self.zeros]},
         }
 
+    def plot(self, **kwargs):
+        """Draw the loci; returns the :class:`control.ControlPlot`.
+
+        Keywords go to :func:`reactionboom.plots.locus.root_locus_plot`."""
+        from .plots.locus import root_locus_plot
+
+        return root_locus_plot(self, **kwargs)
+
 
 def default_span(name: str, model: BoomModel, gimbal: GimbalLoop, wheel: WheelLoop) -> tuple[float, float]:
     """Default range of a parameter: gains from 0 to ten times their value (or the default loop's),

@@ -334,6 +334,14 @@ class Margins:
             "closed_loop_poles": damp_table(self.poles),
         }
 
+    def plot(self, **kwargs):
+        """Draw the loop transfer with its crossings marked; returns the :class:`control.ControlPlot`.
+
+        Keywords go to :func:`reactionboom.plots.margins.margins_plot`."""
+        from .plots.margins import margins_plot
+
+        return margins_plot(self, **kwargs)
+
 
 def damp_table(poles) -> list[dict]:
     """``damp``-like rows of labelled poles: ``{label, real, imag (1/s), natural_frequency_hz,

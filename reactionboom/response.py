@@ -213,6 +213,14 @@ class Response:
         out["theta_settling_time"] = None if not math.isfinite(ts) else ts
         return out
 
+    def plot(self, **kwargs):
+        """Draw the response against time; returns the :class:`control.ControlPlot`.
+
+        Keywords go to :func:`reactionboom.plots.response.response_plot`."""
+        from .plots.response import response_plot
+
+        return response_plot(self, **kwargs)
+
 
 def _unit_tag(unit: str) -> str:
     return unit.replace("*", "").replace("/", "_")

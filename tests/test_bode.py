@@ -40,7 +40,7 @@ def test_paper_model_has_four_resonances_and_four_antiresonances_alternating(fig
 
 def test_plot_draws_the_data_with_markers_and_classical_lines(fig3):
     classical = {k: v / (2 * math.pi) for k, v in PAPER.classical_frequencies().items()}
-    fig = bode_plot(fig3, classical=classical)
+    fig = bode_plot(fig3, classical=classical).figure
     ax_m, ax_p = fig.axes
     curve = ax_m.lines[0]
     np.testing.assert_array_equal(curve.get_xdata(), fig3.frequency_hz)

@@ -355,22 +355,22 @@ def test_plots_return_labelled_figures():
 
     response = linear_response(EXAMPLES["counter-rotating rotor"], 0.2, 2.0)
     path = spin_axis_path(response)
-    fig = plots.graphical_method_plot(construction_data(response), path)
+    fig = plots.graphical_method_plot(construction_data(response), path).figure
     assert isinstance(fig, Figure)
     ax = fig.axes[0]
     assert "deg" in ax.get_xlabel() and "deg" in ax.get_ylabel()
     assert "hypocycloid" in ax.get_title()
     fig = plots.spin_axis_cases_plot(spin_axis_cases_data(
-        {n: (c, 0.1, 1.0) for n, c in EXAMPLES.items()}))
+        {n: (c, 0.1, 1.0) for n, c in EXAMPLES.items()})).figure
     assert len(fig.axes) == len(EXAMPLES)
     table = linearisation_error(EXAMPLES["oblate body"], 0.5, deviations_deg=(1, 4),
                                 points=801)
-    fig = plots.linearisation_error_plot(table)
+    fig = plots.linearisation_error_plot(table).figure
     assert fig.axes[0].get_xscale() == "log" and "deg" in fig.axes[0].get_xlabel()
     nl = simulate_nonlinear(response.cluster, 0.2, 2.0, path.time)
-    fig = plots.linear_nonlinear_plot(path, nl.path)
+    fig = plots.linear_nonlinear_plot(path, nl.path).figure
     assert len(fig.axes[0].lines) >= 4
-    fig = plots.reaction_torque_plot(reaction_torque_data(response))
+    fig = plots.reaction_torque_plot(reaction_torque_data(response)).figure
     assert "N m" in fig.axes[0].get_ylabel() and "(s)" in fig.axes[0].get_xlabel()
     with pytest.raises(ParameterError, match=r"\.png"):
         plots.save_figure(fig, "figure.jpg")

@@ -292,7 +292,7 @@ def test_s_plane_grid_lines():
 
 def test_root_locus_plot_draws_every_locus_with_labels(model4):
     rl = root_locus(model4, "K_W", gimbal=DEFAULT_GIMBAL_LOOP, wheel=DEFAULT_WHEEL_LOOP, points=11)
-    fig = root_locus_plot(rl, max_frequency=0.01)
+    fig = root_locus_plot(rl, max_frequency=0.01).figure
     assert isinstance(fig, Figure)
     ax = fig.axes[0]
     legend = [t.get_text() for t in ax.get_legend().get_texts()]

@@ -295,7 +295,7 @@ def test_plot_marks_sit_on_the_curves(results):
     plotted = np.interp(marks["phase_hz"], b.frequency_hz[keep], b.phase_deg[keep])
     assert np.all(np.abs(plotted - marks["phase_deg"]) < 45)
     assert (marks["gain_deg"][0] - result.phase_margin + 180) % 360 == pytest.approx(0, abs=1e-9)
-    fig = margins_plot(result, fmin=1e-6, fmax=1.0)
+    fig = margins_plot(result, fmin=1e-6, fmax=1.0).figure
     assert len(fig.axes) == 2 and fig.axes[0].get_legend() is not None
     with pytest.raises(ParameterError, match="fmin"):
         margins_plot(result, fmin=1.0, fmax=0.1)

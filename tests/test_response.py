@@ -191,7 +191,7 @@ def test_response_plot_data_and_figure(model4):
     panels = response_panels([lin, nl])
     assert [p["signals"] for p in panels] == [("theta",), ("eps",), ("delta",), ("omega_w",), ("T_B", "T_W")]
     assert len(panels[-1]["lines"]) == 4 and panels[0]["time_unit"] == "min"
-    fig = response_plot([lin, nl])
+    fig = response_plot([lin, nl]).figure
     assert len(fig.axes) == 5
     assert fig.axes[-1].get_xlabel() == "time (min)"
 

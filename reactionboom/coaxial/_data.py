@@ -69,6 +69,14 @@ class ConstructionSnapshot:
         """Points of a circle (complex, rad) for drawing."""
         return centre + radius * np.exp(1j * np.linspace(0.0, 2.0 * np.pi, n))
 
+    def plot(self, path, **kwargs):
+        """Draw the construction over ``path`` (a :class:`SpinAxisPath`); returns the :class:`control.ControlPlot`.
+
+        Keywords go to :func:`reactionboom.plots.coaxial.graphical_method_plot`."""
+        from ..plots.coaxial import graphical_method_plot
+
+        return graphical_method_plot(self, path, **kwargs)
+
 
 def construction_data(
     response: SpinAxisResponse, *, snapshots: int = 3, points: int = 2001
@@ -127,6 +135,14 @@ class ReactionTorqueHistory:
     def magnitude(self) -> np.ndarray:
         """``sqrt(T_xR^2 + T_yR^2)`` (N m)."""
         return np.hypot(self.t_xr, self.t_yr)
+
+    def plot(self, **kwargs):
+        """Draw the applied and reaction torques; returns the :class:`control.ControlPlot`.
+
+        Keywords go to :func:`reactionboom.plots.coaxial.reaction_torque_plot`."""
+        from ..plots.coaxial import reaction_torque_plot
+
+        return reaction_torque_plot(self, **kwargs)
 
 
 def reaction_torque_data(

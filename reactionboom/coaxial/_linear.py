@@ -126,6 +126,14 @@ class SpinAxisPath:
         """True where the torque acts (``0 <= t < dt``)."""
         return (self.time >= 0.0) & (self.time < self.duration)
 
+    def plot(self, **kwargs):
+        """Draw the spin-axis path; returns the :class:`control.ControlPlot`.
+
+        Keywords go to :func:`reactionboom.plots.coaxial.spin_axis_path_plot`."""
+        from ..plots.coaxial import spin_axis_path_plot
+
+        return spin_axis_path_plot(self, **kwargs)
+
 
 @dataclass(frozen=True)
 class SpinAxisResponse:

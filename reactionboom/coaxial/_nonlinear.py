@@ -226,6 +226,14 @@ class LinearisationError:
         return [(float(d), float(t), float(e)) for d, t, e in
                 zip(self.deviation_deg, self.torque, self.relative_error, strict=True)]
 
+    def plot(self, **kwargs):
+        """Draw the relative error against the deviation; returns the :class:`control.ControlPlot`.
+
+        Keywords go to :func:`reactionboom.plots.coaxial.linearisation_error_plot`."""
+        from ..plots.coaxial import linearisation_error_plot
+
+        return linearisation_error_plot(self, **kwargs)
+
 
 def linearisation_error(
     cluster: CoaxialCluster,

@@ -1,25 +1,8 @@
-"""Helpers shared by the plot modules."""
+"""Deprecated shim: the figure helpers now live in :mod:`reactionboom.plots.figures` (public at
+:mod:`reactionboom.plots`).  Kept until the command line imports them from there."""
 
 from __future__ import annotations
 
-from pathlib import Path
+from .figures import FIGURE_SUFFIXES, check_figure_path, save_figure
 
-from ..errors import ParameterError
-
-#: File suffixes a figure can be written to.
-FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
-
-
-def check_figure_path(path) -> Path:
-    """``path`` as a Path after checking its suffix names a figure format (PNG, SVG, PDF)."""
-    path = Path(path)
-    if path.suffix.lower() not in FIGURE_SUFFIXES:
-        raise ParameterError(f"figure file must end in .png, .svg or .pdf, got {str(path)!r}")
-    return path
-
-
-def save_figure(fig, path) -> Path:
-    """Write ``fig`` to ``path`` as PNG, SVG or PDF, chosen by the suffix."""
-    path = check_figure_path(path)
-    fig.savefig(path, format=path.suffix[1:].lower(), dpi=150, bbox_inches="tight")
-    return path
+__all__ = ["FIGURE_SUFFIXES", "check_figure_path", "save_figure"]

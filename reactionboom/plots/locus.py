@@ -1,17 +1,16 @@
 """Root-locus plot: labelled loci on the s-plane with damping-ratio and natural-frequency grid lines.
 
 Data: :func:`reactionboom.locus.root_locus` (the loci) and :func:`reactionboom.locus.s_plane_grid`
-(the grid lines).  Returns the :class:`matplotlib.figure.Figure`.
+(the grid lines).  Returns a :class:`control.ControlPlot` (:mod:`reactionboom.plots.figures`).
 """
 
 from __future__ import annotations
 
 import numpy as np
-from matplotlib.figure import Figure
 
 from ..errors import ParameterError
 from ..locus import DEFAULT_DAMPING_LINES, RootLocus, s_plane_grid
-from ._common import save_figure
+from .figures import control_plot, figure_axes, save_figure
 
 __all__ = ["locus_window", "root_locus_plot", "save_figure"]
 
@@ -55,15 +54,15 @@ def root_locus_plot(locus: RootLocus, *, ax=None, max_frequency: float | None = 
 
     Returns
     -------
-    matplotlib.figure.Figure
+    control.ControlPlot
+        ``axes`` of shape (1, 1); ``lines[0, 0]`` per locus (column of ``locus.loci``) its branch, its
+        open-loop pole and its final pole, then the loop zeros (if any).  The s-plane grid is not listed.
     """
     if not isinstance(locus, RootLocus):
         raise ParameterError(f"locus must be a RootLocus, got {type(locus).__name__}")
-    if ax is None:
-        fig = Figure(figsize=(7.0, 6.0))
-        ax = fig.add_subplot()
-    else:
-        fig = ax.figure
+    fig, axes = figure_axes(ax, (1, 1), figsize=(7.0, 6.0))
+    ax = axes[0, 0]
+    drawn = []
     xlim, ylim = locus_window(locus, max_frequency=max_frequency)
     for line in s_plane_grid(xlim, ylim, damping=damping, frequencies=frequencies):
         ax.plot(line["real"], line["imag"], color="0.8", lw=0.6, zorder=0)
@@ -76,11 +75,11 @@ def root_locus_plot(locus: RootLocus, *, ax=None, max_frequency: float | None = 
         shown = None if label in colours else label
         colour = colours.setdefault(label, f"C{len(colours) % 10}")
         z = locus.loci[:, j]
-        ax.plot(z.real, z.imag, "-", color=colour, lw=1.2, label=shown)
-        ax.plot(z.real[0], z.imag[0], "x", color=colour, ms=6)
-        ax.plot(z.real[-1], z.imag[-1], ".", color=colour, ms=5)
+        drawn += ax.plot(z.real, z.imag, "-", color=colour, lw=1.2, label=shown)
+        drawn += ax.plot(z.real[0], z.imag[0], "x", color=colour, ms=6)
+        drawn += ax.plot(z.real[-1], z.imag[-1], ".", color=colour, ms=5)
     if len(locus.zeros):
-        ax.plot(locus.zeros.real, locus.zeros.imag, "o", mfc="none", mec="k", ms=6, label="zeros")
+        drawn += ax.plot(locus.zeros.real, locus.zeros.imag, "o", mfc="none", mec="k", ms=6, label="zeros")
     ax.axvline(0.0, color="0.4", lw=0.8)
     ax.set_xlim(*xlim)
     ax.set_ylim(*ylim)
@@ -90,4 +89,4 @@ def root_locus_plot(locus: RootLocus, *, ax=None, max_frequency: float | None = 
     ax.set_title(title or f"root locus in {locus.parameter} ({locus.unit}) from {v[0]:.4g} to {v[-1]:.4g}")
     if legend:
         ax.legend(fontsize=7, ncol=2 if len(colours) > 8 else 1, loc="upper left")
-    return fig
+    return control_plot(axes, {ax: drawn}, fig)

@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import math
 
-import matplotlib.pyplot as plt
 import numpy as np
 
 from ..errors import ParameterError
 from ..margins import Margins
-from ._common import save_figure
+from .figures import control_plot, figure_axes, save_figure
 
 __all__ = ["crossing_marks", "margins_plot", "save_figure"]
 
@@ -44,7 +43,8 @@ def crossing_marks(result: Margins) -> dict[str, np.ndarray]:
     }
 
 
-def margins_plot(result: Margins, *, fmin: float | None = None, fmax: float | None = None, title: str | None = None):
+def margins_plot(result: Margins, *, ax=None, fmin: float | None = None, fmax: float | None = None,
+                 title: str | None = None):
     """Magnitude (dB) and unwrapped phase (deg) of ``L`` against frequency (Hz), with the 0 dB and
     odd-multiple-of-180 deg lines, phase crossings (gain margins) and gain crossings (phase margins) marked,
     and the flexible resonances as faint vertical lines.
@@ -52,13 +52,18 @@ def margins_plot(result: Margins, *, fmin: float | None = None, fmax: float | No
     Parameters
     ----------
     result : Margins
+    ax : pair of matplotlib Axes, optional
+        Magnitude and phase axes (in that order); default a new figure.
     fmin, fmax : float, optional
         Frequency window (Hz); default the whole grid.
     title : str, optional
 
     Returns
     -------
-    matplotlib.figure.Figure
+    control.ControlPlot
+        ``axes`` of shape (2, 1) (magnitude, phase); ``lines[0, 0]`` the magnitude curve (dB) then the
+        upward-margin, downward-margin and gain-crossing markers, ``lines[1, 0]`` the unwrapped phase
+        (deg) then the phase-crossing and gain-crossing markers.
     """
     marks = crossing_marks(result)
     b = result.bode
@@ -68,10 +73,11 @@ def margins_plot(result: Margins, *, fmin: float | None = None, fmax: float | No
     if not 0 < lo < hi:
         raise ParameterError(f"fmin must be positive and below fmax (Hz), got {fmin!r}, {fmax!r}")
     window = (f >= lo) & (f <= hi)
-    fig, (ax_m, ax_p) = plt.subplots(2, 1, figsize=(8, 6), sharex=True, layout="constrained")
+    fig, axes = figure_axes(ax, (2, 1), figsize=(8, 6), sharex=True, layout="constrained")
+    ax_m, ax_p = axes[:, 0]
     mag = np.where(np.isfinite(b.magnitude_db), b.magnitude_db, np.nan)
-    ax_m.semilogx(f[window], mag[window], color="k", lw=1.1)
-    ax_p.semilogx(f[window], b.phase_deg[window], color="k", lw=1.1)
+    lines = {ax_m: ax_m.semilogx(f[window], mag[window], color="k", lw=1.1),
+             ax_p: ax_p.semilogx(f[window], b.phase_deg[window], color="k", lw=1.1)}
     ax_m.axhline(0.0, color="tab:green", lw=0.8, ls="--")
     phase = b.phase_deg[window & np.isfinite(b.phase_deg)]
     if phase.size:
@@ -79,28 +85,30 @@ def margins_plot(result: Margins, *, fmin: float | None = None, fmax: float | No
             ax_p.axhline(360.0 * k - 180.0, color="tab:green", lw=0.8, ls="--")
     for m in result.modes:
         if lo <= m.natural_frequency_hz <= hi:
-            for ax in (ax_m, ax_p):
-                ax.axvline(m.natural_frequency_hz, color="0.85", lw=0.6, zorder=0)
+            for a in (ax_m, ax_p):
+                a.axvline(m.natural_frequency_hz, color="0.85", lw=0.6, zorder=0)
     inside = (marks["phase_hz"] >= lo) & (marks["phase_hz"] <= hi)
     up = inside & (marks["phase_db"] < 0)
     down = inside & (marks["phase_db"] >= 0)
-    ax_m.plot(marks["phase_hz"][up], marks["phase_db"][up], "v", color="tab:red", ls="none",
-              label="phase crossing: upward gain margin")
-    ax_m.plot(marks["phase_hz"][down], marks["phase_db"][down], "^", color="tab:purple", ls="none",
-              label="phase crossing: downward gain margin")
-    ax_p.plot(marks["phase_hz"][inside], marks["phase_deg"][inside], "o", mfc="none", color="tab:red", ls="none")
+    lines[ax_m] += ax_m.plot(marks["phase_hz"][up], marks["phase_db"][up], "v", color="tab:red", ls="none",
+                             label="phase crossing: upward gain margin")
+    lines[ax_m] += ax_m.plot(marks["phase_hz"][down], marks["phase_db"][down], "^", color="tab:purple", ls="none",
+                             label="phase crossing: downward gain margin")
+    lines[ax_p] += ax_p.plot(marks["phase_hz"][inside], marks["phase_deg"][inside], "o", mfc="none",
+                             color="tab:red", ls="none")
     g_inside = (marks["gain_hz"] >= lo) & (marks["gain_hz"] <= hi)
-    ax_m.plot(marks["gain_hz"][g_inside], np.zeros(int(np.sum(g_inside))), "s", color="tab:blue", ls="none",
-              label="gain crossing")
-    ax_p.plot(marks["gain_hz"][g_inside], marks["gain_deg"][g_inside], "s", color="tab:blue", ls="none")
+    lines[ax_m] += ax_m.plot(marks["gain_hz"][g_inside], np.zeros(int(np.sum(g_inside))), "s", color="tab:blue",
+                             ls="none", label="gain crossing")
+    lines[ax_p] += ax_p.plot(marks["gain_hz"][g_inside], marks["gain_deg"][g_inside], "s", color="tab:blue",
+                             ls="none")
     ax_m.set_ylabel("|L| (dB)")
     ax_p.set_ylabel("arg L (deg)")
     ax_p.set_xlabel("frequency (Hz)")
-    for ax in (ax_m, ax_p):
-        ax.grid(True, which="both", alpha=0.3)
+    for a in (ax_m, ax_p):
+        a.grid(True, which="both", alpha=0.3)
     ax_m.legend(loc="best", fontsize=8)
     dm = result.delay_margin
     subtitle = (f"GM {result.lower_gain_margin:.3g} to {result.gain_margin:.3g}, PM {result.phase_margin:.1f} deg, "
                 f"DM {dm:.3g} s, disk alpha {result.disk.alpha:.3g}")
     ax_m.set_title(title or f"{result.loop} loop broken at the plant input: {subtitle}", fontsize=10)
-    return fig
+    return control_plot(axes, lines, fig)

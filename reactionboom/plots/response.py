@@ -8,11 +8,10 @@ nonlinear) share the panels.
 from __future__ import annotations
 
 import numpy as np
-from matplotlib.figure import Figure
 
 from ..errors import ParameterError
 from ..response import SIGNAL_NAMES, SIGNAL_UNITS, SIGNALS, Response
-from ._common import save_figure
+from .figures import control_plot, figure_axes, save_figure
 
 __all__ = ["DEFAULT_PANELS", "response_panels", "response_plot", "save_figure", "time_scale"]
 
@@ -74,29 +73,49 @@ def response_panels(responses, *, panels=DEFAULT_PANELS, labels=None) -> list[di
     return out
 
 
-def response_plot(responses, *, panels=DEFAULT_PANELS, labels=None, title: str | None = None) -> Figure:
+def response_plot(responses, *, ax=None, panels=DEFAULT_PANELS, labels=None, title: str | None = None):
     """Stacked panels of the responses against time (deviations from the operating point).
+
+    Parameters
+    ----------
+    responses : Response or sequence of Response
+        Drawn solid, dashed, dotted, dash-dotted in turn.
+    ax : sequence of matplotlib Axes, optional
+        One Axes per panel; default a new figure (with the title as its suptitle; on given Axes the
+        title goes on the top one).
+    panels, labels
+        See :func:`response_panels`.
+    title : str, optional
+        Default ``"<kind> response, amplitude <amplitude>"`` of the first response.
 
     Returns
     -------
-    matplotlib.figure.Figure
+    control.ControlPlot
+        ``axes`` of shape (len(panels), 1); ``lines[i, 0]`` the curves of panel ``i`` in the order of
+        ``response_panels(...)[i]["lines"]``.
     """
     data = response_panels(responses, panels=panels, labels=labels)
-    fig = Figure(figsize=(8.0, 1.9 * len(data) + 0.8))
-    axes = fig.subplots(len(data), 1, sharex=True, squeeze=False)[:, 0]
+    new = ax is None
+    fig, axes = figure_axes(ax, (len(data), 1), figsize=(8.0, 1.9 * len(data) + 0.8), sharex=True)
     styles = ["-", "--", ":", "-."]
-    for ax, panel in zip(axes, data, strict=True):
+    lines = {}
+    for a, panel in zip(axes[:, 0], data, strict=True):
+        lines[a] = []
         for k, line in enumerate(panel["lines"]):
-            ax.plot(line["time"], line["values"], styles[(k // max(len(panel["signals"]), 1)) % 4], lw=1.1,
-                    label=line["label"])
-        ax.set_ylabel(panel["ylabel"], fontsize=8)
-        ax.grid(True, color="0.9")
+            lines[a] += a.plot(line["time"], line["values"], styles[(k // max(len(panel["signals"]), 1)) % 4],
+                               lw=1.1, label=line["label"])
+        a.set_ylabel(panel["ylabel"], fontsize=8)
+        a.grid(True, color="0.9")
         if len(panel["lines"]) > 1:
-            ax.legend(fontsize=7, loc="best")
-    axes[-1].set_xlabel(f"time ({data[0]['time_unit']})")
+            a.legend(fontsize=7, loc="best")
+    axes[-1, 0].set_xlabel(f"time ({data[0]['time_unit']})")
     if isinstance(responses, Response):
         responses = [responses]
     first = next(iter(responses))
-    fig.suptitle(title or f"{first.kind} response, amplitude {first.amplitude:g}", fontsize=10)
-    fig.tight_layout()
-    return fig
+    title = title or f"{first.kind} response, amplitude {first.amplitude:g}"
+    if new:
+        fig.suptitle(title, fontsize=10)
+        fig.tight_layout()
+    else:
+        axes[0, 0].set_title(title, fontsize=10)
+    return control_plot(axes, lines, fig)
