@@ -1,35 +1,10 @@
-"""The two control loops of the reaction-boom satellite, as named python-control systems.
+"""The two control loops of the reaction-boom satellite closed on the plant, as named python-control systems.
 
-Control laws (the paper's, signs fixed by the physics and checked in ``tests/test_loops.py``)
----------------------------------------------------------------------------------------------
-Gimbal loop (the attitude loop; horizon sensor and gimbal-rate pick-off)::
-
-    T_B = K_B (theta - theta_c) - D_B eps_dot_measured,     eps_dot_measured = F_B(s) e^{-s tau} eps_dot
-
-Torquing the gimbal positively turns the boom one way (+beta) and the vehicle the other, so a positive
-attitude error needs a positive torque: ``+K_B (theta - theta_c)``.  The gimbal rate ``eps_dot`` is
-collocated with ``T_B`` (virtual work ``T_B d eps``), so ``eps_dot / T_B`` is positive real and
-``-D_B eps_dot`` damps.  With zero momentum the rigid vehicle-boom pair obeys
-``J_rel eps_dd + D_B eps_dot + r K_B eps = 0`` (see :func:`rigid_body_gimbal_gains`): stable for
-``K_B, D_B > 0``; a negative ``K_B`` gives a real unstable pole, a negative ``D_B`` an unstable
-pair (the tests check all three).  ``K_B`` is in N m/rad, ``D_B`` in N m s.  The pick-off's delay
-``tau`` is a Pade approximation of chosen order in every linear system of this module (the order
-<= 10: :func:`control.pade` builds polynomials, which is harmless up to there) and exact in
-:func:`simulate`; the optional roll-off ``F_B`` (low-pass and/or notches, :class:`RollOff`) acts on
-the rate path only: the attitude term is the slow horizon-sensor signal.
-
-Wheel loop (damps the gravity-gradient librations; paper: ``T_W = K_W (theta + eps - D_W omega_w)``)::
-
-    T_W = K_W (F_W(s) (theta + eps) - D_W omega_w)
-
-``theta + eps`` is the angle of the boom's root from the local vertical.  The loop commands the wheel
-speed ``(theta + eps) / D_W`` through a speed loop of torque gain ``K_W D_W`` (N m per rad/s).  On the
-wheel (``I_w (omega_w_dot + theta_dd) = T_W``, vehicle held by the gimbal loop) it gives
-``T_W = (I_w / D_W) s phi / (1 + tau_w s)`` with ``tau_w = I_w / (K_W D_W)``: the reaction ``-T_W`` on
-vehicle-plus-boom is a damping torque of coefficient ``I_w / D_W`` (N m s) on the root angle, rolled
-off above ``1 / tau_w``.  Positive ``K_W`` and ``D_W`` damp the librations; either sign reversed
-makes them unstable (tested).  ``K_W`` is in N m/rad, ``D_W`` in s (rad of root angle per rad/s of
-wheel speed).  ``F_W`` is the optional roll-off on the angle signal.
+The control laws themselves (gains, delay, roll-off filters, the one declaration of their parameters)
+are :mod:`reactionboom.laws`, re-exported here; their rigid-body synthesis is :mod:`reactionboom.rigid`
+(:func:`rigid_body_gimbal_gains`, :func:`rigid_body_wheel_gains` re-exported here); the response with
+the delay exact is :func:`reactionboom.response.simulate`.  This module joins the laws to the plant:
+the rate pick-off's delay is a Pade approximation (:func:`pade_delay`) of the gimbal loop's order.
 
 Signals of :func:`closed_loop`: inputs ``theta_c`` (rad), ``F_J`` (N), ``T_D`` (N m); outputs the
 plant's ``theta, beta, eps, eps_dot, delta, omega_w`` and the torques ``T_B, T_W`` (N m); internal
@@ -40,10 +15,8 @@ signals ``eps_dot_delayed``, ``eps_dot_measured``, ``root_angle`` (``theta + eps
 from __future__ import annotations
 
 import dataclasses
-import math
 import re
 import warnings
-from dataclasses import dataclass, field
 
 import control
 import numpy as np
@@ -51,13 +24,39 @@ import scipy.linalg
 
 from . import units
 from .errors import ConfigError, ParameterError, UnitError, check_finite
-from .model import OUTPUTS, reduced_mechanics
+from .laws import (
+    DEFAULT_GIMBAL_LOOP,
+    DEFAULT_PADE_ORDER,
+    DEFAULT_WHEEL_LOOP,
+    GAIN_UNITS,
+    GIMBAL_OPEN,
+    LAW_PARAMETERS,
+    LOOP_GAINS,
+    MAX_PADE_ORDER,
+    WHEEL_OPEN,
+    GimbalLoop,
+    LawParameter,
+    Notch,
+    RollOff,
+    WheelLoop,
+    check_loops,
+    law_parameter,
+    law_parameters,
+    zero_gains,
+)
+from .model import OUTPUTS
+from .rigid import RigidBodySynthesis, rigid_body, rigid_body_gimbal_gains, rigid_body_wheel_gains
 from .statespace import BoomModel, Pole
 
-#: Default order of the Pade approximation of the rate pick-off delay.
-DEFAULT_PADE_ORDER = 4
-#: Highest Pade order accepted (``control.pade`` works through polynomials; fine up to here).
-MAX_PADE_ORDER = 10
+__all__ = [
+    "CLOSED_LOOP_INPUTS", "CLOSED_LOOP_OUTPUTS", "DEFAULT_GIMBAL_LOOP", "DEFAULT_PADE_ORDER", "DEFAULT_WHEEL_LOOP",
+    "GAIN_UNITS", "GIMBAL_OPEN", "INTERNAL_SIGNALS", "LAW_PARAMETERS", "LOOP_GAINS", "MAX_PADE_ORDER", "WHEEL_OPEN",
+    "GimbalLoop", "LawParameter", "Notch", "RigidBodySynthesis", "RollOff", "WheelLoop", "check_loops", "check_model",
+    "closed_loop", "controller_poles", "law_parameter", "law_parameters", "load_loops", "loop_table", "loop_transfer",
+    "loops_from_dict", "loops_toml", "open_loop_poles", "pade_delay", "rigid_body", "rigid_body_gimbal_gains",
+    "rigid_body_wheel_gains", "zero_gains",
+]
+
 #: External inputs of the closed loop.
 CLOSED_LOOP_INPUTS = ("theta_c", "F_J", "T_D")
 #: Default outputs of the closed loop: the plant's outputs and the two control torques.
@@ -66,295 +65,7 @@ CLOSED_LOOP_OUTPUTS = (*OUTPUTS, "T_B", "T_W")
 INTERNAL_SIGNALS = ("eps_dot_delayed", "eps_dot_measured", "root_angle", "root_angle_measured")
 
 _TORQUE_TIME = (1, 2, -1)  # N m s
-_HZ = 2.0 * math.pi
-
-
-# --- the control law's parameters, declared once ---------------------------------------------------
-@dataclass(frozen=True)
-class LawParameter:
-    """One parameter of a control law: its name, unit, loop, and whether the closed loop is affine in it.
-
-    Parameters
-    ----------
-    name : str
-        The name: the field of :class:`GimbalLoop` / :class:`WheelLoop` for gains and the delay, of
-        :class:`RollOff` / :class:`Notch` for the filter (``notch_*`` name a field of every notch), and
-        the key of the loop's configuration table (``[gimbal_loop]``, ``[wheel_loop]``).
-    unit : str
-        SI unit (``""`` for a dimensionless number or an integer).  Frequencies are in rad/s.
-    loop : str
-        ``"gimbal"`` or ``"wheel"``.
-    affine : bool
-        Whether the closed loop's ``(A, B, C, D)`` is affine in this parameter, every other held
-        (checked for each in ``tests/test_loops.py``).  The gains are; the delay is not (its Pade block
-        is affine in ``1 / delay``); integers (orders) are structure.
-    description : str
-        One line saying what it is.
-    kind : str
-        ``"gain"`` (``K_B``, ``D_B``, ``K_W``, ``D_W``), ``"delay"``, ``"order"`` (an integer: the Pade
-        or low-pass order) or ``"filter"`` (a roll-off parameter).
-    """
-
-    name: str
-    unit: str
-    loop: str
-    affine: bool
-    description: str
-    kind: str
-
-    def __post_init__(self):
-        if self.loop not in ("gimbal", "wheel"):
-            raise ParameterError(f"LawParameter.loop must be 'gimbal' or 'wheel', got {self.loop!r}")
-        if self.kind not in ("gain", "delay", "order", "filter"):
-            raise ParameterError(f"LawParameter.kind must be gain, delay, order or filter, got {self.kind!r}")
-
-    @property
-    def integer(self) -> bool:
-        """Whether the parameter is an integer (an order)."""
-        return self.kind == "order"
-
-    @property
-    def dimension(self) -> tuple[int, int, int] | None:
-        """``(mass, length, time)`` exponents of :attr:`unit` (:mod:`reactionboom.units`); ``None`` for
-        an integer."""
-        if self.integer:
-            return None
-        return units.dimension_of(self.unit) if self.unit else units.DIMENSIONLESS
-
-    @property
-    def table(self) -> str:
-        """The configuration table: ``"gimbal_loop"`` or ``"wheel_loop"``."""
-        return f"{self.loop}_loop"
-
-
-def _roll_off_parameters(loop: str, signal: str) -> tuple[LawParameter, ...]:
-    return (
-        LawParameter("lowpass_frequency", "rad/s", loop, True,
-                     f"corner of the Butterworth low-pass on the {signal} (none: no low-pass)", "filter"),
-        LawParameter("lowpass_order", "", loop, False, "order of that low-pass (1 or 2)", "order"),
-        LawParameter("notch_frequency", "rad/s", loop, True, f"frequency of each notch on the {signal}", "filter"),
-        LawParameter("notch_zero_damping", "", loop, True, "numerator damping of each notch (0: infinitely deep)",
-                     "filter"),
-        LawParameter("notch_pole_damping", "", loop, True, "denominator damping of each notch (sets its width)",
-                     "filter"),
-    )
-
-
-#: Every parameter of the two control laws, gimbal loop first, in the order of their configuration
-#: tables: the one declaration that the configuration reader and writer, ``--gains``, the root locus
-#: and the tuner use.
-LAW_PARAMETERS: tuple[LawParameter, ...] = (
-    LawParameter("K_B", "N*m/rad", "gimbal", True, "attitude gain", "gain"),
-    LawParameter("D_B", "N*m*s", "gimbal", True, "gimbal-rate gain", "gain"),
-    LawParameter("delay", "s", "gimbal", False, "delay of the gimbal-rate pick-off", "delay"),
-    LawParameter("pade_order", "", "gimbal", False, "order of the Pade approximation of the delay (1..10)", "order"),
-    *_roll_off_parameters("gimbal", "gimbal-rate signal"),
-    LawParameter("K_W", "N*m/rad", "wheel", True, "torque gain on the boom root's angle", "gain"),
-    LawParameter("D_W", "s", "wheel", True, "speed gain: the commanded wheel speed is (theta + eps) / D_W", "gain"),
-    *_roll_off_parameters("wheel", "root-angle signal"),
-)
-
-
-def law_parameters(loop: str | None = None, *, kind: str | None = None) -> tuple[LawParameter, ...]:
-    """The entries of :data:`LAW_PARAMETERS` of one loop and/or one kind (``None``: all)."""
-    return tuple(p for p in LAW_PARAMETERS if loop in (None, p.loop) and kind in (None, p.kind))
-
-
-def law_parameter(name: str, loop: str | None = None) -> LawParameter:
-    """The declaration of ``name`` (a gain or the delay need no ``loop``; a filter parameter does)."""
-    found = [p for p in law_parameters(loop) if p.name == name]
-    if len(found) != 1:
-        where = "" if loop is None else f" of the {loop} loop"
-        accepted = ", ".join(dict.fromkeys(p.name for p in law_parameters(loop)))
-        raise ParameterError(f"unknown control-law parameter {name!r}{where}; accepted: {accepted}"
-                             if not found else f"{name!r} names a parameter of both loops; give the loop")
-    return found[0]
-
-
-#: The loop gains: name -> loop (``K_B``, ``D_B`` gimbal; ``K_W``, ``D_W`` wheel).
-LOOP_GAINS = {p.name: p.loop for p in law_parameters(kind="gain")}
-#: Units of the gains and the delay.
-GAIN_UNITS = {p.name: p.unit for p in (*law_parameters(kind="gain"), *law_parameters(kind="delay"))}
-
-
-# --- roll-off filters ------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Notch:
-    """Two-pole two-zero notch ``(s^2 + 2 zeta_z w_n s + w_n^2) / (s^2 + 2 zeta_p w_n s + w_n^2)``.
-
-    Parameters
-    ----------
-    frequency : float
-        Notch frequency ``w_n`` (rad/s).
-    zero_damping : float
-        Numerator damping ``zeta_z`` (0 = infinitely deep notch); default 0.02.
-    pole_damping : float
-        Denominator damping ``zeta_p`` (sets the width); default 0.5.
-    """
-
-    frequency: float
-    zero_damping: float = 0.02
-    pole_damping: float = 0.5
-
-    def __post_init__(self):
-        object.__setattr__(self, "frequency", check_finite("notch frequency", self.frequency, positive=True))
-        object.__setattr__(
-            self, "zero_damping", check_finite("notch zero_damping", self.zero_damping, nonnegative=True)
-        )
-        object.__setattr__(
-            self, "pole_damping", check_finite("notch pole_damping", self.pole_damping, positive=True)
-        )
-
-
-@dataclass(frozen=True)
-class RollOff:
-    """Roll-off filter of a loop: an optional Butterworth low-pass and any number of notches.
-
-    Parameters
-    ----------
-    lowpass_frequency : float or None
-        Low-pass corner frequency ``w_c`` (rad/s); ``None`` for no low-pass.
-    lowpass_order : int
-        1 (``w_c / (s + w_c)``) or 2 (``w_c^2 / (s^2 + sqrt(2) w_c s + w_c^2)``).
-    notches : tuple of Notch
-        Notches in series with the low-pass.
-
-    Examples
-    --------
-    >>> f = RollOff(lowpass_frequency=2 * math.pi * 1e-3)   # second-order Butterworth at 1 mHz
-    >>> f.n_states
-    2
-    """
-
-    lowpass_frequency: float | None = None
-    lowpass_order: int = 2
-    notches: tuple[Notch, ...] = field(default=())
-
-    def __post_init__(self):
-        if self.lowpass_frequency is not None:
-            object.__setattr__(
-                self, "lowpass_frequency",
-                check_finite("roll-off lowpass_frequency", self.lowpass_frequency, positive=True),
-            )
-        if isinstance(self.lowpass_order, bool) or self.lowpass_order not in (1, 2):
-            raise ParameterError(f"roll-off lowpass_order must be 1 or 2, got {self.lowpass_order!r}")
-        notches = tuple(self.notches) if isinstance(self.notches, list | tuple) else None
-        if notches is None or not all(isinstance(n, Notch) for n in notches):
-            raise ParameterError(f"roll-off notches must be a tuple of Notch, got {self.notches!r}")
-        object.__setattr__(self, "notches", notches)
-
-    @property
-    def n_states(self) -> int:
-        return (0 if self.lowpass_frequency is None else self.lowpass_order) + 2 * len(self.notches)
-
-    def blocks(self) -> list[tuple[str, tuple]]:
-        """``[(name, (A, B, C, D)), ...]``: the SISO sections in series, well scaled (entries ~ w)."""
-        out = []
-        if self.lowpass_frequency is not None:
-            w = self.lowpass_frequency
-            if self.lowpass_order == 1:
-                abcd = (np.array([[-w]]), np.array([[w]]), np.array([[1.0]]), np.zeros((1, 1)))
-            else:  # x1 = y, x2 = y_dot / w
-                abcd = (np.array([[0.0, w], [-w, -math.sqrt(2.0) * w]]), np.array([[0.0], [w]]),
-                        np.array([[1.0, 0.0]]), np.zeros((1, 1)))
-            out.append(("lowpass", abcd))
-        for k, n in enumerate(self.notches, 1):
-            w, zz, zp = n.frequency, n.zero_damping, n.pole_damping
-            # y = u + 2 (zeta_z - zeta_p) x2 with x2 / u = w s / (s^2 + 2 zeta_p w s + w^2)
-            abcd = (np.array([[0.0, w], [-w, -2.0 * zp * w]]), np.array([[0.0], [w]]),
-                    np.array([[0.0, 2.0 * (zz - zp)]]), np.ones((1, 1)))
-            out.append((f"notch{k}", abcd))
-        return out
-
-    def frequency_response(self, omega) -> np.ndarray:
-        """``F(j omega)`` (complex) at ``omega`` (rad/s)."""
-        omega = np.atleast_1d(np.asarray(omega, dtype=float))
-        A, B, C, D, _ = _series(self.blocks())
-        return _evaluate(A, B, C, D, 1j * omega)
-
-
-# --- the loops -------------------------------------------------------------------------------------
-def _check_roll_off(name: str, roll_off):
-    if roll_off is not None and not isinstance(roll_off, RollOff):
-        raise ParameterError(f"{name}.roll_off must be a RollOff or None, got {type(roll_off).__name__}")
-
-
-@dataclass(frozen=True)
-class GimbalLoop:
-    """Gains and filters of the gimbal loop ``T_B = K_B (theta - theta_c) - D_B eps_dot_measured``.
-
-    Parameters
-    ----------
-    K_B : float
-        Attitude gain (N m/rad).
-    D_B : float
-        Gimbal-rate gain (N m s).
-    delay : float
-        Delay of the rate pick-off (s), >= 0.
-    pade_order : int
-        Order of the Pade approximation of the delay in linear systems (1..10).
-    roll_off : RollOff or None
-        Roll-off filter on the rate path.
-    """
-
-    K_B: float
-    D_B: float
-    delay: float = 0.0
-    pade_order: int = DEFAULT_PADE_ORDER
-    roll_off: RollOff | None = None
-
-    def __post_init__(self):
-        object.__setattr__(self, "K_B", check_finite("gimbal_loop.K_B", self.K_B))
-        object.__setattr__(self, "D_B", check_finite("gimbal_loop.D_B", self.D_B))
-        object.__setattr__(self, "delay", check_finite("gimbal_loop.delay", self.delay, nonnegative=True))
-        order = self.pade_order
-        if isinstance(order, bool) or not isinstance(order, int | np.integer) or not 1 <= order <= MAX_PADE_ORDER:
-            raise ParameterError(
-                f"gimbal_loop.pade_order must be an integer from 1 to {MAX_PADE_ORDER}, got {order!r}"
-            )
-        object.__setattr__(self, "pade_order", int(order))
-        _check_roll_off("gimbal_loop", self.roll_off)
-
-
-@dataclass(frozen=True)
-class WheelLoop:
-    """Gains and filter of the wheel loop ``T_W = K_W (F_W (theta + eps) - D_W omega_w)``.
-
-    Parameters
-    ----------
-    K_W : float
-        Torque gain on the boom root's angle from the local vertical (N m/rad).
-    D_W : float
-        Speed gain (s): the commanded wheel speed is ``(theta + eps) / D_W``.
-    roll_off : RollOff or None
-        Roll-off filter on the angle signal.
-    """
-
-    K_W: float
-    D_W: float
-    roll_off: RollOff | None = None
-
-    def __post_init__(self):
-        object.__setattr__(self, "K_W", check_finite("wheel_loop.K_W", self.K_W))
-        object.__setattr__(self, "D_W", check_finite("wheel_loop.D_W", self.D_W))
-        _check_roll_off("wheel_loop", self.roll_off)
-
-
-#: The gimbal loop open (gimbal free): no torque.
-GIMBAL_OPEN = GimbalLoop(K_B=0.0, D_B=0.0)
-#: The wheel loop open (wheel free).
-WHEEL_OPEN = WheelLoop(K_W=0.0, D_W=0.0)
-
-
-def check_loops(gimbal, wheel) -> tuple[GimbalLoop, WheelLoop]:
-    """``(gimbal, wheel)`` with ``None`` replaced by the open loop, after checking the types."""
-    gimbal = GIMBAL_OPEN if gimbal is None else gimbal
-    wheel = WHEEL_OPEN if wheel is None else wheel
-    if not isinstance(gimbal, GimbalLoop):
-        raise ParameterError(f"gimbal must be a GimbalLoop or None, got {type(gimbal).__name__}")
-    if not isinstance(wheel, WheelLoop):
-        raise ParameterError(f"wheel must be a WheelLoop or None, got {type(wheel).__name__}")
-    return gimbal, wheel
+_HZ = units.HZ  # rad/s per Hz (the configuration writer below)
 
 
 def check_model(model) -> BoomModel:
@@ -363,139 +74,12 @@ def check_model(model) -> BoomModel:
     return model
 
 
-# --- rigid-body synthesis ----------------------------------------------------------------------------
-def _rigid_blocks(model: BoomModel):
-    """Rigid ``(theta, beta)`` blocks of mass and stiffness with the free wheel Routh-reduced."""
-    M, _, K, _ = reduced_mechanics(model.dynamics, "free", damped=False)
-    return M[:2, :2], K[:2, :2]
-
-
-def rigid_body_gimbal_gains(model: BoomModel, bandwidth_hz: float = 2e-4, damping: float = 0.7) -> tuple[float, float]:
-    """``(K_B, D_B)`` placing the rigid vehicle-boom attitude pair at ``bandwidth_hz`` and ``damping``.
-
-    Both bodies float freely and the gimbal torque is internal, so it exchanges momentum between them:
-    with the rigid mass matrix ``[[M_tt, M_tb], [M_tb, M_bb]]`` of ``(theta, beta)`` (free wheel
-    removed by its constant momentum, gravity gradient neglected: it is ``~(w0 / w)^2`` smaller at the
-    loop's frequency), zero momentum gives ``theta = -r beta`` with ``r = M_tb / M_tt``, and the
-    relative motion has the reduced inertia ``J_rel = M_bb - M_tb^2 / M_tt``::
-
-        J_rel beta_dd = T_B = K_B theta - D_B beta_dot = -r K_B beta - D_B beta_dot
-
-    so ``w^2 = r K_B / J_rel`` and ``2 zeta w = D_B / J_rel``: ``K_B = J_rel w^2 / r``,
-    ``D_B = 2 zeta w J_rel``.  (For the nominal craft ``J_rel = 2100 kg m^2`` and ``r = 0.828``: the
-    boom's inertia about the composite centre, 1.45e4 kg m^2, is 5.6 times the vehicle's, so the
-    vehicle does most of the turning.  With the pivot at the vehicle's mass centre the formulas reduce
-    to the two-body ``J_rel = I_F I_b / (I_F + I_b)`` and ``K_B = I_F w^2``: tested.)
-
-    Parameters
-    ----------
-    model : BoomModel
-    bandwidth_hz : float
-        Natural frequency of the rigid closed-loop pair (Hz); keep it well below the first
-        antiresonance (about 2e-3 Hz for the nominal craft).
-    damping : float
-        Damping ratio of that pair.
-    """
-    check_model(model)
-    w = _HZ * check_finite("bandwidth_hz", bandwidth_hz, positive=True)
-    zeta = check_finite("damping", damping, positive=True)
-    M, _ = _rigid_blocks(model)
-    r = M[0, 1] / M[0, 0]
-    J_rel = M[1, 1] - M[0, 1] ** 2 / M[0, 0]
-    return J_rel * w**2 / r, 2.0 * zeta * w * J_rel
-
-
-def rigid_body_wheel_gains(model: BoomModel, bandwidth_hz: float | None = None,
-                           damping: float = 0.7) -> tuple[float, float]:
-    """``(K_W, D_W)`` damping the boom's gravity-gradient libration, vehicle held by the gimbal loop.
-
-    With the vehicle held to the local vertical (the gimbal loop is much faster), the total angular
-    momentum equation of vehicle plus boom (its ``theta`` row, where the internal gimbal torque does not
-    appear) reads ``M_tb beta_dd + K_tb beta = -T_W``: the wheel's reaction is the only torque, the
-    boom's angle ``beta = theta + eps`` (rigid) librates at ``w_l^2 = K_tb / M_tb`` (``3 w0^2``: the
-    classical pitch libration).  The wheel law gives ``T_W = c s beta / (1 + tau s)`` with
-    ``c = I_w / D_W`` and ``tau = I_w / (K_W D_W)``, so the closed loop is the cubic
-    ``M_tb (s^2 + w_l^2)(1 + tau s) + c s = 0``.  Matching it to ``(s + a)(s^2 + 2 zeta w s + w^2)``
-    (with ``a`` free) gives ``tau = (1 - w_l^2 / w^2) / (2 zeta w)``, ``a = w_l^2 / (w^2 tau)`` and
-    ``c = M_tb tau (w^2 + 2 zeta w a - w_l^2)``; then ``D_W = I_w / c`` and ``K_W = c / tau``.
-
-    Parameters
-    ----------
-    model : BoomModel
-    bandwidth_hz : float, optional
-        Natural frequency ``w`` of the damped libration (Hz); default three times the orbital rate.
-        Must exceed the libration frequency.
-    damping : float
-        Its damping ratio.
-    """
-    check_model(model)
-    if bandwidth_hz is None:
-        if model.config.orbit.rate == 0.0:
-            raise ParameterError("rigid_body_wheel_gains: give bandwidth_hz when the orbit is off")
-        w = 3.0 * model.config.orbit.rate
-    else:
-        w = _HZ * check_finite("bandwidth_hz", bandwidth_hz, positive=True)
-    zeta = check_finite("damping", damping, positive=True)
-    M, K = _rigid_blocks(model)
-    inertia, w_l2 = M[0, 1], K[0, 1] / M[0, 1]
-    if w_l2 < 0.0:
-        raise ParameterError(f"the boom's libration is unstable (w_l^2 = {w_l2:.3g} rad^2/s^2); no damping design")
-    if not w * w > w_l2:
-        raise ParameterError(
-            f"bandwidth {w / _HZ:.4g} Hz must exceed the libration frequency {math.sqrt(w_l2) / _HZ:.4g} Hz"
-        )
-    tau = (1.0 - w_l2 / w**2) / (2.0 * zeta * w)
-    a = w_l2 / (w**2 * tau)
-    c = inertia * tau * (w**2 + 2.0 * zeta * w * a - w_l2)
-    I_w = model.config.wheel.inertia
-    return c / tau, I_w / c
-
-
-#: Nominal gimbal loop.  Gains from :func:`rigid_body_gimbal_gains` (2e-4 Hz, damping 0.7) for
-#: :func:`reactionboom.nominal`, rounded (4.007e-3 N m/rad, 3.694 N m s); a 0.1 s rate pick-off
-#: delay (Pade order 4) and a second-order Butterworth roll-off at 1e-3 Hz, which gain-stabilises
-#: every flexible mode.  Unfiltered, the flexible modes tolerate only about 0.07 N m s of rate gain
-#: with any delay of 0.1-2 s (:func:`reactionboom.locus.max_rate_gain`; the collocated residues grow
-#: like the frequencies), fifty times less than the rigid-body design; filtered, about 12.7 N m s
-#: (set by the first flexible mode, nearly independent of the delay), a gain margin of 3.4.
-DEFAULT_GIMBAL_LOOP = GimbalLoop(
-    K_B=4.0e-3, D_B=3.7, delay=0.1, pade_order=4, roll_off=RollOff(lowpass_frequency=_HZ * 1e-3, lowpass_order=2)
-)
-#: Nominal wheel loop.  Gains from :func:`rigid_body_wheel_gains` (three times the orbital rate,
-#: damping 0.7) for :func:`reactionboom.nominal`, rounded (1.185e-3 N m/rad, 1.94e-2 s), and a
-#: second-order Butterworth roll-off of the angle signal at 20 times the (geosynchronous) orbital rate
-#: (2.32e-4 Hz, ten times twice the orbital rate, about the gimbal loop's bandwidth).  Without the
-#: roll-off the libration closes at 2.4e-4 rad/s with damping 0.69 (the design); with it, at
-#: 2.6e-4 rad/s with damping 0.48.
-DEFAULT_WHEEL_LOOP = WheelLoop(
-    K_W=1.2e-3, D_W=1.9e-2, roll_off=RollOff(lowpass_frequency=20 * 7.292115857915991e-05, lowpass_order=2)
-)
+def _rigid_blocks(model: BoomModel):  # temporary: tuning.py's, until the tuner uses rigid.rigid_body
+    r = rigid_body(model)
+    return np.array([[r.M_tt, r.M_tb], [r.M_tb, r.M_bb]]), np.array([[0.0, r.K_tb], [r.K_tb, 0.0]])
 
 
 # --- state-space blocks ------------------------------------------------------------------------------
-def _series(blocks):
-    """Series connection of SISO ``(name, (A, B, C, D))`` sections: ``(A, B, C, D, state names)``."""
-    A, B, C, D = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.ones((1, 1))
-    names: list[str] = []
-    for name, (A2, B2, C2, D2) in blocks:
-        n1, n2 = A.shape[0], A2.shape[0]
-        A = np.block([[A, np.zeros((n1, n2))], [B2 @ C, A2]])
-        B = np.vstack([B, B2 @ D])
-        C = np.hstack([D2 @ C, C2])
-        D = D2 @ D
-        names += [f"{name}_{k + 1}" for k in range(n2)]
-    return A, B, C, D, names
-
-
-def _evaluate(A, B, C, D, s) -> np.ndarray:
-    """SISO ``C (sI - A)^-1 B + D`` at the complex points ``s``."""
-    n = A.shape[0]
-    out = np.empty(len(s), dtype=complex)
-    for k, sk in enumerate(s):
-        out[k] = D[0, 0] + (C @ np.linalg.solve(sk * np.eye(n) - A, B))[0, 0] if n else D[0, 0]
-    return out
-
-
 def pade_delay(delay: float, order: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """``(A, B, C, D)`` of the ``[order/order]`` Pade approximation of ``exp(-s delay)``.
 
@@ -548,7 +132,7 @@ def _rate_path(gimbal: GimbalLoop, *, exact_delay: bool = False) -> tuple[list, 
                                 [str(k + 1) for k in range(A.shape[0])]))
             signal = "eps_dot_delayed"
     if gimbal.roll_off is not None and gimbal.roll_off.n_states:
-        A, B, C, D, names = _series(gimbal.roll_off.blocks())
+        A, B, C, D, names = gimbal.roll_off.state_space()
         blocks.append(_siso((A, B, C, D), "rate_filter", signal, "eps_dot_measured", names))
         signal = "eps_dot_measured"
     return blocks, signal
@@ -558,7 +142,7 @@ def _angle_path(wheel: WheelLoop) -> tuple[list, str]:
     blocks = [_gain([[1.0, 1.0]], ["theta", "eps"], "root_angle", "root_angle_sensor")]
     signal = "root_angle"
     if wheel.roll_off is not None and wheel.roll_off.n_states:
-        A, B, C, D, names = _series(wheel.roll_off.blocks())
+        A, B, C, D, names = wheel.roll_off.state_space()
         blocks.append(_siso((A, B, C, D), "angle_filter", signal, "root_angle_measured", names))
         signal = "root_angle_measured"
     return blocks, signal
@@ -602,7 +186,8 @@ def _interconnect(blocks, inputs, outputs, name) -> control.StateSpace:
 
 
 def closed_loop(model: BoomModel, gimbal: GimbalLoop | None = None, wheel: WheelLoop | None = None, *,
-                inputs=CLOSED_LOOP_INPUTS, outputs=CLOSED_LOOP_OUTPUTS) -> control.StateSpace:
+                inputs=CLOSED_LOOP_INPUTS, outputs=CLOSED_LOOP_OUTPUTS, delay_input: bool = False,
+                name: str = "closed_loop") -> control.StateSpace:
     """The satellite with its loops closed, joined by :func:`control.interconnect` on signal names.
 
     Parameters
@@ -614,6 +199,12 @@ def closed_loop(model: BoomModel, gimbal: GimbalLoop | None = None, wheel: Wheel
     inputs, outputs : sequence of str
         Signal names (defaults :data:`CLOSED_LOOP_INPUTS`, :data:`CLOSED_LOOP_OUTPUTS`; also
         :data:`INTERNAL_SIGNALS` as outputs).
+    delay_input : bool
+        Leave the rate pick-off's delay out (when the gimbal loop has one): its output
+        ``eps_dot_delayed`` is then an input of the loop, to be listed in ``inputs`` (the delay-free
+        loop that :func:`reactionboom.response.simulate` steps with a delay line).
+    name : str
+        The system's name.
 
     Returns
     -------
@@ -630,7 +221,7 @@ def closed_loop(model: BoomModel, gimbal: GimbalLoop | None = None, wheel: Wheel
     """
     check_model(model)
     gimbal, wheel = check_loops(gimbal, wheel)
-    return _interconnect(_blocks(model, gimbal, wheel), inputs, outputs, "closed_loop")
+    return _interconnect(_blocks(model, gimbal, wheel, exact_delay=delay_input), inputs, outputs, name)
 
 
 def loop_transfer(model: BoomModel, loop: str = "gimbal", gimbal: GimbalLoop | None = None,
@@ -666,113 +257,6 @@ def open_loop_poles(model: BoomModel, gimbal=None, wheel=None) -> list[Pole]:
     the controller's (``"delay"``, ``"filter"``)."""
     gimbal, wheel = check_loops(gimbal, wheel)
     return model.poles() + controller_poles(gimbal, wheel)
-
-
-def zero_gains(gimbal: GimbalLoop, wheel: WheelLoop) -> tuple[GimbalLoop, WheelLoop]:
-    """The same loops (delays, filters) with every gain zero: the loops open, their states kept."""
-    return dataclasses.replace(gimbal, K_B=0.0, D_B=0.0), dataclasses.replace(wheel, K_W=0.0)
-
-
-# --- simulation with the exact delay ------------------------------------------------------------------
-def simulate(model: BoomModel, timepts, gimbal: GimbalLoop | None = None, wheel: WheelLoop | None = None, *,
-             inputs=None, initial_state=None, outputs=CLOSED_LOOP_OUTPUTS, steps_per_delay: int = 20):
-    """Linear closed-loop response with the rate pick-off's delay exact (a delay line, not Pade).
-
-    The loop without the delay is discretised exactly for inputs linear between samples (first-order
-    hold) on a uniform step ``h = delay / m``; the delayed rate is then a stored sample, so the only
-    approximation is the hold between samples (error ``O(h^2)``).
-
-    Parameters
-    ----------
-    model : BoomModel
-    timepts : array_like
-        Uniformly spaced times (s), from 0.
-    gimbal, wheel : GimbalLoop, WheelLoop or None
-    inputs : dict, optional
-        ``{"theta_c": values, "F_J": values, "T_D": values}``, each a scalar or an array over
-        ``timepts``; missing inputs are zero.
-    initial_state : array_like, optional
-        Initial state of the loop without the delay (plant, rate filter, angle filter); the delay line
-        starts from zero.
-    outputs : sequence of str
-    steps_per_delay : int
-        ``m``, the internal steps per delay (at least).
-
-    Returns
-    -------
-    control.TimeResponseData
-    """
-    check_model(model)
-    gimbal, wheel = check_loops(gimbal, wheel)
-    t = np.asarray(timepts, dtype=float)
-    if t.ndim != 1 or len(t) < 2 or not np.all(np.isfinite(t)):
-        raise ParameterError("timepts must be a 1-D array of at least two finite times")
-    dt = np.diff(t)
-    if not np.allclose(dt, dt[0], rtol=1e-9, atol=0) or dt[0] <= 0:
-        raise ParameterError("timepts must be uniformly spaced and increasing")
-    if isinstance(steps_per_delay, bool) or not isinstance(steps_per_delay, int) or steps_per_delay < 1:
-        raise ParameterError(f"steps_per_delay must be a positive integer, got {steps_per_delay!r}")
-    tau = gimbal.delay
-    blocks = _blocks(model, gimbal, wheel, exact_delay=True)
-    ext = list(CLOSED_LOOP_INPUTS) + (["eps_dot_delayed"] if tau > 0 else [])
-    outputs = list(outputs)
-    names = outputs if "eps_dot" in outputs else [*outputs, "eps_dot"]
-    sys = _interconnect(blocks, ext, names, "closed_loop_delay_free")
-    sub, m = _fine_steps(dt[0], tau, steps_per_delay)
-    h = dt[0] / sub
-    n_fine = (len(t) - 1) * sub + 1
-    tf = t[0] + h * np.arange(n_fine)
-    u = np.zeros((len(ext), n_fine))
-    inputs = {} if inputs is None else dict(inputs)
-    for name, value in inputs.items():
-        if name not in CLOSED_LOOP_INPUTS:
-            raise ParameterError(f"unknown input {name!r}; accepted: {', '.join(CLOSED_LOOP_INPUTS)}")
-        value = np.broadcast_to(np.asarray(value, dtype=float), t.shape)
-        u[CLOSED_LOOP_INPUTS.index(name)] = np.interp(tf, t, value)
-    A, B, C, D = sys.A, sys.B, sys.C, sys.D
-    n, nu = A.shape[0], B.shape[1]
-    # first-order-hold discretisation: expm of [[A, B, 0], [0, 0, I/h], [0, 0, 0]] * h
-    big = np.zeros((n + 2 * nu, n + 2 * nu))
-    big[:n, :n], big[:n, n : n + nu], big[n : n + nu, n + nu :] = A * h, B * h, np.eye(nu)
-    E = scipy.linalg.expm(big)
-    Phi, G1, G2 = E[:n, :n], E[:n, n : n + nu], E[:n, n + nu :]
-    Gam0, Gam1 = G1 - G2, G2
-    x = np.zeros((n, n_fine))
-    if initial_state is not None:
-        x0 = np.asarray(initial_state, dtype=float)
-        if x0.shape != (n,):
-            raise ParameterError(f"initial_state must have {n} entries (the loop's states without the delay), "
-                                 f"got shape {x0.shape}")
-        x[:, 0] = x0
-    rate_row = C[names.index("eps_dot")]  # D is zero for the plant's outputs
-    y_rate = np.zeros(n_fine)
-    y_rate[0] = rate_row @ x[:, 0]
-    for k in range(n_fine - 1):
-        if m:
-            u[-1, k] = y_rate[k - m] if k >= m else 0.0
-            u[-1, k + 1] = y_rate[k + 1 - m] if k + 1 >= m else 0.0
-        x[:, k + 1] = Phi @ x[:, k] + Gam0 @ u[:, k] + Gam1 @ u[:, k + 1]
-        y_rate[k + 1] = rate_row @ x[:, k + 1]
-    y = (C @ x + D @ u)[: len(outputs)]
-    keep = slice(0, n_fine, sub)
-    return control.TimeResponseData(
-        t, y[:, keep], x[:, keep], u[: len(CLOSED_LOOP_INPUTS), keep], output_labels=list(outputs),
-        state_labels=sys.state_labels, input_labels=list(CLOSED_LOOP_INPUTS), sysname="closed_loop_exact_delay",
-    )
-
-
-def _fine_steps(dt: float, tau: float, steps_per_delay: int) -> tuple[int, int]:
-    """``(sub, m)``: internal steps per output step and per delay, ``h = dt / sub = tau / m``."""
-    if tau == 0.0:
-        return 1, 0
-    for m in range(steps_per_delay, 100 * steps_per_delay + 1):
-        q = dt * m / tau
-        if q > 0.5 and abs(q - round(q)) < 1e-9 * max(q, 1.0):
-            return round(q), m
-    raise ParameterError(
-        f"the output step {dt:g} s and the delay {tau:g} s must be commensurate: choose timepts whose "
-        "step times a small integer is a multiple of the delay"
-    )
 
 
 # --- configuration: [gimbal_loop] and [wheel_loop] ------------------------------------------------------

@@ -19,7 +19,7 @@ The closed loop of :func:`reactionboom.loops.closed_loop` (the pick-off delay as
 approximation) is propagated exactly for the piecewise-constant input: ``x_{k+1} = Phi x_k + Gamma u_k``
 with ``Phi = expm(A h)`` and ``Gamma`` from the same block exponential, the pulse's end included as
 a break point.  No step-size error: the step only sets where the response is sampled.
-``delay="exact"`` uses :func:`reactionboom.loops.simulate` instead (the delay as a delay line; fine
+``delay="exact"`` uses :func:`simulate` instead (the delay as a delay line; fine
 steps ``delay / m``, so keep it to short runs).
 
 Nonlinear (:func:`nonlinear_response`)
@@ -38,7 +38,7 @@ Integrator: an exponential integrator with waveform relaxation.  The plant is sp
 ``x_dot = A dx + B du + r(x, u)`` with ``A, B`` its exact linearisation and ``r`` the nonlinear
 remainder.  The linear closed loop (plant, filters, delay line, quantizer) is stepped exactly
 (``expm``) with a first-order hold on the remainder and the measured rate, a zero-order hold on the
-external inputs, exactly as :func:`reactionboom.loops.simulate` steps the linear loop; the remainder
+external inputs, exactly as :func:`simulate` steps the linear loop; the remainder
 along a window of steps is evaluated in one batched call of the equations of motion from the previous
 iterate, and the window is iterated until the outputs change by less than ``rtol`` of their size
 (Picard iteration on ``r`` only: the quantizer acts inside the sequential step, on the current
@@ -46,7 +46,7 @@ iterate).  The stiff flexible modes cost nothing (their propagation is exact), s
 is set by the delay (``h = delay / m``) and by the hold's accuracy at the fastest retained mode
 (``h omega_max <= 0.5`` by default).  Errors: the hold is second order in ``h`` on smooth signals and
 first order at each quantizer switch; with ``r = 0`` and ``q = 0`` the integrator *is*
-``loops.simulate`` (tested to round-off), and against ``scipy.integrate.solve_ivp`` (DOP853,
+:func:`simulate` (tested to round-off), and against ``scipy.integrate.solve_ivp`` (DOP853,
 ``rtol = 1e-11``) on the nonlinear equations it agrees to 1e-7 of the motion (tested).  The window
 adapts (halved when the relaxation converges slowly, doubled when fast) and the plant is re-linearised
 at a window's start once an angle has moved 1e-3 rad from the last linearisation point, so the
@@ -81,12 +81,12 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import control
 import numpy as np
 import scipy.linalg
 
-from . import loops
 from .errors import ParameterError, ReactionBoomError, check_finite
-from .loops import GimbalLoop, WheelLoop, check_loops, check_model, closed_loop
+from .loops import CLOSED_LOOP_INPUTS, CLOSED_LOOP_OUTPUTS, GimbalLoop, WheelLoop, check_loops, check_model, closed_loop
 from .statespace import BoomModel
 
 #: Kinds of excitation and the closed-loop input each drives.
@@ -336,7 +336,7 @@ def linear_response(model: BoomModel, gimbal: GimbalLoop | None = None, wheel: W
         told otherwise (``on_time >= duration``: continuously); the other kinds are steps.
     delay : {"pade", "exact"}
         The pick-off delay as the loop's Pade approximation (exact propagation, any step) or as a
-        delay line (:func:`reactionboom.loops.simulate`; fine steps).
+        delay line (:func:`simulate`; fine steps).
 
     Returns
     -------
@@ -370,11 +370,107 @@ def linear_response(model: BoomModel, gimbal: GimbalLoop | None = None, wheel: W
     return Response(kind, amplitude, on_time, t, signals, method, operating_point=_operating_point(model))
 
 
+def simulate(model: BoomModel, timepts, gimbal: GimbalLoop | None = None, wheel: WheelLoop | None = None, *,
+             inputs=None, initial_state=None, outputs=CLOSED_LOOP_OUTPUTS, steps_per_delay: int = 20):
+    """Linear closed-loop response with the rate pick-off's delay exact (a delay line, not Pade).
+
+    The loop without the delay is discretised exactly for inputs linear between samples (first-order
+    hold) on a uniform step ``h = delay / m``; the delayed rate is then a stored sample, so the only
+    approximation is the hold between samples (error ``O(h^2)``).
+
+    Parameters
+    ----------
+    model : BoomModel
+    timepts : array_like
+        Uniformly spaced times (s), from 0.
+    gimbal, wheel : GimbalLoop, WheelLoop or None
+    inputs : dict, optional
+        ``{"theta_c": values, "F_J": values, "T_D": values}``, each a scalar or an array over
+        ``timepts``; missing inputs are zero.
+    initial_state : array_like, optional
+        Initial state of the loop without the delay (plant, rate filter, angle filter); the delay line
+        starts from zero.
+    outputs : sequence of str
+    steps_per_delay : int
+        ``m``, the internal steps per delay (at least).
+
+    Returns
+    -------
+    control.TimeResponseData
+    """
+    check_model(model)
+    gimbal, wheel = check_loops(gimbal, wheel)
+    t = np.asarray(timepts, dtype=float)
+    if t.ndim != 1 or len(t) < 2 or not np.all(np.isfinite(t)):
+        raise ParameterError("timepts must be a 1-D array of at least two finite times")
+    dt = np.diff(t)
+    if not np.allclose(dt, dt[0], rtol=1e-9, atol=0) or dt[0] <= 0:
+        raise ParameterError("timepts must be uniformly spaced and increasing")
+    if isinstance(steps_per_delay, bool) or not isinstance(steps_per_delay, int) or steps_per_delay < 1:
+        raise ParameterError(f"steps_per_delay must be a positive integer, got {steps_per_delay!r}")
+    tau = gimbal.delay
+    ext = list(CLOSED_LOOP_INPUTS) + (["eps_dot_delayed"] if tau > 0 else [])
+    outputs = list(outputs)
+    names = outputs if "eps_dot" in outputs else [*outputs, "eps_dot"]
+    sys = closed_loop(model, gimbal, wheel, inputs=ext, outputs=names, delay_input=True, name="closed_loop_delay_free")
+    sub, m = _fine_steps(dt[0], tau, steps_per_delay)
+    h = dt[0] / sub
+    n_fine = (len(t) - 1) * sub + 1
+    tf = t[0] + h * np.arange(n_fine)
+    u = np.zeros((len(ext), n_fine))
+    inputs = {} if inputs is None else dict(inputs)
+    for name, value in inputs.items():
+        if name not in CLOSED_LOOP_INPUTS:
+            raise ParameterError(f"unknown input {name!r}; accepted: {', '.join(CLOSED_LOOP_INPUTS)}")
+        value = np.broadcast_to(np.asarray(value, dtype=float), t.shape)
+        u[CLOSED_LOOP_INPUTS.index(name)] = np.interp(tf, t, value)
+    A, B, C, D = sys.A, sys.B, sys.C, sys.D
+    n = A.shape[0]
+    Phi, G1, G2 = _hold_matrices(A, B, h)  # first-order hold
+    Gam0, Gam1 = G1 - G2, G2
+    x = np.zeros((n, n_fine))
+    if initial_state is not None:
+        x0 = np.asarray(initial_state, dtype=float)
+        if x0.shape != (n,):
+            raise ParameterError(f"initial_state must have {n} entries (the loop's states without the delay), "
+                                 f"got shape {x0.shape}")
+        x[:, 0] = x0
+    rate_row = C[names.index("eps_dot")]  # D is zero for the plant's outputs
+    y_rate = np.zeros(n_fine)
+    y_rate[0] = rate_row @ x[:, 0]
+    for k in range(n_fine - 1):
+        if m:
+            u[-1, k] = y_rate[k - m] if k >= m else 0.0
+            u[-1, k + 1] = y_rate[k + 1 - m] if k + 1 >= m else 0.0
+        x[:, k + 1] = Phi @ x[:, k] + Gam0 @ u[:, k] + Gam1 @ u[:, k + 1]
+        y_rate[k + 1] = rate_row @ x[:, k + 1]
+    y = (C @ x + D @ u)[: len(outputs)]
+    keep = slice(0, n_fine, sub)
+    return control.TimeResponseData(
+        t, y[:, keep], x[:, keep], u[: len(CLOSED_LOOP_INPUTS), keep], output_labels=list(outputs),
+        state_labels=sys.state_labels, input_labels=list(CLOSED_LOOP_INPUTS), sysname="closed_loop_exact_delay",
+    )
+
+
+def _fine_steps(dt: float, tau: float, steps_per_delay: int) -> tuple[int, int]:
+    """``(sub, m)``: internal steps per output step and per delay, ``h = dt / sub = tau / m``."""
+    if tau == 0.0:
+        return 1, 0
+    for m in range(steps_per_delay, 100 * steps_per_delay + 1):
+        q = dt * m / tau
+        if q > 0.5 and abs(q - round(q)) < 1e-9 * max(q, 1.0):
+            return round(q), m
+    raise ParameterError(
+        f"the output step {dt:g} s and the delay {tau:g} s must be commensurate: choose timepts whose "
+        "step times a small integer is a multiple of the delay"
+    )
+
+
 def _linear_exact_delay(model, gimbal, wheel, kind, amplitude, t, on_time) -> Response:
     value = np.full(len(t), amplitude)
     if on_time is not None:
         value[t >= on_time] = 0.0
-    resp = loops.simulate(model, t, gimbal, wheel, inputs={KINDS[kind]: value}, outputs=list(SIGNALS))
+    resp = simulate(model, t, gimbal, wheel, inputs={KINDS[kind]: value}, outputs=list(SIGNALS))
     signals = {n: np.asarray(resp.outputs[i]) for i, n in enumerate(SIGNALS)}
     return Response(kind, amplitude, on_time, t, signals, "linear, pick-off delay exact (delay line)",
                     operating_point=_operating_point(model))
@@ -401,9 +497,9 @@ class _NonlinearLoop:
         self.external_rate = tau > 0 or quantum > 0
         # with a delay or a quantum the pick-off's output is an input of the delay-free loop
         rate_loop = dataclasses.replace(gimbal, delay=max(tau, 1.0)) if self.external_rate else gimbal
-        blocks = loops._blocks(model, rate_loop, wheel, exact_delay=self.external_rate)
         ext = list(KINDS.values()) + (["eps_dot_delayed"] if self.external_rate else [])
-        sys = loops._interconnect(blocks, ext, list(SIGNALS), "closed_loop_nonlinear")
+        sys = closed_loop(model, rate_loop, wheel, inputs=ext, outputs=list(SIGNALS), delay_input=self.external_rate,
+                          name="closed_loop_nonlinear")
         plant = model.linearize()
         self.nx = nx = plant.nstates
         if [s.removeprefix("reaction_boom_") for s in sys.state_labels[:nx]] != list(plant.state_labels):

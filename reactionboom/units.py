@@ -30,6 +30,7 @@ POUND_FORCE = POUND_MASS * STANDARD_GRAVITY  # N
 SLUG = POUND_FORCE / FOOT  # kg  (1 lbf s^2 / ft)
 PSI = POUND_FORCE / INCH**2  # Pa
 SIDEREAL_DAY = 86164.0905  # s (mean sidereal day)
+HZ = 2.0 * math.pi  # rad/s per Hz: omega = HZ * f
 
 # Physical dimensions as exponents of (mass, length, time).
 DIMENSIONLESS = (0, 0, 0)

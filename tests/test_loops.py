@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import reactionboom as rb
-from reactionboom import loops
+from reactionboom import loops, response
 from reactionboom.config import load_config
 from reactionboom.errors import ConfigError, ParameterError
 from reactionboom.locus import closed_loop_poles, is_rigid
@@ -290,7 +290,7 @@ def test_roll_off_filters():
 def test_simulation_without_delay_matches_forced_response(nominal4):
     g = dataclasses.replace(DEFAULT_GIMBAL_LOOP, delay=0.0)
     t = np.linspace(0.0, 3000.0, 301)
-    ours = loops.simulate(nominal4, t, g, DEFAULT_WHEEL_LOOP, inputs={"theta_c": 1e-3})
+    ours = response.simulate(nominal4, t, g, DEFAULT_WHEEL_LOOP, inputs={"theta_c": 1e-3})
     theirs = control.forced_response(closed_loop(nominal4, g, DEFAULT_WHEEL_LOOP), t, [1e-3 * np.ones_like(t),
                                      0 * t, 0 * t])
     scale = np.max(np.abs(theirs.outputs), axis=1, keepdims=True)
@@ -302,7 +302,7 @@ def test_simulation_delays_the_rate_exactly(free4):
     """Rate loop alone, no filter: T_B(t) = -D_B eps_dot(t - tau) at every sample."""
     g = GimbalLoop(K_B=0.0, D_B=0.5, delay=2.0)
     t = np.arange(0.0, 200.0, 0.5)
-    r = loops.simulate(free4, t, g, None, inputs={"T_D": np.where(t < 20, 1e-3, 0.0)},
+    r = response.simulate(free4, t, g, None, inputs={"T_D": np.where(t < 20, 1e-3, 0.0)},
                        outputs=["eps_dot", "T_B"])
     m = 4  # 2 s / 0.5 s
     np.testing.assert_allclose(r.outputs[1, m:], -0.5 * r.outputs[0, :-m], rtol=0, atol=1e-14)
@@ -314,7 +314,7 @@ def test_simulation_with_delay_matches_the_pade_loop(nominal4):
     excites, so exact and Pade responses agree closely."""
     t = np.linspace(0.0, 2000.0, 2001)
     g, w = DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP
-    exact = loops.simulate(nominal4, t, g, w, inputs={"theta_c": 1e-3}, outputs=["theta", "eps"])
+    exact = response.simulate(nominal4, t, g, w, inputs={"theta_c": 1e-3}, outputs=["theta", "eps"])
     pade = control.forced_response(closed_loop(nominal4, g, w, outputs=["theta", "eps"]), t,
                                    [1e-3 * np.ones_like(t), 0 * t, 0 * t])
     assert np.max(np.abs(exact.outputs - pade.outputs)) < 2e-4 * np.max(np.abs(pade.outputs))
@@ -323,11 +323,11 @@ def test_simulation_with_delay_matches_the_pade_loop(nominal4):
 def test_simulation_checks_its_inputs(nominal4):
     g = dataclasses.replace(DEFAULT_GIMBAL_LOOP, delay=0.3)
     with pytest.raises(ParameterError, match="commensurate"):
-        loops.simulate(nominal4, np.linspace(0, 10, 11) * math.pi, g)
+        response.simulate(nominal4, np.linspace(0, 10, 11) * math.pi, g)
     with pytest.raises(ParameterError, match="uniformly"):
-        loops.simulate(nominal4, [0.0, 1.0, 3.0], g)
+        response.simulate(nominal4, [0.0, 1.0, 3.0], g)
     with pytest.raises(ParameterError, match="unknown input 'T_B'"):
-        loops.simulate(nominal4, np.linspace(0, 3, 11), g, inputs={"T_B": 1.0})
+        response.simulate(nominal4, np.linspace(0, 3, 11), g, inputs={"T_B": 1.0})
 
 
 # --- collocated rate feedback: a property -------------------------------------------------------------

@@ -69,7 +69,7 @@ def test_exact_delay_and_pade_agree(model4):
 # --- the nonlinear integrator -------------------------------------------------------------------------
 def test_integrator_without_remainder_is_loops_simulate(model4):
     t = np.linspace(0, 200, 201)
-    sim = loops.simulate(model4, t, G, W, inputs={"theta_c": 1e-4}, outputs=list(response.SIGNALS),
+    sim = response.simulate(model4, t, G, W, inputs={"theta_c": 1e-4}, outputs=list(response.SIGNALS),
                          steps_per_delay=1)
     loop = response._NonlinearLoop(model4, G, W, quantum=0.0, step=0.1)
     n = 2000
@@ -89,8 +89,8 @@ def test_nonlinear_loop_against_solve_ivp_on_the_equations_of_motion():
     d = model.dynamics
     x0, u0 = model.equilibrium()
     nx = len(x0)
-    Af, Bf, Cf, Df, _ = loops._series(g.roll_off.blocks())
-    Aw, Bw, Cw, Dw, _ = loops._series(W.roll_off.blocks())
+    Af, Bf, Cf, Df, _ = g.roll_off.state_space()
+    Aw, Bw, Cw, Dw, _ = W.roll_off.state_space()
     y0 = d.outputs(x0)
     phi0 = y0[0] + y0[2]
 
