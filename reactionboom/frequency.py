@@ -61,7 +61,10 @@ from scipy.linalg.blas import dgemm
 
 from .errors import ParameterError
 
-__all__ = ["BodeData", "bode_data", "freqresp", "frequency_grid", "low_frequency_slope", "peaks"]
+__all__ = [
+    "RESOLVENT_METHODS", "BodeData", "Resolvent", "bode_data", "freqresp", "frequency_grid", "low_frequency_slope",
+    "peaks",
+]
 
 _EPS = np.finfo(float).eps
 _SQRT_EPS = math.sqrt(_EPS)
@@ -155,44 +158,89 @@ def _schur_solve(T: np.ndarray, atoms: tuple, inverses: list, R: np.ndarray) -> 
     return R
 
 
-@dataclass(frozen=True)
-class _Resolvent:
-    """``G(s) = C (s I - A)^-1 B + D`` from one balancing and one real Schur form of ``A``.
+#: Methods of :class:`Resolvent`.
+RESOLVENT_METHODS = ("schur", "dense")
 
-    ``A, B, C`` are the balanced matrices (``A = S^-1 A_0 S``, ``B = S^-1 B_0``, ``C = C_0 S``, ``S``
-    diagonal powers of 2), ``T = Z^T A Z``.
+
+@dataclass(frozen=True)
+class Resolvent:
+    """``G(s) = C (s I - A)^-1 B + D`` of one state-space system, on the imaginary axis: the package's
+    one frequency-response kernel.
+
+    Two methods (see docs/numerical-methods.md and the module docstring):
+
+    * ``"schur"`` (default) -- one balancing and one real Schur form of ``A``, then per frequency a
+      quasi-triangular solve and one step of iterative refinement: accurate to a few ``eps kappa``
+      componentwise, for Bode plots, grids and margins.  ``A, B, C`` are the balanced matrices
+      (``A = S^-1 A_0 S``, ``B = S^-1 B_0``, ``C = C_0 S``, ``S`` diagonal powers of 2), ``T = Z^T A Z``.
+    * ``"dense"`` -- no set-up: per frequency a dense LU solve of ``(j w I - A) X = B`` (batched over
+      the frequencies, :func:`numpy.linalg.solve`), the matrices as given.  Backward stable in the norm
+      of ``A`` only (no refinement); the tuner's use, a hundred-odd frequencies of each of many
+      candidate closed loops (it is the faster there: the measurement is in
+      ``tests/test_frequency.py``).  A frequency that is exactly a pole raises
+      :class:`numpy.linalg.LinAlgError`.
+
+    Build it with :meth:`of` (a ``control.StateSpace``) or :meth:`from_matrices`.
     """
 
     A: np.ndarray
     B: np.ndarray
     C: np.ndarray
     D: np.ndarray
-    T: np.ndarray
-    Z: np.ndarray
-    Bt: np.ndarray
-    Ct: np.ndarray
-    atoms: tuple
+    T: np.ndarray | None = None
+    Z: np.ndarray | None = None
+    Bt: np.ndarray | None = None
+    Ct: np.ndarray | None = None
+    atoms: tuple = ()
+    method: str = "schur"
 
     @classmethod
-    def of(cls, sys: control.StateSpace, inputs=slice(None), outputs=slice(None)) -> _Resolvent:
-        A, (scale, _) = scipy.linalg.matrix_balance(sys.A, permute=False, separate=True)
-        B = sys.B[:, inputs] / scale[:, None]
-        C = sys.C[outputs] * scale
+    def of(cls, sys: control.StateSpace, inputs=slice(None), outputs=slice(None), *,
+           method: str = "schur") -> Resolvent:
+        """The resolvent of ``sys`` restricted to ``inputs`` and ``outputs`` (index lists or slices)."""
+        return cls.from_matrices(sys.A, sys.B[:, inputs], sys.C[outputs], sys.D[outputs][:, inputs], method=method)
+
+    @classmethod
+    def from_matrices(cls, A, B, C, D, *, method: str = "schur") -> Resolvent:
+        """The resolvent of ``(A, B, C, D)`` (2-D arrays: ``n x n``, ``n x m``, ``p x n``, ``p x m``)."""
+        if method not in RESOLVENT_METHODS:
+            raise ParameterError(f"method must be one of {', '.join(RESOLVENT_METHODS)}, got {method!r}")
+        if method == "dense":
+            return cls(A, B, C, D, method="dense")
+        A, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+        B = B / scale[:, None]
+        C = C * scale
         T, Z = scipy.linalg.schur(A, output="real")
-        return cls(A, B, C, sys.D[outputs][:, inputs], T, Z, Z.T @ B, C @ Z, tuple(_atoms(T)))
+        return cls(A, B, C, D, T, Z, Z.T @ B, C @ Z, tuple(_atoms(T)))
 
     @property
     def origin_radius(self) -> float:
-        """Roots with ``|s|`` up to this (1/s) count as at the origin (:data:`ORIGIN_RADIUS`)."""
+        """Roots with ``|s|`` up to this (1/s) count as at the origin (:data:`ORIGIN_RADIUS` times
+        ``||A||_1`` of the stored, for ``"schur"`` balanced, ``A``)."""
         return ORIGIN_RADIUS * np.linalg.norm(self.A, 1)
 
     def __call__(self, omega: np.ndarray) -> np.ndarray:
-        """``G(j omega)``, shape ``(outputs, inputs, len(omega))``; ``omega`` checked (rad/s)."""
+        """``G(j omega)``, shape ``(outputs, inputs, len(omega))`` for ``omega`` a 1-D array (rad/s).
+
+        ``"schur"``: a frequency that is exactly a pole gives ``complex(inf, nan)``."""
+        if self.method == "dense":
+            return self._dense(np.atleast_1d(omega))
         out = np.empty((self.C.shape[0], self.B.shape[1], len(omega)), complex)
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             for start in range(0, len(omega), _CHUNK):
                 out[:, :, start : start + _CHUNK] = self._block(1j * omega[start : start + _CHUNK])
         out[~np.isfinite(out)] = complex(np.inf, np.nan)
+        return out
+
+    def _dense(self, omega: np.ndarray) -> np.ndarray:
+        n, m = self.B.shape
+        M = 1j * omega[:, None, None] * np.eye(n)[None] - self.A[None]
+        X = np.linalg.solve(M, np.broadcast_to(self.B, (len(omega), n, m)))
+        out = np.empty((self.C.shape[0], m, len(omega)), complex)
+        for j in range(m):
+            x = X[:, :, j]
+            for i in range(self.C.shape[0]):
+                out[i, j] = x @ self.C[i] + self.D[i, j]
         return out
 
     def _block(self, s: np.ndarray) -> np.ndarray:
@@ -211,6 +259,19 @@ class _Resolvent:
         G = _product(self.C, X)
         _product(self.Ct, correction, out=G)
         return G + self.D[:, :, None]
+
+    def transmission_zeros(self) -> np.ndarray:
+        """Finite zeros of a SISO resolvent: eigenvalues of the Rosenbrock pencil
+        ``[[A, b], [c, d]] - s [[I, 0], [0, 0]]`` (of the stored, for ``"schur"`` balanced, matrices;
+        ``b``, ``c`` scaled to unit norm)."""
+        n = self.A.shape[0]
+        b_norm, c_norm = max(np.linalg.norm(self.B), _TINY), max(np.linalg.norm(self.C), _TINY)
+        pencil = np.block([[self.A, self.B / b_norm], [self.C / c_norm, self.D / (b_norm * c_norm)]])
+        E = np.zeros_like(pencil)
+        E[:n, :n] = np.eye(n)
+        alpha, beta = scipy.linalg.eig(pencil, E, right=False, homogeneous_eigvals=True)
+        finite = np.abs(beta) > _EPS * np.abs(alpha)  # the rest are infinite zeros (relative degree)
+        return alpha[finite] / beta[finite]
 
 
 # --- checking helpers -----------------------------------------------------------------------
@@ -293,17 +354,17 @@ def freqresp(sys: control.StateSpace, omega, *, input=None, output=None) -> np.n
     if (input is None) != (output is None):
         raise ParameterError("give both input and output to select one channel, or neither")
     if input is None:
-        res = _Resolvent.of(sys)
+        res = Resolvent.of(sys)
     else:
         j, i = _channel(sys, input, output)
-        res = _Resolvent.of(sys, [j], [i])
+        res = Resolvent.of(sys, [j], [i])
     if np.any(w == 0.0):
         _refuse_dc_pole(res)
     G = res(w)
     return G[0, 0] if input is not None else G
 
 
-def _refuse_dc_pole(res: _Resolvent) -> None:
+def _refuse_dc_pole(res: Resolvent) -> None:
     if res.A.shape[0] and np.min(np.abs(scipy.linalg.eigvals(res.T))) <= res.origin_radius:
         raise ParameterError(
             "omega = 0 is a pole of the system (A has an eigenvalue at the origin: rigid-body or wheel "
@@ -312,19 +373,6 @@ def _refuse_dc_pole(res: _Resolvent) -> None:
 
 
 # --- poles and zeros of one channel ---------------------------------------------------------
-def _transmission_zeros(res: _Resolvent) -> np.ndarray:
-    """Finite zeros of the SISO ``res``: eigenvalues of the Rosenbrock pencil
-    ``[[A, b], [c, d]] - s [[I, 0], [0, 0]]`` (balanced; ``b``, ``c`` scaled to unit norm)."""
-    n = res.A.shape[0]
-    b_norm, c_norm = max(np.linalg.norm(res.B), _TINY), max(np.linalg.norm(res.C), _TINY)
-    pencil = np.block([[res.A, res.B / b_norm], [res.C / c_norm, res.D / (b_norm * c_norm)]])
-    E = np.zeros_like(pencil)
-    E[:n, :n] = np.eye(n)
-    alpha, beta = scipy.linalg.eig(pencil, E, right=False, homogeneous_eigvals=True)
-    finite = np.abs(beta) > _EPS * np.abs(alpha)  # the rest are infinite zeros (relative degree)
-    return alpha[finite] / beta[finite]
-
-
 @dataclass(frozen=True)
 class _Roots:
     """Poles and zeros of one channel, classified (module docstring, "Conventions").
@@ -338,9 +386,9 @@ class _Roots:
     integrators: int
 
     @classmethod
-    def of(cls, res: _Resolvent) -> _Roots:
+    def of(cls, res: Resolvent) -> _Roots:
         radius = res.origin_radius
-        poles, zeros = scipy.linalg.eigvals(res.T), _transmission_zeros(res)
+        poles, zeros = scipy.linalg.eigvals(res.T), res.transmission_zeros()
         integrators = int(np.sum(np.abs(poles) <= radius) - np.sum(np.abs(zeros) <= radius))
         poles, zeros = _cancel(poles[np.abs(poles) > radius], zeros[np.abs(zeros) > radius])
         return cls(_snap_to_axis(poles), _snap_to_axis(zeros), integrators)
@@ -430,7 +478,7 @@ def _extremum_brackets(res, roots: _Roots, wmin: float, wmax: float) -> tuple[np
     return np.array(lo), np.array(hi), np.array(sign)
 
 
-def _golden_section(res: _Resolvent, lo: np.ndarray, hi: np.ndarray, sign: np.ndarray) -> np.ndarray:
+def _golden_section(res: Resolvent, lo: np.ndarray, hi: np.ndarray, sign: np.ndarray) -> np.ndarray:
     """Minimise ``sign * log|G(j w)|`` on each bracket at once (golden section, vectorised)."""
     if not len(lo):
         return lo
@@ -496,7 +544,7 @@ def frequency_grid(sys: control.StateSpace, *, wmin: float | None = None, wmax: 
     if isinstance(points, bool) or not isinstance(points, int | np.integer) or points < 2:
         raise ParameterError(f"points must be an integer of at least 2, got {points!r}")
     j, i = _channel(sys, input, output)
-    res = _Resolvent.of(sys, [j], [i])
+    res = Resolvent.of(sys, [j], [i])
     roots = _Roots.of(res)
     wmin, wmax = _check_range(wmin, wmax, roots)
     refined = _golden_section(res, *_extremum_brackets(res, roots, wmin, wmax))
@@ -565,6 +613,12 @@ class BodeData:
     input: str
     output: str
 
+    def __repr__(self) -> str:
+        f = self.frequency_hz
+        span = f"{f[0]:.3g} to {f[-1]:.3g} Hz" if len(f) else "no frequencies"
+        return (f"<BodeData {self.output}/{self.input}: {len(f)} points, {span}, {len(self.resonance_hz)} resonances, "
+                f"{len(self.antiresonance_hz)} antiresonances>")
+
 
 def bode_data(sys: control.StateSpace, omega=None, *, input="T_B", output="eps_dot") -> BodeData:
     """Magnitude, phase, resonances and antiresonances of one channel.
@@ -600,7 +654,7 @@ def bode_data(sys: control.StateSpace, omega=None, *, input="T_B", output="eps_d
     w = frequency_grid(sys, input=j, output=i) if omega is None else np.sort(_check_omega(omega))
     if not np.all(w > 0):
         raise ParameterError("bode_data needs positive frequencies (rad/s)")
-    res = _Resolvent.of(sys, [j], [i])
+    res = Resolvent.of(sys, [j], [i])
     roots = _Roots.of(res)
     G = res(w)[0, 0]
     at_pole, at_zero = _exact_hits(w, roots.undamped("pole")), _exact_hits(w, roots.undamped("zero"))

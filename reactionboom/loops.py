@@ -1,22 +1,54 @@
-"""The two control loops of the reaction-boom satellite closed on the plant, as named python-control systems.
+"""The two control loops of the reaction-boom satellite, as named python-control systems.
 
-The control laws themselves (gains, delay, roll-off filters, the one declaration of their parameters)
-are :mod:`reactionboom.laws`, re-exported here; their rigid-body synthesis is :mod:`reactionboom.rigid`
-(:func:`rigid_body_gimbal_gains`, :func:`rigid_body_wheel_gains` re-exported here); the response with
-the delay exact is :func:`reactionboom.response.simulate`.  This module joins the laws to the plant:
-the rate pick-off's delay is a Pade approximation (:func:`pade_delay`) of the gimbal loop's order.
+Control laws (the paper's, signs fixed by the physics and checked in ``tests/test_loops.py``)
+---------------------------------------------------------------------------------------------
+Gimbal loop (the attitude loop; horizon sensor and gimbal-rate pick-off)::
+
+    T_B = K_B (theta - theta_c) - D_B eps_dot_measured,     eps_dot_measured = F_B(s) e^{-s tau} eps_dot
+
+Torquing the gimbal positively turns the boom one way (+beta) and the vehicle the other, so a positive
+attitude error needs a positive torque: ``+K_B (theta - theta_c)``.  The gimbal rate ``eps_dot`` is
+collocated with ``T_B`` (virtual work ``T_B d eps``), so ``eps_dot / T_B`` is positive real and
+``-D_B eps_dot`` damps.  With zero momentum the rigid vehicle-boom pair obeys
+``J_rel eps_dd + D_B eps_dot + r K_B eps = 0`` (see
+:meth:`reactionboom.rigid.RigidBodySynthesis.gimbal_gains`): stable for ``K_B, D_B > 0``; a negative
+``K_B`` gives a real unstable pole, a negative ``D_B`` an unstable pair (the tests check all three).
+``K_B`` is in N m/rad, ``D_B`` in N m s.  The pick-off's delay ``tau`` is a Pade approximation of
+chosen order in every linear system of this module (the order <= 10: :func:`control.pade` builds
+polynomials, which is harmless up to there) and exact in :func:`reactionboom.response.simulate`; the
+optional roll-off ``F_B`` (low-pass and/or notches, :class:`RollOff`) acts on
+the rate path only: the attitude term is the slow horizon-sensor signal.
+
+Wheel loop (damps the gravity-gradient librations; paper: ``T_W = K_W (theta + eps - D_W omega_w)``)::
+
+    T_W = K_W (F_W(s) (theta + eps) - D_W omega_w)
+
+``theta + eps`` is the angle of the boom's root from the local vertical.  The loop commands the wheel
+speed ``(theta + eps) / D_W`` through a speed loop of torque gain ``K_W D_W`` (N m per rad/s).  On the
+wheel (``I_w (omega_w_dot + theta_dd) = T_W``, vehicle held by the gimbal loop) it gives
+``T_W = (I_w / D_W) s phi / (1 + tau_w s)`` with ``tau_w = I_w / (K_W D_W)``: the reaction ``-T_W`` on
+vehicle-plus-boom is a damping torque of coefficient ``I_w / D_W`` (N m s) on the root angle, rolled
+off above ``1 / tau_w``.  Positive ``K_W`` and ``D_W`` damp the librations; either sign reversed
+makes them unstable (tested).  ``K_W`` is in N m/rad, ``D_W`` in s (rad of root angle per rad/s of
+wheel speed).  ``F_W`` is the optional roll-off on the angle signal.
 
 Signals of :func:`closed_loop`: inputs ``theta_c`` (rad), ``F_J`` (N), ``T_D`` (N m); outputs the
 plant's ``theta, beta, eps, eps_dot, delta, omega_w`` and the torques ``T_B, T_W`` (N m); internal
 signals ``eps_dot_delayed``, ``eps_dot_measured``, ``root_angle`` (``theta + eps``),
 ``root_angle_measured`` can be asked for as outputs too.
+
+The control law's parameters are declared once in :mod:`reactionboom.law` (re-exported here); the
+rigid-body synthesis of both loops is :mod:`reactionboom.rigid` (:func:`rigid_body_gimbal_gains`,
+:func:`rigid_body_wheel_gains` re-exported here).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 import re
 import warnings
+from dataclasses import dataclass, field
 
 import control
 import numpy as np
@@ -24,39 +56,28 @@ import scipy.linalg
 
 from . import units
 from .errors import ConfigError, ParameterError, UnitError, check_finite
-from .laws import (
-    DEFAULT_GIMBAL_LOOP,
-    DEFAULT_PADE_ORDER,
-    DEFAULT_WHEEL_LOOP,
+from .frequency import Resolvent
+from .law import (  # noqa: F401 - the declaration, re-exported (reactionboom.loops.LAW_PARAMETERS ...)
     GAIN_UNITS,
-    GIMBAL_OPEN,
     LAW_PARAMETERS,
     LOOP_GAINS,
-    MAX_PADE_ORDER,
-    WHEEL_OPEN,
-    GimbalLoop,
     LawParameter,
-    Notch,
-    RollOff,
-    WheelLoop,
-    check_loops,
     law_parameter,
     law_parameters,
-    zero_gains,
 )
 from .model import OUTPUTS
-from .rigid import RigidBodySynthesis, rigid_body, rigid_body_gimbal_gains, rigid_body_wheel_gains
+from .rigid import (  # noqa: F401 - re-exported (reactionboom.loops.rigid_body_gimbal_gains ...)
+    RigidBodySynthesis,
+    rigid_body,
+    rigid_body_gimbal_gains,
+    rigid_body_wheel_gains,
+)
 from .statespace import BoomModel, Pole
 
-__all__ = [
-    "CLOSED_LOOP_INPUTS", "CLOSED_LOOP_OUTPUTS", "DEFAULT_GIMBAL_LOOP", "DEFAULT_PADE_ORDER", "DEFAULT_WHEEL_LOOP",
-    "GAIN_UNITS", "GIMBAL_OPEN", "INTERNAL_SIGNALS", "LAW_PARAMETERS", "LOOP_GAINS", "MAX_PADE_ORDER", "WHEEL_OPEN",
-    "GimbalLoop", "LawParameter", "Notch", "RigidBodySynthesis", "RollOff", "WheelLoop", "check_loops", "check_model",
-    "closed_loop", "controller_poles", "law_parameter", "law_parameters", "load_loops", "loop_table", "loop_transfer",
-    "loops_from_dict", "loops_toml", "open_loop_poles", "pade_delay", "rigid_body", "rigid_body_gimbal_gains",
-    "rigid_body_wheel_gains", "zero_gains",
-]
-
+#: Default order of the Pade approximation of the rate pick-off delay.
+DEFAULT_PADE_ORDER = 4
+#: Highest Pade order accepted (``control.pade`` works through polynomials; fine up to here).
+MAX_PADE_ORDER = 10
 #: External inputs of the closed loop.
 CLOSED_LOOP_INPUTS = ("theta_c", "F_J", "T_D")
 #: Default outputs of the closed loop: the plant's outputs and the two control torques.
@@ -66,6 +87,231 @@ INTERNAL_SIGNALS = ("eps_dot_delayed", "eps_dot_measured", "root_angle", "root_a
 
 _TORQUE_TIME = (1, 2, -1)  # N m s
 _HZ = units.HZ  # rad/s per Hz (the configuration writer below)
+_SIDEREAL_RATE = 2.0 * math.pi / units.SIDEREAL_DAY  # rad/s: the geosynchronous orbital rate
+
+
+# --- roll-off filters ------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Notch:
+    """Two-pole two-zero notch ``(s^2 + 2 zeta_z w_n s + w_n^2) / (s^2 + 2 zeta_p w_n s + w_n^2)``.
+
+    Parameters
+    ----------
+    frequency : float
+        Notch frequency ``w_n`` (rad/s).
+    zero_damping : float
+        Numerator damping ``zeta_z`` (0 = infinitely deep notch); default 0.02.
+    pole_damping : float
+        Denominator damping ``zeta_p`` (sets the width); default 0.5.
+    """
+
+    frequency: float
+    zero_damping: float = 0.02
+    pole_damping: float = 0.5
+
+    def __post_init__(self):
+        object.__setattr__(self, "frequency", check_finite("notch frequency", self.frequency, positive=True))
+        object.__setattr__(
+            self, "zero_damping", check_finite("notch zero_damping", self.zero_damping, nonnegative=True)
+        )
+        object.__setattr__(
+            self, "pole_damping", check_finite("notch pole_damping", self.pole_damping, positive=True)
+        )
+
+
+@dataclass(frozen=True)
+class RollOff:
+    """Roll-off filter of a loop: an optional Butterworth low-pass and any number of notches.
+
+    Parameters
+    ----------
+    lowpass_frequency : float or None
+        Low-pass corner frequency ``w_c`` (rad/s); ``None`` for no low-pass.
+    lowpass_order : int
+        1 (``w_c / (s + w_c)``) or 2 (``w_c^2 / (s^2 + sqrt(2) w_c s + w_c^2)``).
+    notches : tuple of Notch
+        Notches in series with the low-pass.
+
+    Examples
+    --------
+    >>> f = RollOff(lowpass_frequency=2 * math.pi * 1e-3)   # second-order Butterworth at 1 mHz
+    >>> f.n_states
+    2
+    """
+
+    lowpass_frequency: float | None = None
+    lowpass_order: int = 2
+    notches: tuple[Notch, ...] = field(default=())
+
+    def __post_init__(self):
+        if self.lowpass_frequency is not None:
+            object.__setattr__(
+                self, "lowpass_frequency",
+                check_finite("roll-off lowpass_frequency", self.lowpass_frequency, positive=True),
+            )
+        if isinstance(self.lowpass_order, bool) or self.lowpass_order not in (1, 2):
+            raise ParameterError(f"roll-off lowpass_order must be 1 or 2, got {self.lowpass_order!r}")
+        notches = tuple(self.notches) if isinstance(self.notches, list | tuple) else None
+        if notches is None or not all(isinstance(n, Notch) for n in notches):
+            raise ParameterError(f"roll-off notches must be a tuple of Notch, got {self.notches!r}")
+        object.__setattr__(self, "notches", notches)
+
+    @property
+    def n_states(self) -> int:
+        return (0 if self.lowpass_frequency is None else self.lowpass_order) + 2 * len(self.notches)
+
+    def blocks(self) -> list[tuple[str, tuple]]:
+        """``[(name, (A, B, C, D)), ...]``: the SISO sections in series, well scaled (entries ~ w)."""
+        out = []
+        if self.lowpass_frequency is not None:
+            w = self.lowpass_frequency
+            if self.lowpass_order == 1:
+                abcd = (np.array([[-w]]), np.array([[w]]), np.array([[1.0]]), np.zeros((1, 1)))
+            else:  # x1 = y, x2 = y_dot / w
+                abcd = (np.array([[0.0, w], [-w, -math.sqrt(2.0) * w]]), np.array([[0.0], [w]]),
+                        np.array([[1.0, 0.0]]), np.zeros((1, 1)))
+            out.append(("lowpass", abcd))
+        for k, n in enumerate(self.notches, 1):
+            w, zz, zp = n.frequency, n.zero_damping, n.pole_damping
+            # y = u + 2 (zeta_z - zeta_p) x2 with x2 / u = w s / (s^2 + 2 zeta_p w s + w^2)
+            abcd = (np.array([[0.0, w], [-w, -2.0 * zp * w]]), np.array([[0.0], [w]]),
+                    np.array([[0.0, 2.0 * (zz - zp)]]), np.ones((1, 1)))
+            out.append((f"notch{k}", abcd))
+        return out
+
+    def state_space(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[str]]:
+        """``(A, B, C, D, state names)`` of the sections of :meth:`blocks` in series (SISO)."""
+        return _series(self.blocks())
+
+    def frequency_response(self, omega) -> np.ndarray:
+        """``F(j omega)`` (complex) at ``omega`` (rad/s), by the package's one resolvent
+        (:class:`reactionboom.frequency.Resolvent`) of :meth:`state_space`."""
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))
+        A, B, C, D, _ = self.state_space()
+        return Resolvent.from_matrices(A, B, C, D)(omega)[0, 0]
+
+
+def _series(blocks):
+    """Series connection of SISO ``(name, (A, B, C, D))`` sections: ``(A, B, C, D, state names)``."""
+    A, B, C, D = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.ones((1, 1))
+    names: list[str] = []
+    for name, (A2, B2, C2, D2) in blocks:
+        n1, n2 = A.shape[0], A2.shape[0]
+        A = np.block([[A, np.zeros((n1, n2))], [B2 @ C, A2]])
+        B = np.vstack([B, B2 @ D])
+        C = np.hstack([D2 @ C, C2])
+        D = D2 @ D
+        names += [f"{name}_{k + 1}" for k in range(n2)]
+    return A, B, C, D, names
+
+
+
+
+# --- the loops -------------------------------------------------------------------------------------
+def _check_roll_off(name: str, roll_off):
+    if roll_off is not None and not isinstance(roll_off, RollOff):
+        raise ParameterError(f"{name}.roll_off must be a RollOff or None, got {type(roll_off).__name__}")
+
+
+@dataclass(frozen=True)
+class GimbalLoop:
+    """Gains and filters of the gimbal loop ``T_B = K_B (theta - theta_c) - D_B eps_dot_measured``.
+
+    Parameters
+    ----------
+    K_B : float
+        Attitude gain (N m/rad).
+    D_B : float
+        Gimbal-rate gain (N m s).
+    delay : float
+        Delay of the rate pick-off (s), >= 0.
+    pade_order : int
+        Order of the Pade approximation of the delay in linear systems (1..10).
+    roll_off : RollOff or None
+        Roll-off filter on the rate path.
+    """
+
+    K_B: float
+    D_B: float
+    delay: float = 0.0
+    pade_order: int = DEFAULT_PADE_ORDER
+    roll_off: RollOff | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "K_B", check_finite("gimbal_loop.K_B", self.K_B))
+        object.__setattr__(self, "D_B", check_finite("gimbal_loop.D_B", self.D_B))
+        object.__setattr__(self, "delay", check_finite("gimbal_loop.delay", self.delay, nonnegative=True))
+        order = self.pade_order
+        if isinstance(order, bool) or not isinstance(order, int | np.integer) or not 1 <= order <= MAX_PADE_ORDER:
+            raise ParameterError(
+                f"gimbal_loop.pade_order must be an integer from 1 to {MAX_PADE_ORDER}, got {order!r}"
+            )
+        object.__setattr__(self, "pade_order", int(order))
+        _check_roll_off("gimbal_loop", self.roll_off)
+
+
+@dataclass(frozen=True)
+class WheelLoop:
+    """Gains and filter of the wheel loop ``T_W = K_W (F_W (theta + eps) - D_W omega_w)``.
+
+    Parameters
+    ----------
+    K_W : float
+        Torque gain on the boom root's angle from the local vertical (N m/rad).
+    D_W : float
+        Speed gain (s): the commanded wheel speed is ``(theta + eps) / D_W``.
+    roll_off : RollOff or None
+        Roll-off filter on the angle signal.
+    """
+
+    K_W: float
+    D_W: float
+    roll_off: RollOff | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "K_W", check_finite("wheel_loop.K_W", self.K_W))
+        object.__setattr__(self, "D_W", check_finite("wheel_loop.D_W", self.D_W))
+        _check_roll_off("wheel_loop", self.roll_off)
+
+
+#: The gimbal loop open (gimbal free): no torque.
+GIMBAL_OPEN = GimbalLoop(K_B=0.0, D_B=0.0)
+#: The wheel loop open (wheel free).
+WHEEL_OPEN = WheelLoop(K_W=0.0, D_W=0.0)
+
+
+def check_loops(gimbal, wheel) -> tuple[GimbalLoop, WheelLoop]:
+    """``(gimbal, wheel)`` with ``None`` replaced by the open loop, after checking the types."""
+    gimbal = GIMBAL_OPEN if gimbal is None else gimbal
+    wheel = WHEEL_OPEN if wheel is None else wheel
+    if not isinstance(gimbal, GimbalLoop):
+        raise ParameterError(f"gimbal must be a GimbalLoop or None, got {type(gimbal).__name__}")
+    if not isinstance(wheel, WheelLoop):
+        raise ParameterError(f"wheel must be a WheelLoop or None, got {type(wheel).__name__}")
+    return gimbal, wheel
+
+
+#: Nominal gimbal loop.  Gains from :func:`rigid_body_gimbal_gains` (2e-4 Hz, damping 0.7) for
+#: :func:`reactionboom.nominal`, rounded (4.007e-3 N m/rad, 3.694 N m s); a 0.1 s rate pick-off
+#: delay (Pade order 4) and a second-order Butterworth roll-off at 1e-3 Hz, which gain-stabilises
+#: every flexible mode.  Unfiltered, the flexible modes tolerate only about 0.07 N m s of rate gain
+#: with any delay of 0.1-2 s (:func:`reactionboom.locus.max_rate_gain`; the collocated residues grow
+#: like the frequencies), fifty times less than the rigid-body design; filtered, about 12.7 N m s
+#: (set by the first flexible mode, nearly independent of the delay), a gain margin of 3.4.
+DEFAULT_GIMBAL_LOOP = GimbalLoop(
+    K_B=4.0e-3, D_B=3.7, delay=0.1, pade_order=4, roll_off=RollOff(lowpass_frequency=units.HZ * 1e-3, lowpass_order=2)
+)
+#: Nominal wheel loop.  Gains from :func:`rigid_body_wheel_gains` (three times the orbital rate,
+#: damping 0.7) for :func:`reactionboom.nominal`, rounded (1.185e-3 N m/rad, 1.94e-2 s), and a
+#: second-order Butterworth roll-off of the angle signal at 20 times the (geosynchronous) orbital rate
+#: (2.32e-4 Hz, ten times twice the orbital rate, about the gimbal loop's bandwidth).  Without the
+#: roll-off the libration closes at 2.4e-4 rad/s with damping 0.69 (the design); with it, at
+#: 2.6e-4 rad/s with damping 0.48.
+DEFAULT_WHEEL_LOOP = WheelLoop(
+    K_W=1.2e-3, D_W=1.9e-2, roll_off=RollOff(lowpass_frequency=20 * _SIDEREAL_RATE, lowpass_order=2)
+)
+
+
 
 
 def check_model(model) -> BoomModel:
@@ -257,6 +503,11 @@ def open_loop_poles(model: BoomModel, gimbal=None, wheel=None) -> list[Pole]:
     the controller's (``"delay"``, ``"filter"``)."""
     gimbal, wheel = check_loops(gimbal, wheel)
     return model.poles() + controller_poles(gimbal, wheel)
+
+
+def zero_gains(gimbal: GimbalLoop, wheel: WheelLoop) -> tuple[GimbalLoop, WheelLoop]:
+    """The same loops (delays, filters) with every gain zero: the loops open, their states kept."""
+    return dataclasses.replace(gimbal, K_B=0.0, D_B=0.0), dataclasses.replace(wheel, K_W=0.0)
 
 
 # --- configuration: [gimbal_loop] and [wheel_loop] ------------------------------------------------------

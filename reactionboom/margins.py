@@ -62,7 +62,7 @@ import scipy.linalg
 from scipy.optimize import brentq, minimize_scalar
 
 from .errors import ParameterError
-from .frequency import ORIGIN_RADIUS, BodeData, _Resolvent, _transmission_zeros, bode_data, frequency_grid
+from .frequency import ORIGIN_RADIUS, BodeData, Resolvent, bode_data, frequency_grid
 from .locus import STABILITY_TOLERANCE, closed_loop_poles
 from .loops import (
     DEFAULT_GIMBAL_LOOP,
@@ -357,9 +357,9 @@ def _check_loop(loop, gimbal, wheel) -> None:
         raise ParameterError(f"the {loop} loop is open ({names} all zero): there is no loop to break")
 
 
-def _default_range(L: control.StateSpace, res: _Resolvent) -> tuple[float, float]:
+def _default_range(L: control.StateSpace, res: Resolvent) -> tuple[float, float]:
     """Two decades beyond every pole and finite zero of ``L`` away from the origin (rad/s)."""
-    roots = np.abs(np.concatenate([np.linalg.eigvals(L.A), _transmission_zeros(res)]))
+    roots = np.abs(np.concatenate([np.linalg.eigvals(L.A), res.transmission_zeros()]))
     roots = roots[np.isfinite(roots) & (roots > res.origin_radius)]
     if not len(roots):
         raise ParameterError("the loop has no pole or zero away from the origin: give wmin and wmax (rad/s)")
@@ -514,7 +514,7 @@ def margins(model: BoomModel, loop: str = "gimbal", *, gimbal: GimbalLoop | None
     gimbal, wheel = check_loops(gimbal, wheel)
     _check_loop(loop, gimbal, wheel)
     L = loop_transfer(model, loop, gimbal, wheel)
-    res = _Resolvent.of(L)
+    res = Resolvent.of(L)
     if wmin is None or wmax is None:
         low, high = _default_range(L, res)
         wmin, wmax = (low if wmin is None else wmin), (high if wmax is None else wmax)

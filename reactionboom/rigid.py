@@ -4,7 +4,7 @@
 wheel Routh-reduced, gimbal free) once and returns a :class:`RigidBodySynthesis`: the pair's momentum
 ratio ``r``, relative inertia ``J_rel`` and gravity-gradient libration ``w_l``, and the gains that
 place the rigid closed loop at a (frequency, damping) target for each loop.  The nominal loops
-(:data:`reactionboom.laws.DEFAULT_GIMBAL_LOOP`, ``DEFAULT_WHEEL_LOOP``) are these designs, rounded;
+(:data:`reactionboom.loops.DEFAULT_GIMBAL_LOOP`, ``DEFAULT_WHEEL_LOOP``) are these designs, rounded;
 the tuner starts from them.
 
 Examples
