@@ -257,7 +257,7 @@ def test_groups_follow_mode_shapes_not_labels(nominal4):
 def test_track_subset_agrees_with_the_full_continuation(nominal4):
     from reactionboom.locus import track
 
-    fam = tuning._Family(nominal4, DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP)
+    fam = tuning.ClosedLoopFamily(nominal4, DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP)
     p = fam.params(DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP)
     A0 = fam.A(fam.without(p, (0, 1)))
     dA = fam.A(p) - A0
@@ -269,7 +269,7 @@ def test_track_subset_agrees_with_the_full_continuation(nominal4):
 
 
 def test_family_is_the_closed_loop(nominal4):
-    fam = tuning._Family(nominal4, DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP)
+    fam = tuning.ClosedLoopFamily(nominal4, DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP)
     g = dataclasses.replace(DEFAULT_GIMBAL_LOOP, K_B=1e-3, D_B=2.0,
                             roll_off=RollOff(lowpass_frequency=HZ * 2e-3, lowpass_order=2))
     w = dataclasses.replace(DEFAULT_WHEEL_LOOP, K_W=3e-3, D_W=0.05)

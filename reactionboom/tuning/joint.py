@@ -1,0 +1,114 @@
+"""Both loops together: :func:`tune_loops`, block coordinate descent (see :mod:`reactionboom.tuning`)."""
+
+from __future__ import annotations
+
+import time
+
+from ..errors import ParameterError
+from ..loops import (
+    RollOff,
+    WheelLoop,
+    check_model,
+    rigid_body_wheel_gains,
+)
+from ..statespace import BoomModel
+from .defaults import (
+    DEFAULT_DELAY,
+    DEFAULT_DISTURBANCE,
+    DEFAULT_FIRING,
+    DEFAULT_LIBRATION_DAMPING,
+    DEFAULT_MIN_FLEXIBLE_DAMPING,
+    DEFAULT_MIN_GAIN_MARGIN,
+    DEFAULT_RIGID_DAMPING,
+    DEFAULT_ROLLOFF_FACTOR,
+    DEFAULT_WHEEL_SPEED_LIMIT,
+    MAX_SWEEPS,
+)
+from .defaults import RAD_PER_HZ as _HZ
+from .design import (
+    Designer,
+    make_result,
+    margin_requirements,
+)
+from .gimbal import gimbal_requirements, tune_gimbal_loop
+from .result import TuningError, TuningResult, format_number
+from .wheel import attitude_hint, check_disturbance, tune_wheel_loop, wheel_requirements
+
+# --- both loops ---------------------------------------------------------------------------------------
+_GIMBAL_KEYS = ("bandwidth_hz", "settling_time", "rigid_damping", "delay", "roll_off", "pade_order")
+_WHEEL_KEYS = ("libration_damping", "rolloff_factor", "wheel_speed_limit", "disturbance", "disturbance_level",
+               "firing")
+_SHARED_KEYS = ("min_gain_margin", "min_flexible_damping", "lowpass_order", "diagnose")
+
+
+def tune_loops(model: BoomModel, **requirements) -> TuningResult:
+    """Tune both loops together: block coordinate descent (module docstring).
+
+    Takes every keyword of :func:`tune_gimbal_loop` and :func:`tune_wheel_loop` except the fixed other
+    loop (``wheel``, ``gimbal``); ``min_gain_margin`` and ``min_flexible_damping`` apply to both.  The
+    first gimbal design closes the wheel loop with its rigid-body design (three times the orbital
+    rate, damping 0.7, the requested roll-off).
+    """
+    t0 = time.perf_counter()
+    check_model(model)
+    unknown = sorted(set(requirements) - set(_GIMBAL_KEYS + _WHEEL_KEYS + _SHARED_KEYS))
+    if unknown:
+        raise ParameterError(f"unknown requirement(s) {', '.join(unknown)}; accepted: "
+                             f"{', '.join(_GIMBAL_KEYS + _WHEEL_KEYS + _SHARED_KEYS)}")
+    if model.config.orbit.rate == 0.0:
+        raise TuningError("tune_loops needs the orbit on (the wheel loop damps the libration); "
+                          "tune the gimbal loop alone with the orbit off")
+    g_req = {k: v for k, v in requirements.items() if k in _GIMBAL_KEYS + _SHARED_KEYS}
+    w_req = {k: v for k, v in requirements.items() if k in _WHEEL_KEYS + _SHARED_KEYS}
+    factor = w_req.get("rolloff_factor", DEFAULT_ROLLOFF_FACTOR)
+    order = w_req.get("lowpass_order", 2)
+    K_W, D_W = rigid_body_wheel_gains(model, 3.0 * model.config.orbit.rate / _HZ, 0.7)
+    wheel = WheelLoop(K_W=K_W, D_W=D_W, roll_off=None if factor is None else
+                      RollOff(lowpass_frequency=factor * model.config.orbit.rate, lowpass_order=order))
+    g_res = w_res = None
+    history = []
+    for sweep in range(1, MAX_SWEEPS + 1):
+        g_res = tune_gimbal_loop(model, wheel=wheel, **{**g_req, "diagnose": False})
+        w_res = tune_wheel_loop(model, gimbal=g_res.gimbal, **{**w_req, "diagnose": False})
+        new = (g_res.gimbal.K_B, g_res.gimbal.D_B, w_res.wheel.K_W, w_res.wheel.D_W)
+        history.append(new)
+        wheel = w_res.wheel
+        if g_req.get("roll_off", "place") == "place":
+            g_req["roll_off"] = g_res.gimbal.roll_off  # placed once, kept after
+        if sweep > 1 and max(abs(a / b - 1) for a, b in zip(new, history[-2], strict=True)) < 1e-4:
+            break
+    gimbal = g_res.gimbal
+    # the final pair, measured together
+    designer = Designer(model, gimbal, wheel, wheel_open=False)
+    p = designer.family.params(gimbal, wheel)
+    w_att = designer.bandwidth(p, attitude_hint(model, gimbal))
+    target = g_res.requirement("bandwidth_hz").required if any(r.name == "bandwidth_hz" for r in g_res.requirements) \
+        else w_att / _HZ
+    dist = check_disturbance(w_req.get("disturbance", DEFAULT_DISTURBANCE), w_req.get("disturbance_level"),
+                              w_req.get("firing", DEFAULT_FIRING))
+    settle = "settling_time" in g_req and g_req["settling_time"] is not None
+    ev = designer.measure(p, w_hint=_HZ * target, canonical=True, margins=("gimbal", "wheel"),
+                          settling=settle, disturbance=dist)
+    gm = requirements.get("min_gain_margin", DEFAULT_MIN_GAIN_MARGIN)
+    zf = requirements.get("min_flexible_damping", DEFAULT_MIN_FLEXIBLE_DAMPING)
+    reqs = gimbal_requirements(ev, None if settle else _HZ * target, g_req.get("settling_time"),
+                                g_req.get("rigid_damping", DEFAULT_RIGID_DAMPING), g_req.get("delay", DEFAULT_DELAY),
+                                gm, zf, gimbal)
+    reqs = [r for r in reqs if not r.name.startswith("min_gain_margin") and r.name not in
+            ("min_flexible_damping", "stability")]
+    reqs += [r for r in wheel_requirements(ev, model.config.orbit.rate,
+                                            w_req.get("libration_damping", DEFAULT_LIBRATION_DAMPING),
+                                            factor, w_req.get("wheel_speed_limit", DEFAULT_WHEEL_SPEED_LIMIT), dist,
+                                            gm, zf, wheel)
+             if not r.name.startswith("min_gain_margin") and r.name not in ("min_flexible_damping", "stability")]
+    reqs += margin_requirements(ev, gm, zf, ("gimbal", "wheel"))
+    reason = "; ".join(part for part in (g_res.reason, w_res.reason) if part)
+    if not all(r.met for r in reqs) and not reason:
+        reason = "; ".join(f"{r.description}: {format_number(r.achieved)} against {r.relation} "
+                           f"{format_number(r.required)}"
+                           for r in reqs if not r.met)
+    method = (f"block coordinate descent, {len(history)} sweep(s): the gimbal loop tuned with the wheel loop closed, "
+              "then the wheel loop with that gimbal loop")
+    return make_result("both", model, gimbal, wheel, ev, reqs, reason, method, time.perf_counter() - t0)
+
+
