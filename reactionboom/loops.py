@@ -320,11 +320,6 @@ def check_model(model) -> BoomModel:
     return model
 
 
-def _rigid_blocks(model: BoomModel):  # temporary: tuning.py's, until the tuner uses rigid.rigid_body
-    r = rigid_body(model)
-    return np.array([[r.M_tt, r.M_tb], [r.M_tb, r.M_bb]]), np.array([[0.0, r.K_tb], [r.K_tb, 0.0]])
-
-
 # --- state-space blocks ------------------------------------------------------------------------------
 def pade_delay(delay: float, order: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """``(A, B, C, D)`` of the ``[order/order]`` Pade approximation of ``exp(-s delay)``.

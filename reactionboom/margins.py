@@ -61,6 +61,7 @@ import numpy as np
 import scipy.linalg
 from scipy.optimize import brentq, minimize_scalar
 
+from . import units
 from .errors import ParameterError
 from .frequency import ORIGIN_RADIUS, BodeData, Resolvent, bode_data, frequency_grid
 from .locus import STABILITY_TOLERANCE, closed_loop_poles
@@ -82,12 +83,20 @@ __all__ = ["DiskMargin", "GainCrossing", "Margins", "ModeMargin", "PhaseCrossing
 LOOPS = ("gimbal", "wheel")
 #: Default number of log-spaced base points of the grid (before the refinement around poles and zeros).
 DEFAULT_POINTS = 1000
-_HZ = 1.0 / (2.0 * math.pi)
 _XTOL = 1e-15  # relative frequency tolerance of the root-finder
 
 
 def _db(gain: float) -> float:
     return 20.0 * math.log10(gain) if gain > 0 else -math.inf
+
+
+def _hz(w: float) -> float:
+    """``w`` (rad/s) in Hz, as ``w * (1 / 2 pi)`` (the product, not the quotient: the printed digits)."""
+    return w * (1.0 / units.HZ)
+
+
+def _json(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
 
 
 # --- results ----------------------------------------------------------------------------------------------
@@ -108,7 +117,7 @@ class PhaseCrossing:
 
     @property
     def frequency_hz(self) -> float:
-        return self.frequency * _HZ
+        return _hz(self.frequency)
 
     @property
     def gain_margin_db(self) -> float:
@@ -140,44 +149,94 @@ class GainCrossing:
 
     @property
     def frequency_hz(self) -> float:
-        return self.frequency * _HZ
+        return _hz(self.frequency)
 
 
 @dataclass(frozen=True)
 class ModeMargin:
-    """Gain margin at one flexible resonance (module docstring, "Gain margin at a flexible resonance").
+    """Gain margin of one flexible mode for one loop: the package's one definition.
+
+    The factor by which the loop's gains (all of them: ``K_B`` and ``D_B``, or ``K_W`` and ``K_W D_W``) can
+    be scaled before the mode's closed-loop pole reaches the imaginary axis.  At the crossing
+    ``s = j w_c``, ``k L(j w_c) = -1``, so the factor is ``1 / |L(j w_c)|`` at a phase crossing of the loop
+    transfer near the mode.  Two computations of it (they agree to 1e-4: ``tests/test_tuning.py``),
+    told apart by :attr:`method`:
+
+    * ``"frequency"`` (:func:`margins`): the phase crossing of largest ``|L|`` in the band the mode owns
+      (module docstring, "Gain margin at a flexible resonance"); ``inf`` when ``L`` does not cross
+      -180 deg there (a phase-stabilised mode).  :attr:`band` is set; :attr:`damping`,
+      :attr:`increase`, :attr:`reduction` are NaN.
+    * ``"eigenvalue"`` (:func:`reactionboom.tuning.flexible_margins`, the tuner's): the mode's pole followed
+      by continuity as the gains are scaled up and down (to
+      :data:`reactionboom.tuning.MAX_GAIN_FACTOR` and its inverse), the crossings bisected:
+      :attr:`increase` and :attr:`reduction` both, :attr:`gain_margin` the smaller; below 1 for an
+      unstable mode (its inverse is the factor that would stabilise it).
 
     Attributes
     ----------
     label : str
         ``"flexible k"``.
-    natural_frequency : float
-        The open-loop mode's natural frequency (rad/s).
-    band : (float, float)
-        The band of frequencies (rad/s) the mode owns.
+    natural_frequency_hz : float
+        Natural frequency (Hz) of the mode's pole: the open-loop one (``"frequency"``), the closed-loop
+        one (``"eigenvalue"``).
     gain_margin : float
-        ``1 / |L|`` at the band's phase crossing of largest ``|L|``; ``inf`` when there is none.
-    frequency : float
-        That crossing's frequency (rad/s); NaN when there is none.
+        The margin (1); ``inf``: none found.
+    crossing_hz : float
+        Frequency of the crossing it belongs to (Hz); NaN when there is none.
+    loop : str
+        ``"gimbal"`` or ``"wheel"``: whose gains are scaled.
+    band : (float, float) or None
+        The band of frequencies (rad/s) the mode owns (``"frequency"``).
+    damping : float
+        Damping ratio of the mode's closed-loop pole (``"eigenvalue"``; NaN otherwise).
+    increase, reduction : float
+        Factors up and down to the crossings (``"eigenvalue"``; ``inf``: none within the search; NaN
+        otherwise).
+    method : str
+        ``"frequency"`` or ``"eigenvalue"``.
     """
 
     label: str
-    natural_frequency: float
-    band: tuple[float, float]
+    natural_frequency_hz: float
     gain_margin: float
-    frequency: float
+    crossing_hz: float
+    loop: str = ""
+    band: tuple[float, float] | None = None
+    damping: float = math.nan
+    increase: float = math.nan
+    reduction: float = math.nan
+    method: str = "frequency"
 
     @property
-    def natural_frequency_hz(self) -> float:
-        return self.natural_frequency * _HZ
+    def natural_frequency(self) -> float:
+        """:attr:`natural_frequency_hz` in rad/s."""
+        return self.natural_frequency_hz * units.HZ
+
+    @property
+    def frequency(self) -> float:
+        """The crossing's frequency (rad/s); NaN when there is none."""
+        return self.crossing_hz * units.HZ
 
     @property
     def frequency_hz(self) -> float:
-        return self.frequency * _HZ
+        """The crossing's frequency (Hz): :attr:`crossing_hz`."""
+        return self.crossing_hz
+
+    @property
+    def margin(self) -> float:
+        """:attr:`gain_margin` (the tuner's name)."""
+        return self.gain_margin
 
     @property
     def gain_margin_db(self) -> float:
         return _db(self.gain_margin)
+
+    def as_dict(self) -> dict:
+        """JSON-ready, the tuner's keys (``frequency_hz`` there is :attr:`natural_frequency_hz`; ``None``
+        for infinities and NaN)."""
+        return {"label": self.label, "loop": self.loop, "frequency_hz": self.natural_frequency_hz,
+                "damping": self.damping, "increase": _json(self.increase), "reduction": _json(self.reduction),
+                "margin": _json(self.gain_margin), "crossing_hz": _json(self.crossing_hz)}
 
 
 @dataclass(frozen=True)
@@ -213,7 +272,7 @@ class DiskMargin:
 
     @property
     def frequency_hz(self) -> float:
-        return self.frequency * _HZ
+        return _hz(self.frequency)
 
     @property
     def gain_margin_db(self) -> tuple[float, float]:
@@ -318,7 +377,7 @@ class Margins:
             "lower_gain_margin": num(self.lower_gain_margin),
             "phase_margin_deg": num(self.phase_margin),
             "delay_margin_s": num(self.delay_margin),
-            "delay_margin_frequency_hz": num(self.delay_margin_frequency * _HZ),
+            "delay_margin_frequency_hz": num(_hz(self.delay_margin_frequency)),
             "modes": [
                 {"label": m.label, "natural_frequency_hz": num(m.natural_frequency_hz),
                  "crossing_frequency_hz": num(m.frequency_hz), "gain_margin": num(m.gain_margin),
@@ -342,7 +401,7 @@ def damp_table(poles) -> list[dict]:
     for p in poles:
         zeta = p.damping_ratio
         rows.append({"label": p.label, "real": float(p.value.real), "imag": float(p.value.imag),
-                     "natural_frequency_hz": p.natural_frequency * _HZ,
+                     "natural_frequency_hz": _hz(p.natural_frequency),
                      "damping_ratio": float(zeta) if math.isfinite(zeta) else None})
     return rows
 
@@ -430,7 +489,7 @@ def _disk_margin(evaluate, omega: np.ndarray, G: np.ndarray) -> DiskMargin:
     return DiskMargin.of(peak, where)
 
 
-def _mode_margins(model: BoomModel, crossings: list[PhaseCrossing]) -> list[ModeMargin]:
+def _mode_margins(model: BoomModel, loop: str, crossings: list[PhaseCrossing]) -> list[ModeMargin]:
     flexible = sorted(((p.label, abs(p.value)) for p in model.poles()
                        if p.label.startswith("flexible") and p.value.imag > 0), key=lambda m: m[1])
     if not flexible:
@@ -446,8 +505,8 @@ def _mode_margins(model: BoomModel, crossings: list[PhaseCrossing]) -> list[Mode
         lo, hi = float(edges[k]), float(edges[k + 1])
         inside = [c for c in crossings if lo <= c.frequency < hi]
         best = min(inside, key=lambda c: c.gain_margin, default=None)
-        out.append(ModeMargin(label, float(wn), (lo, hi), math.inf if best is None else best.gain_margin,
-                              math.nan if best is None else best.frequency))
+        out.append(ModeMargin(label, _hz(float(wn)), math.inf if best is None else best.gain_margin,
+                              math.nan if best is None else _hz(best.frequency), loop, (lo, hi)))
     return out
 
 
@@ -533,7 +592,7 @@ def margins(model: BoomModel, loop: str = "gimbal", *, gimbal: GimbalLoop | None
     stable, unstable, neutral = _stability(poles, _origin_radius(closed_loop(model, gimbal, wheel).A))
     return Margins(
         loop, stable, n_rhp, tuple(phase), tuple(_gain_crossings(evaluate, bode.omega, bode.response)),
-        tuple(_mode_margins(model, phase)), _disk_margin(evaluate, bode.omega, bode.response), tuple(poles), bode,
+        tuple(_mode_margins(model, loop, phase)), _disk_margin(evaluate, bode.omega, bode.response), tuple(poles), bode,
         _note(loop, stable, unstable, neutral, n_rhp), neutral,
     )
 

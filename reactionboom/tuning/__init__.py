@@ -49,7 +49,7 @@ Methods
 -------
 Gimbal loop (:func:`tune_gimbal_loop`), the delay and any kept filter given:
 
-1. *Rigid-body synthesis*: :func:`reactionboom.loops.rigid_body_gimbal_gains` maps a design frequency
+1. *Rigid-body synthesis*: :meth:`reactionboom.rigid.RigidBodySynthesis.gimbal_gains` maps a design frequency
    and damping ``(f_d, zeta_d)`` to ``(K_B, D_B)``.
 2. *Refinement on the full flexible model* (Pade delay, filters, the other loop): for a roll-off
    corner ``w_c``, ``f_d`` is solved (secant in ``log f_d``) for the requested bandwidth, and
@@ -71,7 +71,7 @@ Gimbal loop (:func:`tune_gimbal_loop`), the delay and any kept filter given:
    found by bisection to 3 %, with the requirement that fails beyond it.
 
 Wheel loop (:func:`tune_wheel_loop`), the roll-off corner given as a multiple of the orbital rate:
-the rigid-body synthesis :func:`reactionboom.loops.rigid_body_wheel_gains` maps ``(f_d, zeta_d)`` to
+the rigid-body synthesis :meth:`reactionboom.rigid.RigidBodySynthesis.wheel_gains` maps ``(f_d, zeta_d)`` to
 ``(K_W, D_W)``; ``zeta_d`` is solved (bracket, then Brent) for the least value giving the requested
 libration damping on the full model, at ``f_d`` three times the orbital rate (the rigid-body
 default).  If the peak wheel speed exceeds the limit there, ``f_d`` is chosen (grid, then bounded
@@ -109,7 +109,7 @@ from .design import pole_groups
 from .family import PARAMETERS, ClosedLoopFamily, attitude_bandwidth, flexible_margins, step_output, track_subset
 from .gimbal import tune_gimbal_loop
 from .joint import tune_loops
-from .result import FlexibleMargin, Requirement, TuningError, TuningResult
+from .result import Requirement, TuningError, TuningResult
 from .wheel import tune_wheel_loop
 
 __all__ = [
@@ -134,7 +134,6 @@ __all__ = [
     "PARAMETERS",
     "STABILITY_TOLERANCE",
     "ClosedLoopFamily",
-    "FlexibleMargin",
     "Requirement",
     "TuningError",
     "TuningResult",

@@ -232,7 +232,7 @@ def margin_requirements(ev: Evaluation, gm, zeta_f, loops) -> list[Requirement]:
         ms = [m for m in ev.margins if m.loop == loop]
         worst = min(ms, key=lambda m: m.margin, default=None)
         value = worst.margin if worst is not None else math.inf
-        detail = "" if worst is None else f"{worst.label} at {worst.frequency_hz:.4g} Hz"
+        detail = "" if worst is None else f"{worst.label} at {worst.natural_frequency_hz:.4g} Hz"
         if worst is not None and math.isfinite(worst.crossing_hz):
             detail += f", crossing at {worst.crossing_hz:.4g} Hz"
         name = "min_gain_margin" if len(loops) == 1 else f"min_gain_margin_{loop}"

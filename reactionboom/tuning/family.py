@@ -10,6 +10,7 @@ import numpy as np
 import scipy.optimize
 from scipy.optimize import linear_sum_assignment
 
+from ..frequency import Resolvent
 from ..locus import track
 from ..loops import (
     GimbalLoop,
@@ -17,6 +18,7 @@ from ..loops import (
     closed_loop,
     open_loop_poles,
 )
+from ..margins import ModeMargin
 from ..response import propagate
 from ..statespace import BoomModel
 from .defaults import (
@@ -24,7 +26,6 @@ from .defaults import (
     STABILITY_TOLERANCE,
 )
 from .defaults import RAD_PER_HZ as _HZ
-from .result import FlexibleMargin
 
 # --- the closed loop as an affine function of the loop parameters -------------------------------------
 #: Parameters of :class:`ClosedLoopFamily`: gains, and the low-pass corners (rad/s).
@@ -150,15 +151,6 @@ def _damping(s: complex) -> float:
     return -s.real / w if w > 0 else math.nan
 
 
-def _frequency_response(A, b, c, d, omega) -> np.ndarray:
-    """``c (j w I - A)^-1 b + d`` at each ``omega`` (rad/s), batched dense solves."""
-    n = A.shape[0]
-    omega = np.atleast_1d(omega)
-    M = 1j * omega[:, None, None] * np.eye(n)[None] - A[None]
-    x = np.linalg.solve(M, np.broadcast_to(b, (len(omega), n))[..., None])[..., 0]
-    return x @ c + d
-
-
 def attitude_bandwidth(A, b, c, d, *, w_ref: float, w_max: float, w_hint: float | None = None) -> float:
     """-3 dB bandwidth (rad/s) of the channel ``(A, b, c, d)``: the first frequency above ``w_ref`` where
     the magnitude falls below ``|G(j w_ref)| / sqrt(2)``; ``inf`` if it does not below ``w_max``.
@@ -167,7 +159,14 @@ def attitude_bandwidth(A, b, c, d, *, w_ref: float, w_max: float, w_hint: float 
     ``8 w_hint`` and 4 per decade beyond (the hint is where the crossing is expected), and the first
     crossing is located by Brent's method.
     """
-    g_ref = abs(_frequency_response(A, b, c, d, w_ref)[0])
+    # the package's resolvent in its dense mode: no set-up, a batched LU solve per call (for the hundred-odd
+    # frequencies of each candidate loop, five times faster than the Schur form's set-up and solves)
+    res = Resolvent.from_matrices(A, b[:, None], c[None, :], np.array([[d]]), method="dense")
+
+    def response(omega):
+        return res(omega)[0, 0]
+
+    g_ref = abs(response(w_ref)[0])
     level = g_ref / math.sqrt(2.0)
     w_hint = math.sqrt(w_ref * w_max) if w_hint is None else min(max(w_hint, w_ref), w_max)
     a, z = max(w_ref, w_hint / 8.0), min(w_max, 8.0 * w_hint)
@@ -176,7 +175,7 @@ def attitude_bandwidth(A, b, c, d, *, w_ref: float, w_max: float, w_hint: float 
         return np.geomspace(lo, hi, max(2, int(per_decade * math.log10(hi / lo)) + 1)) if hi > lo else np.zeros(0)
 
     w = np.unique(np.concatenate([[w_ref], grid(w_ref, a, 4), grid(a, z, 12), grid(z, w_max, 4)]))
-    mag = np.abs(_frequency_response(A, b, c, d, w))
+    mag = np.abs(response(w))
     below = np.nonzero(mag < level)[0]
     if len(below) == 0:
         return math.inf
@@ -185,7 +184,7 @@ def attitude_bandwidth(A, b, c, d, *, w_ref: float, w_max: float, w_hint: float 
         return w_ref
 
     def f(logw):
-        return abs(_frequency_response(A, b, c, d, math.exp(logw))[0]) - level
+        return abs(response(math.exp(logw))[0]) - level
 
     return math.exp(scipy.optimize.brentq(f, math.log(w[k - 1]), math.log(w[k]), xtol=1e-8))
 
@@ -288,7 +287,7 @@ def _crossing(matrix, lo, hi, poles_lo, going_unstable: bool, rtol=1e-5):
 
 
 def flexible_margins(family: ClosedLoopFamily, p, poles, labels, loop: str, *, points: int = 31,
-                     rtol: float = 1e-5) -> list[FlexibleMargin]:
+                     rtol: float = 1e-5) -> list[ModeMargin]:
     """Gain margins of every flexible mode when the gains of ``loop`` are scaled (module docstring):
     ``points`` scale values per direction (logarithmic to :data:`MAX_GAIN_FACTOR` and its inverse), the
     flexible poles followed by :func:`track_subset`, crossings bisected to ``rtol``."""
@@ -328,8 +327,10 @@ def flexible_margins(family: ClosedLoopFamily, p, poles, labels, loop: str, *, p
         if now_unstable:  # the factor that stabilises, as its inverse (below 1)
             increase, reduction = 1.0 / k_up if math.isfinite(k_up) else 0.0, k_dn
         nearest = f_up if increase <= reduction else f_dn
-        out.append(FlexibleMargin(label, loop, abs(s) / _HZ, _damping(complex(s)), increase, reduction,
-                                  nearest / _HZ if math.isfinite(nearest) else math.nan))
+        out.append(ModeMargin(label, abs(s) / _HZ, min(increase, reduction),
+                              nearest / _HZ if math.isfinite(nearest) else math.nan, loop,
+                              damping=_damping(complex(s)), increase=increase, reduction=reduction,
+                              method="eigenvalue"))
     return out
 
 

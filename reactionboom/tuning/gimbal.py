@@ -17,8 +17,8 @@ from ..loops import (
     RollOff,
     WheelLoop,
     check_model,
-    rigid_body_gimbal_gains,
 )
+from ..rigid import rigid_body
 from ..statespace import BoomModel
 from .defaults import (
     CORNER_SEPARATION,
@@ -82,7 +82,8 @@ class _GimbalDesign:
             roll = RollOff(lowpass_frequency=min(5.0 * w_bw, 0.5 * self.w_flex), lowpass_order=lowpass_order)
         else:
             roll = roll_off
-        K_B, D_B = rigid_body_gimbal_gains(model, w_bw / _HZ, rigid_damping)
+        self.rigid = rigid_body(model)  # the rigid-body synthesis: gains for a (frequency, damping) target
+        K_B, D_B = self.rigid.gimbal_gains(w_bw / _HZ, rigid_damping)
         self.gimbal0 = GimbalLoop(K_B=K_B, D_B=D_B, delay=delay, pade_order=pade_order, roll_off=roll)
         self.wheel_open = wheel is None
         self.wheel = WheelLoop(K_W=0.0, D_W=0.0) if wheel is None else wheel
@@ -92,7 +93,7 @@ class _GimbalDesign:
         self.evaluations = 0
 
     def point(self, f_d, z_d, w_c=None) -> np.ndarray:
-        K_B, D_B = rigid_body_gimbal_gains(self.model, f_d, z_d)
+        K_B, D_B = self.rigid.gimbal_gains(f_d, z_d)
         p = self.p0.copy()
         p[0], p[1] = K_B, D_B
         if w_c is not None:
@@ -449,8 +450,8 @@ def _limiting(design: _GimbalDesign, w: float) -> str:
     slacks = {"gm": _slack(worst.margin if worst else math.inf, design.gm),
               "zf": _slack(ev.flexible, design.zeta_f)}
     if slacks["gm"] <= slacks["zf"] and worst is not None:
-        return (f"the gain margin at {worst.label} ({worst.frequency_hz:.4g} Hz): {format_number(worst.margin)} at "
-                f"{w / _HZ:.4g} Hz")
+        return (f"the gain margin at {worst.label} ({worst.natural_frequency_hz:.4g} Hz): "
+                f"{format_number(worst.margin)} at {w / _HZ:.4g} Hz")
     return f"the flexible damping ({pole_text(ev.poles, ev.labels, ev.flexible_at)}): {format_number(ev.flexible)}"
 
 

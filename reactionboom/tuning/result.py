@@ -69,47 +69,6 @@ class Requirement:
                 "met": self.met, "detail": self.detail}
 
 
-@dataclass(frozen=True)
-class FlexibleMargin:
-    """Gain margin of one flexible mode for one loop (eigenvalue definition, module docstring).
-
-    Attributes
-    ----------
-    label : str
-        ``"flexible k"``.
-    loop : str
-        ``"gimbal"`` or ``"wheel"``: whose gains are scaled.
-    frequency_hz : float
-        Natural frequency of the mode's closed-loop pole (Hz).
-    damping : float
-        Its damping ratio.
-    increase : float
-        Factor on the gains at which it crosses going up (``inf``: none up to :data:`MAX_GAIN_FACTOR`).
-    reduction : float
-        Factor by which the gains can be divided before it crosses going down (``inf``: none).
-    crossing_hz : float
-        Frequency of the nearest crossing (Hz), NaN when none.
-    """
-
-    label: str
-    loop: str
-    frequency_hz: float
-    damping: float
-    increase: float
-    reduction: float
-    crossing_hz: float
-
-    @property
-    def margin(self) -> float:
-        """``min(increase, reduction)`` for a stable mode; below 1 for an unstable one."""
-        return min(self.increase, self.reduction)
-
-    def as_dict(self) -> dict:
-        return {"label": self.label, "loop": self.loop, "frequency_hz": self.frequency_hz, "damping": self.damping,
-                "increase": json_float(self.increase), "reduction": json_float(self.reduction),
-                "margin": json_float(self.margin), "crossing_hz": json_float(self.crossing_hz)}
-
-
 @dataclass(frozen=True, eq=False)
 class TuningResult:
     """What a tuner returns.
@@ -128,7 +87,7 @@ class TuningResult:
     groups : tuple of str
         The group of each pole (``"attitude"``, ``"wheel-loop"``, ``"flexible"``, ``"delay"``: module
         docstring), aligned with ``closed_loop_poles``.
-    margins : tuple of FlexibleMargin
+    margins : tuple of reactionboom.margins.ModeMargin
         Per flexible mode and tuned loop.
     reason : str
         Empty when every requirement is met; otherwise one sentence per failed requirement.
@@ -196,7 +155,7 @@ class TuningResult:
         worst = sorted(self.margins, key=lambda m: m.margin)[:3]
         if worst:
             lines.append("smallest flexible gain margins: " + "; ".join(
-                f"{m.label} ({m.loop}) {format_number(m.margin)} at {m.frequency_hz:.4g} Hz" for m in worst))
+                f"{m.label} ({m.loop}) {format_number(m.margin)} at {m.natural_frequency_hz:.4g} Hz" for m in worst))
         for name in ("wheel-loop", "attitude"):
             ps = [p for p in self.group(name) if p.value.imag >= 0]
             lines.append(f"{name} poles: " + "; ".join(

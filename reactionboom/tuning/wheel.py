@@ -15,8 +15,8 @@ from ..loops import (
     RollOff,
     WheelLoop,
     check_model,
-    rigid_body_wheel_gains,
 )
+from ..rigid import rigid_body
 from ..statespace import BoomModel
 from .defaults import (
     DEFAULT_DISTURBANCE,
@@ -48,15 +48,6 @@ from .result import Requirement, TuningError, TuningResult, format_number
 
 
 # --- the wheel loop ------------------------------------------------------------------------------------
-def _libration_frequency(model: BoomModel) -> float:
-    """``w_l`` (rad/s) of the rigid-body wheel synthesis: the boom's gravity-gradient libration with the
-    vehicle held (``K_tb / M_tb``, :func:`reactionboom.loops.rigid_body_wheel_gains`)."""
-    from ..loops import _rigid_blocks
-
-    M, K = _rigid_blocks(model)
-    return math.sqrt(max(K[0, 1] / M[0, 1], 0.0))
-
-
 class _WheelDesign:
     """The wheel tuner's steps (module docstring, 'Methods')."""
 
@@ -67,11 +58,12 @@ class _WheelDesign:
         self.omega0 = model.config.orbit.rate
         self.zeta = libration_damping
         self.gm, self.zeta_f = min_gain_margin, min_flexible_damping
-        self.w_l = _libration_frequency(model)
+        self.rigid = rigid_body(model)  # the rigid-body synthesis: w_l and the gains for a target
+        self.w_l = self.rigid.w_l
         self.disturbance = disturbance
         roll = None if rolloff_factor is None else RollOff(lowpass_frequency=rolloff_factor * self.omega0,
                                                            lowpass_order=lowpass_order)
-        K_W, D_W = rigid_body_wheel_gains(model, 3.0 * self.omega0 / _HZ, 0.7)
+        K_W, D_W = self.rigid.wheel_gains(3.0 * self.omega0 / _HZ, 0.7)
         self.wheel0 = WheelLoop(K_W=K_W, D_W=D_W, roll_off=roll)
         self.gimbal = gimbal
         self.designer = Designer(model, gimbal, self.wheel0, wheel_open=False)
@@ -80,7 +72,7 @@ class _WheelDesign:
         self.w_att = self.designer.bandwidth(self.p0, attitude_hint(model, gimbal))
 
     def point(self, f_d, z_d) -> np.ndarray:
-        K_W, D_W = rigid_body_wheel_gains(self.model, f_d, z_d)
+        K_W, D_W = self.rigid.wheel_gains(f_d, z_d)
         p = self.p0.copy()
         p[3], p[4] = K_W, K_W * D_W
         return p
@@ -174,12 +166,7 @@ class _WheelDesign:
 
 def attitude_hint(model: BoomModel, gimbal: GimbalLoop) -> float:
     """Where to look for the attitude bandwidth of a gimbal loop: its rigid-body natural frequency."""
-    from ..loops import _rigid_blocks
-
-    M, _ = _rigid_blocks(model)
-    r = M[0, 1] / M[0, 0]
-    J_rel = M[1, 1] - M[0, 1] ** 2 / M[0, 0]
-    return math.sqrt(max(r * gimbal.K_B / J_rel, 1e-30))
+    return rigid_body(model).gimbal_frequency(gimbal.K_B)
 
 
 def check_disturbance(disturbance, level, firing):
