@@ -9,8 +9,8 @@ Four entry points, all in rad/s (the command line converts to Hz on top):
   with the exact +-180 deg jumps of undamped poles and zeros;
 * :func:`low_frequency_slope`, :func:`peaks` -- read numbers off a :class:`BodeData`.
 
-Method of :func:`freqresp` (DESIGN.md, "Numerical traps")
---------------------------------------------------------
+Method of :func:`freqresp` (docs/numerical-methods.md)
+-----------------------------------------------------
 ``A`` is balanced once (diagonal similarity by powers of 2, exact) and reduced once to real Schur
 form ``T = Z^T A Z``: the Hessenberg form carried on to quasi-triangular by the QR algorithm.  Per
 frequency, ``(s I - T) X = Z^T B`` is a quasi-triangular solve, O(n^2), with no factorisation at
@@ -175,9 +175,9 @@ class Resolvent:
       (``A = S^-1 A_0 S``, ``B = S^-1 B_0``, ``C = C_0 S``, ``S`` diagonal powers of 2), ``T = Z^T A Z``.
     * ``"dense"`` -- no set-up: per frequency a dense LU solve of ``(j w I - A) X = B`` (batched over
       the frequencies, :func:`numpy.linalg.solve`), the matrices as given.  Backward stable in the norm
-      of ``A`` only (no refinement); the tuner's use, a hundred-odd frequencies of each of many
-      candidate closed loops (it is the faster there: the measurement is in
-      ``tests/test_frequency.py``).  A frequency that is exactly a pole raises
+      of ``A`` only (no refinement); the tuner's use, about 60 frequencies in a dozen calls for each of
+      many candidate closed loops, where it is five times faster than the Schur method's set-up and
+      solves (``benchmarks/bench_resolvent.py``).  A frequency that is exactly a pole raises
       :class:`numpy.linalg.LinAlgError`.
 
     Build it with :meth:`of` (a ``control.StateSpace``) or :meth:`from_matrices`.
@@ -220,11 +220,12 @@ class Resolvent:
         return ORIGIN_RADIUS * np.linalg.norm(self.A, 1)
 
     def __call__(self, omega: np.ndarray) -> np.ndarray:
-        """``G(j omega)``, shape ``(outputs, inputs, len(omega))`` for ``omega`` a 1-D array (rad/s).
+        """``G(j omega)``, shape ``(outputs, inputs, len(omega))``, for ``omega`` (rad/s) a number or 1-D array.
 
         ``"schur"``: a frequency that is exactly a pole gives ``complex(inf, nan)``."""
+        omega = np.atleast_1d(np.asarray(omega, dtype=float))
         if self.method == "dense":
-            return self._dense(np.atleast_1d(omega))
+            return self._dense(omega)
         out = np.empty((self.C.shape[0], self.B.shape[1], len(omega)), complex)
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             for start in range(0, len(omega), _CHUNK):

@@ -50,24 +50,27 @@ from .loops import (
     DEFAULT_PADE_ORDER,
     DEFAULT_WHEEL_LOOP,
     GAIN_UNITS,
+    LOOP_GAINS,
     GimbalLoop,
     RollOff,
     WheelLoop,
     check_loops,
     check_model,
     closed_loop,
+    law_parameter,
     open_loop_poles,
     zero_gains,
 )
 from .params import TipMass
 from .statespace import BoomModel, Pole
 
-#: Loop gains: parameter -> loop.
-GAINS = {"K_B": "gimbal", "D_B": "gimbal", "K_W": "wheel", "D_W": "wheel"}
+#: Loop gains: parameter -> loop (the control law's declaration, :data:`reactionboom.law.LOOP_GAINS`).
+GAINS = LOOP_GAINS
 #: Plant parameters: parameter -> unit.
 PLANT_PARAMETERS = {"tip_mass": "kg", "boom_length": "m", "vehicle_inertia": "kg*m^2"}
-#: Every parameter a locus can run over, with its unit.
-PARAMETERS = {**{k: GAIN_UNITS[k] for k in GAINS}, "delay": "s", **PLANT_PARAMETERS}
+#: Every parameter a locus can run over, with its unit: the gains and the delay (as declared in
+#: :data:`reactionboom.law.LAW_PARAMETERS`), then the plant's.
+PARAMETERS = {**GAIN_UNITS, **PLANT_PARAMETERS}
 #: Labels of the modes that are rigid without the orbit (not watched by the delay study).
 RIGID_LABELS = ("rigid", "wheel", "libration")
 #: Relative real part above which a pole is unstable.
@@ -103,7 +106,7 @@ class _Family:
     def __init__(self, model: BoomModel, name: str, gimbal: GimbalLoop, wheel: WheelLoop):
         self.model, self.name, self.gimbal, self.wheel = model, check_parameter(name), gimbal, wheel
         self._affine = None
-        if name in GAINS:
+        if name in GAIN_UNITS and law_parameter(name).affine:  # the gains
             A0 = closed_loop(model, *self._loops(0.0)).A
             self._affine = (A0, closed_loop(model, *self._loops(1.0)).A - A0, False)
         elif name == "delay":  # the Pade block is (A/tau, B/tau, C, D): A = A_a + A_b / tau
@@ -111,11 +114,11 @@ class _Family:
             self._affine = (2.0 * A1 - A2, A2 - A1, True)
 
     def _loops(self, value: float) -> tuple[GimbalLoop, WheelLoop]:
-        if self.name in ("K_B", "D_B", "delay"):
+        if self.name not in GAIN_UNITS:  # a plant parameter
+            return self.gimbal, self.wheel
+        if law_parameter(self.name).loop == "gimbal":
             return dataclasses.replace(self.gimbal, **{self.name: value}), self.wheel
-        if self.name in ("K_W", "D_W"):
-            return self.gimbal, dataclasses.replace(self.wheel, **{self.name: value})
-        return self.gimbal, self.wheel
+        return self.gimbal, dataclasses.replace(self.wheel, **{self.name: value})
 
     def check(self, value: float) -> float:
         value = check_finite(f"{self.name} value", value)

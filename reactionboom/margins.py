@@ -5,7 +5,7 @@ Everything comes from the state-space frequency response of the loop transfer ``
 controller returns, the other loop closed; the closed loop is ``control.feedback(L, 1)``, ``1 + L``),
 evaluated by :func:`reactionboom.frequency.freqresp`'s evaluator (balanced real Schur form, one step of
 refinement) on :func:`reactionboom.frequency.frequency_grid` of ``L``'s one channel, refined around its
-lightly damped poles and zeros.  No transfer-function polynomial is formed (DESIGN.md, "Numerical traps").
+lightly damped poles and zeros.  No transfer-function polynomial is formed (docs/numerical-methods.md).
 The closed-loop poles are eigenvalues of the closed-loop state matrix.
 
 Definitions (MATLAB's ``allmargin`` is the model for the whole-loop quantities)
@@ -77,7 +77,9 @@ from .loops import (
 )
 from .statespace import BoomModel, Pole
 
-__all__ = ["DiskMargin", "GainCrossing", "Margins", "ModeMargin", "PhaseCrossing", "damp_table", "margins"]
+__all__ = [
+    "DiskMargin", "GainCrossing", "Margins", "ModeMargin", "PhaseCrossing", "damp_table", "damp_text", "margins",
+]
 
 #: The loops that can be broken.
 LOOPS = ("gimbal", "wheel")
@@ -351,6 +353,60 @@ class Margins:
         best = min(self.gain_crossings, key=lambda c: c.delay_margin, default=None)
         return math.nan if best is None else best.frequency
 
+    def __repr__(self) -> str:
+        best = min(self.gain_crossings, key=lambda c: abs(c.phase_margin), default=None)
+        pm = "no gain crossing" if best is None else f"PM {best.phase_margin:.3g} deg at {best.frequency_hz:.3g} Hz"
+        worst = min(self.modes, key=lambda m: m.gain_margin, default=None)
+        gm = f"GM {self.gain_margin:.3g}" if worst is None else f"GM({worst.label}) {worst.gain_margin:.3g}"
+        state = "stable" if self.stable else "UNSTABLE"
+        return f"<Margins {self.loop} loop: {pm}, {gm}, disk {self.disk.alpha:.3g}, {state}>"
+
+    def report(self, rate_gain_limit=None) -> str:
+        """The text report of ``reactionboom margins``: crossings, per-mode margins, the stable gain range,
+        delay and disk margins and the closed-loop poles (frequencies in Hz).
+
+        Parameters
+        ----------
+        rate_gain_limit : reactionboom.locus.RateGainLimit, optional
+            The delay study of the gimbal loop (:func:`reactionboom.locus.max_rate_gain`), reported when
+            given.
+        """
+        port = "T_B" if self.loop == "gimbal" else "T_W"
+        lines = [f"{self.loop} loop broken at {port} (L = -torque returned / torque injected, closed loop 1 + L); "
+                 "frequencies in Hz", self.note,
+                 f"phase crossings (arg L = -180 deg): {len(self.phase_crossings)}",
+                 f"{'frequency':>14} {'gain margin':>13} {'dB':>9}  direction"]
+        lines += [f"{c.frequency_hz:>14.6g} {_gain_text(c.gain_margin)}  {c.direction}" for c in self.phase_crossings]
+        lines += [f"gain crossings (|L| = 1): {len(self.gain_crossings)}",
+                  f"{'frequency':>14} {'phase margin (deg)':>19} {'delay margin (s)':>17}"]
+        lines += [f"{c.frequency_hz:>14.6g} {c.phase_margin:>19.4f} {c.delay_margin:>17.6g}"
+                  for c in self.gain_crossings]
+        lines += ["gain margin at each flexible resonance (phase crossing of largest |L| in the mode's band)",
+                  f"{'mode':<13}{'f_n':>12} {'crossing':>12} {'gain margin':>13} {'dB':>9}"]
+        for m in self.modes:
+            crossing = f"{m.frequency_hz:>12.6g}" if math.isfinite(m.frequency) else f"{'none':>12}"
+            lines.append(f"{m.label:<13}{m.natural_frequency_hz:>12.6g} {crossing} {_gain_text(m.gain_margin)}")
+        lines.append(f"static gain k in the loop stable for {self.lower_gain_margin:.6g} < k < {self.gain_margin:.6g}")
+        if math.isfinite(self.delay_margin):
+            lines.append(f"delay margin {self.delay_margin:.6g} s at {_hz(self.delay_margin_frequency):.6g} Hz; "
+                         f"phase margin {self.phase_margin:.4f} deg")
+        else:
+            lines.append("delay margin: none (|L| never crosses 1)")
+        d = self.disk
+        lines.append(f"disk margin (symmetric): alpha = {d.alpha:.6g} (max |S - T| = {d.peak:.6g} at "
+                     f"{d.frequency_hz:.6g} Hz); gain {d.gain_margin[0]:.4g} to {d.gain_margin[1]:.4g} "
+                     f"({d.gain_margin_db[0]:+.2f} / {d.gain_margin_db[1]:+.2f} dB), phase +-{d.phase_margin:.2f} deg")
+        limit = rate_gain_limit
+        if limit is not None:
+            value = ("none up to the search bound" if not math.isfinite(limit.value)
+                     else f"D_B < {limit.value:.6g} N m s")
+            flag = "  [truncation-limited]" if limit.truncation_limited else ""
+            lines.append(f"delay study (rate gain alone, K_B held, delay {limit.fixed:g} s): {value}; "
+                         f"{limit.note}{flag}")
+        lines.append("closed-loop poles (damp)")
+        lines.append(damp_text(damp_table(self.poles)))
+        return "\n".join(lines)
+
     def as_dict(self) -> dict:
         """JSON-ready (frequencies in Hz, no infinities or NaN: ``None`` instead)."""
 
@@ -404,6 +460,22 @@ def damp_table(poles) -> list[dict]:
                      "natural_frequency_hz": _hz(p.natural_frequency),
                      "damping_ratio": float(zeta) if math.isfinite(zeta) else None})
     return rows
+
+
+def damp_text(rows) -> str:
+    """:func:`damp_table` rows as the text table of ``reactionboom poles`` (mode, real and imaginary part
+    in 1/s, natural frequency in Hz, damping ratio)."""
+    lines = [f"{'mode':<14}{'real (1/s)':>14}{'imag (1/s)':>14}{'f_n (Hz)':>13}{'zeta':>11}"]
+    for r in rows:
+        zeta = "-" if r["damping_ratio"] is None else f"{r['damping_ratio']:.4g}"
+        lines.append(f"{r['label']:<14}{r['real']:>14.6g}{r['imag']:>14.6g}{r['natural_frequency_hz']:>13.6g}{zeta:>11}")
+    return "\n".join(lines)
+
+
+def _gain_text(g: float) -> str:
+    """A gain margin and its dB (``-`` when 0 or infinite), 23 characters."""
+    db = f"{20 * math.log10(g):+9.2f}" if 0 < g < math.inf else f"{'-':>9}"
+    return f"{g:>13.6g} {db}"
 
 
 # --- the computation ------------------------------------------------------------------------------------

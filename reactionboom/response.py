@@ -201,6 +201,37 @@ class Response:
             raise ReactionBoomError(f"cannot write {str(path)!r}: {exc.strerror}") from None
         return path
 
+    def __repr__(self) -> str:
+        what = "nonlinear" if self.nonlinear else "linear"
+        pulse = f" pulse of {self.on_time:g} s" if self.on_time else " step"
+        head = (f"<Response {self.kind}{pulse} of {self.amplitude:g} {AMPLITUDE_UNITS[self.kind]}, {what}, "
+                f"{len(self.time)} samples to {self.time[-1]:g} s: theta peak {self.peak('theta'):.3g} rad")
+        if self.kind == "attitude":
+            ts = self.settling_time("theta")
+            head += ", not settled" if not math.isfinite(ts) else f", settles in {ts:.3g} s"
+        return head + ">"
+
+    def report(self, model=None) -> str:
+        """The text report of ``reactionboom step``: what was computed, then each signal's peak and final
+        value (deviations from the operating point) and, for an attitude step, the 2 % settling time.
+
+        Parameters
+        ----------
+        model : BoomModel, optional
+            The plant; its modes (number and basis) are named in the first line when given.
+        """
+        pulse = f", pulse of {self.on_time:g} s" if self.on_time else ""
+        size = f"{self.amplitude:g} {AMPLITUDE_UNITS[self.kind]}"
+        modes = "" if model is None else f"{model.n_modes} {model.basis} modes; "
+        lines = [f"{self.kind} step of {size}{pulse}, {self.time[-1]:g} s, {len(self.time)} samples; "
+                 f"{modes}{self.method}",
+                 f"{'signal':<9}{'unit':>8}{'peak':>14}{'final':>14}"]
+        lines += [f"{n:<9}{SIGNAL_UNITS[n]:>8}{self.peak(n):>14.6g}{self.final(n):>14.6g}" for n in SIGNALS]
+        if self.kind == "attitude":
+            ts = self.summary()["theta_settling_time"]
+            lines.append(f"attitude 2% settling time: {'not settled' if ts is None else f'{ts:.6g} s'}")
+        return "\n".join(lines)
+
     def summary(self) -> dict:
         """Peaks and final values of every signal, and the attitude's settling time (JSON-ready)."""
         out = {"kind": self.kind, "amplitude": self.amplitude, "on_time": self.on_time, "method": self.method,

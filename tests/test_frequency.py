@@ -387,3 +387,42 @@ def test_module_does_not_import_matplotlib():
     imported |= {node.module for node in ast.walk(tree) if isinstance(node, ast.ImportFrom) and node.module}
     assert "control" in imported
     assert not any(name.split(".")[0] == "matplotlib" for name in imported)
+
+
+# --- the resolvent's two methods ---------------------------------------------------------------------
+def test_resolvent_dense_method_agrees_with_the_schur_method():
+    """The dense method is a plain LU per frequency, python-control's own method: held to the same 1e-9
+    as test_freqresp_matches_python_control wherever eps * kappa <= 1e-10."""
+    sys = linear(NOMINAL)
+    omega = np.logspace(-5, 2.5, 200)
+    for input, output in CHANNELS:
+        j, i = sys.input_labels.index(input), sys.output_labels.index(output)
+        schur = frequency.Resolvent.of(sys, [j], [i])(omega)[0, 0]
+        dense = frequency.Resolvent.of(sys, [j], [i], method="dense")(omega)[0, 0]
+        accurate = EPS * componentwise_condition(sys, omega, input, output) <= 1e-10
+        assert np.count_nonzero(accurate) >= 0.8 * len(omega)
+        rel = np.abs(dense[accurate] - schur[accurate]) / np.abs(schur[accurate])
+        assert rel.max() <= 1e-9, (input, output, rel.max())
+    full = frequency.Resolvent.from_matrices(sys.A, sys.B, sys.C, sys.D, method="dense")(omega[:3])
+    assert full.shape == (6, 4, 3)
+    np.testing.assert_allclose(full, freqresp(sys, omega[:3]), rtol=1e-6)
+    one = frequency.Resolvent.of(sys, method="dense")(0.01)  # a scalar frequency, as the tuner calls it
+    assert one.shape == (6, 4, 1)
+    with pytest.raises(ParameterError, match="method"):
+        frequency.Resolvent.of(sys, method="modal")
+
+
+def test_resolvent_transmission_zeros():
+    # 1 / (s + 1) + 1 / (s + 2) = (2 s + 3) / ((s + 1)(s + 2)): one finite zero at -1.5
+    A, B, C, D = np.diag([-1.0, -2.0]), np.ones((2, 1)), np.ones((1, 2)), np.zeros((1, 1))
+    for method in frequency.RESOLVENT_METHODS:
+        zeros = frequency.Resolvent.from_matrices(A, B, C, D, method=method).transmission_zeros()
+        np.testing.assert_allclose(zeros, [-1.5], rtol=1e-14)
+
+
+def test_bode_data_repr_is_one_short_line():
+    data = bode_data(linear(NOMINAL))
+    text = repr(data)
+    assert "\n" not in text and len(text) < 120
+    assert text.startswith(f"<BodeData eps_dot/T_B: {len(data.omega)} points, ")
+    assert f"{len(data.resonance_hz)} resonances" in text

@@ -25,7 +25,7 @@ from reactionboom.loops import (
     loop_transfer,
     pade_delay,
 )
-from reactionboom.margins import DiskMargin, margins
+from reactionboom.margins import DiskMargin, damp_table, damp_text, margins
 from reactionboom.params import Orbit
 
 HZ = 2 * math.pi
@@ -362,3 +362,36 @@ def test_cli_bad_input_is_one_line_and_status_2(capsys, argv, message):
     status, out, err = run(capsys, *argv)
     assert status == 2 and out == ""
     assert err.count("\n") == 1 and message in err
+
+
+# --- reports -----------------------------------------------------------------------------------------------
+def test_report_is_the_margins_command_text(capsys, results):
+    status, out, err = run(capsys, "margins", "--loop", "wheel")
+    assert status == 0 and err == ""
+    assert out == results["wheel default"].report() + "\n"
+
+
+def test_report_with_the_delay_study_and_the_short_repr(results):
+    from types import SimpleNamespace
+
+    r = results["gimbal default (roll-off, 0.1 s)"]
+    limit = SimpleNamespace(value=12.7, truncation_limited=True, fixed=0.1, note="set by flexible 1")
+    lines = r.report(limit).splitlines()
+    assert ("delay study (rate gain alone, K_B held, delay 0.1 s): D_B < 12.7 N m s; set by flexible 1"
+            "  [truncation-limited]") in lines
+    assert lines[-len(r.poles) - 2 :][:2] == ["closed-loop poles (damp)", damp_text(damp_table(r.poles)).split("\n")[0]]
+    assert "delay study" not in r.report()
+    text = repr(r)
+    assert "\n" not in text and len(text) < 120, text
+    worst = min(r.modes, key=lambda m: m.gain_margin)
+    assert text.startswith("<Margins gimbal loop: PM ") and text.endswith(", stable>")
+    assert f"GM({worst.label}) {worst.gain_margin:.3g}" in text and f"disk {r.disk.alpha:.3g}" in text
+    assert "UNSTABLE>" in repr(results["gimbal no roll-off, 0.1 s (unstable)"])
+
+
+def test_frequency_mode_margins_carry_their_method_and_loop(results):
+    for name, r in results.items():
+        for m in r.modes:
+            assert m.method == "frequency" and m.loop == r.loop and m.band is not None, name
+            assert m.margin == m.gain_margin and math.isnan(m.increase) and math.isnan(m.damping)
+            assert m.band[0] <= m.natural_frequency < m.band[1] * (1 + 1e-15)  # Hz -> rad/s round trip

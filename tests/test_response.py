@@ -224,3 +224,23 @@ def test_cli_step_nonlinear_json(capsys):
 def test_cli_step_bad_input_is_status_2(capsys, argv, message):
     assert main(argv) == 2
     assert message in capsys.readouterr().err
+
+
+# --- reports --------------------------------------------------------------------------------------------
+def test_report_is_the_step_command_text(capsys, model4):
+    assert main(["step", "--modes", "4", "--duration", "2000", "--points", "101"]) == 0
+    r = linear_response(model4, G, W, duration=2000, points=101)
+    assert capsys.readouterr().out == r.report(model4) + "\n"
+    lines = r.report().splitlines()
+    assert len(lines) == 3 + len(response.SIGNALS) and "modes;" not in lines[0]
+    assert lines[-1].startswith("attitude 2% settling time: ")
+    d = linear_response(model4, G, W, kind="disturbance", duration=2000, points=11)
+    assert len(d.report().splitlines()) == 2 + len(response.SIGNALS)  # no settling time but for an attitude step
+
+
+def test_response_repr_is_one_short_line(model4):
+    r = linear_response(model4, G, W, duration=2000, points=101)
+    text = repr(r)
+    assert "\n" not in text and len(text) < 140, text
+    assert text.startswith("<Response attitude step of 0.001 rad, linear, 101 samples to 2000 s: theta peak ")
+    assert f"{r.peak('theta'):.3g} rad" in text

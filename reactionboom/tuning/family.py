@@ -16,6 +16,7 @@ from ..loops import (
     GimbalLoop,
     WheelLoop,
     closed_loop,
+    law_parameter,
     open_loop_poles,
 )
 from ..margins import ModeMargin
@@ -28,8 +29,18 @@ from .defaults import (
 from .defaults import RAD_PER_HZ as _HZ
 
 # --- the closed loop as an affine function of the loop parameters -------------------------------------
+#: The coordinates of :class:`ClosedLoopFamily` and the control law's parameter (the declaration,
+#: :data:`reactionboom.law.LAW_PARAMETERS`) each one is: the gains and the low-pass corners (rad/s), in
+#: all of which the closed loop is declared affine; ``C_W`` stands for ``K_W D_W`` (the wheel law is
+#: affine in that product, not in ``K_W`` and ``D_W`` together).
+COORDINATES = {
+    "K_B": law_parameter("K_B"), "D_B": law_parameter("D_B"), "w_B": law_parameter("lowpass_frequency", "gimbal"),
+    "K_W": law_parameter("K_W"), "C_W": law_parameter("D_W"), "w_W": law_parameter("lowpass_frequency", "wheel"),
+}
+if not all(p.affine for p in COORDINATES.values()):  # pragma: no cover - the declaration changed
+    raise RuntimeError("the tuner's coordinates must be parameters the closed loop is affine in")
 #: Parameters of :class:`ClosedLoopFamily`: gains, and the low-pass corners (rad/s).
-PARAMETERS = ("K_B", "D_B", "w_B", "K_W", "C_W", "w_W")
+PARAMETERS = tuple(COORDINATES)
 GIMBAL_GAINS, WHEEL_GAINS = (0, 1), (3, 4)
 
 
