@@ -20,14 +20,16 @@ half-plane where there are none (``tests/test_locus.py``).
 * :func:`max_rate_gain`, :func:`max_delay` -- the paper's delay study: the largest ``D_B`` keeping
   every flexible mode stable for a given delay, and the other way round.
 
-Labels.  Open-loop poles carry :meth:`BoomModel.poles` labels (``"wheel"``, ``"rigid"``,
-``"libration k"``, ``"flexible k"``), controller states ``"delay"`` (Pade) and ``"filter"``.  The
-closed loop at a parameter value is reached from the open loop by scaling every gain from 0 to 1 (an
-affine path) and following the poles.  Poles that start together at one point (the rigid modes at the
-origin with the orbit off) share a label set there, and which of them gets which label is arbitrary.
+Labels (:class:`reactionboom.poles.PoleLabel`).  Open-loop poles carry :meth:`BoomModel.poles` labels
+(``"wheel"``, ``"rigid"``, ``"libration k"``, ``"flexible k"``), controller states ``"delay"`` (Pade) and
+``"filter"``.  The closed loop at a parameter value is reached from the open loop by scaling every gain
+from 0 to 1 (an affine path) and following the poles (:func:`reactionboom.poles.label_by_continuation`).
+Poles that start together at one point (the rigid modes at the origin with the orbit off) share a label
+set there, and which of them gets which label is arbitrary.
 
-Stability.  A pole counts as unstable when ``Re s > STABILITY_TOLERANCE |s|`` (round-off of the exact
-zero eigenvalues is ~1e-14 relative); the delay study watches every pole except those labelled
+Stability.  A pole counts as unstable when ``Re s > STABILITY_TOLERANCE |s|``
+(:data:`reactionboom.poles.STABILITY_TOLERANCE`: round-off of the exact zero eigenvalues is ~1e-14
+relative); the delay study watches every pole except those labelled
 ``rigid``, ``wheel`` and ``libration``: the rigid modes are the attitude loop's business, and with
 ``K_B = 0`` they are neutral (zero eigenvalues: conserved momentum and a free boom angle).
 """
@@ -36,13 +38,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import control
 import numpy as np
 import scipy.linalg
-from scipy.optimize import linear_sum_assignment
 
 from .errors import ParameterError, check_finite
 from .loops import (
@@ -60,7 +60,8 @@ from .loops import (
     zero_gains,
 )
 from .params import TipMass
-from .statespace import BoomModel, Pole
+from .poles import RIGID_KINDS, STABILITY_TOLERANCE, Pole, PoleLabel, by_frequency, label_by_continuation, track
+from .statespace import BoomModel
 
 #: Loop gains: parameter -> loop.
 GAINS = {"K_B": "gimbal", "D_B": "gimbal", "K_W": "wheel", "D_W": "wheel"}
@@ -68,10 +69,8 @@ GAINS = {"K_B": "gimbal", "D_B": "gimbal", "K_W": "wheel", "D_W": "wheel"}
 PLANT_PARAMETERS = {"tip_mass": "kg", "boom_length": "m", "vehicle_inertia": "kg*m^2"}
 #: Every parameter a locus can run over, with its unit.
 PARAMETERS = {**{k: GAIN_UNITS[k] for k in GAINS}, "delay": "s", **PLANT_PARAMETERS}
-#: Labels of the modes that are rigid without the orbit (not watched by the delay study).
-RIGID_LABELS = ("rigid", "wheel", "libration")
-#: Relative real part above which a pole is unstable.
-STABILITY_TOLERANCE = 1e-10
+#: Kinds of the modes that are rigid without the orbit (not watched by the delay study).
+RIGID_LABELS = RIGID_KINDS
 
 
 def check_parameter(name) -> str:
@@ -80,9 +79,9 @@ def check_parameter(name) -> str:
     return name
 
 
-def is_rigid(label: str) -> bool:
+def is_rigid(label: PoleLabel | str) -> bool:
     """Whether ``label`` names a mode that is rigid without the orbit (rigid, wheel, libration)."""
-    return label.split()[0] in RIGID_LABELS
+    return PoleLabel.parse(label).rigid
 
 
 # --- the closed loop as a function of one parameter ------------------------------------------------
@@ -138,114 +137,28 @@ class _Family:
         return closed_loop(*self.setup(value)).A
 
 
-# --- continuity tracking ---------------------------------------------------------------------------
-def _assign(reference: np.ndarray, candidates: np.ndarray) -> np.ndarray:
-    """``candidates`` reordered to follow ``reference`` (minimum total distance)."""
-    cost = np.abs(reference[:, None] - candidates[None, :])
-    rows, cols = linear_sum_assignment(cost)
-    out = np.empty_like(candidates)
-    out[rows] = candidates[cols]
-    return out
-
-
 def _midpoint(a: float, b: float) -> float:
     return math.sqrt(a * b) if a > 0 and b > 0 else 0.5 * (a + b)
 
 
-def _smooth(prev: np.ndarray, new: np.ndarray, pred: np.ndarray | None, rtol: float, floor: float) -> bool:
-    """Whether a step is resolved: every pole moved less than ``rtol`` of its size, or (with a
-    history) landed within ``rtol / 10`` of its size from the linear prediction -- fast, straight motion
-    needs no refinement -- and, either way, within a third of the distance to its nearest neighbour
-    from where it was expected.  A pole leaving the origin has no size to compare with and poles in a
-    cluster narrower than ``floor`` (they start together) cannot be resolved: both are exempt from
-    the size test and the cluster from the neighbour test."""
-    move = np.abs(new - prev)
-    size = np.maximum(np.maximum(np.abs(prev), np.abs(new)), floor)
-    ok = (move <= rtol * size) | (np.abs(prev) < floor)
-    err = move
-    if pred is not None:
-        err = np.abs(new - pred)
-        ok |= err <= 0.1 * rtol * size
-    d = np.abs(prev[:, None] - prev[None, :])
-    np.fill_diagonal(d, np.inf)
-    gap = d.min(axis=1) if len(prev) > 1 else np.full(len(prev), np.inf)
-    ok &= (err <= gap / 3.0) | (gap < floor)
-    return bool(np.all(ok))
-
-
-def track(matrix: Callable[[float], np.ndarray], values, start, *, refine: bool = True, rtol: float = 0.05,
-          max_points: int = 2000, max_depth: int = 14) -> tuple[np.ndarray, np.ndarray]:
-    """Eigenvalues of ``matrix(p)`` along ``values``, each column one locus continued from ``start``.
-
-    Parameters
-    ----------
-    matrix : callable
-        ``p -> A(p)`` (square array).
-    values : array_like
-        Parameter values, monotonic.
-    start : array_like of complex
-        The poles the loci start from (at, or next to, ``values[0]``), in the order wanted.
-    refine : bool
-        Insert values (geometric midpoints when both ends are positive) where :func:`_smooth` fails.
-    rtol : float
-        Largest step of a pole relative to its size.
-    max_points, max_depth : int
-        Caps on the number of values and on the halvings of one interval.
-
-    Returns
-    -------
-    values : ndarray (K,)
-    loci : ndarray (K, n) complex
-    """
-    values = [float(v) for v in values]
-    start = np.asarray(start, dtype=complex)
-    first = np.linalg.eigvals(matrix(values[0]))
-    if len(first) != len(start):
-        raise ParameterError(f"start has {len(start)} poles, the system {len(first)}")
-    floor = 1e-9 * max(float(np.max(np.abs(first))), 1e-300)
-    out_v, out_l = [values[0]], [_assign(start, first)]
-    pending = [(v, 0) for v in reversed(values[1:])]
-    while pending:
-        v, depth = pending[-1]
-        new = np.linalg.eigvals(matrix(v))
-        prev = out_l[-1]
-        pred = None
-        if len(out_l) > 1 and out_v[-1] != out_v[-2]:
-            pred = prev + (prev - out_l[-2]) * ((v - out_v[-1]) / (out_v[-1] - out_v[-2]))
-        matched = _assign(prev if pred is None else pred, new)
-        if (refine and depth < max_depth and len(out_v) + len(pending) < max_points
-                and not _smooth(prev, matched, pred, rtol, floor)):
-            pending[-1] = (v, depth + 1)
-            pending.append((_midpoint(out_v[-1], v), depth + 1))
-            continue
-        pending.pop()
-        out_v.append(v)
-        out_l.append(matched)
-    return np.array(out_v), np.array(out_l)
-
-
-def labelled_poles(model: BoomModel, gimbal=None, wheel=None) -> tuple[np.ndarray, list[str]]:
-    """Closed-loop poles and the open-loop mode each continues from (gains scaled from 0 to 1)."""
+def _continued(model: BoomModel, gimbal=None, wheel=None) -> tuple[np.ndarray, list[PoleLabel]]:
+    """Closed-loop poles and the open-loop mode each continues from, in the open loop's order
+    (:func:`reactionboom.poles.label_by_continuation`)."""
     check_model(model)
     gimbal, wheel = check_loops(gimbal, wheel)
     A0 = closed_loop(model, *zero_gains(gimbal, wheel)).A
     dA = closed_loop(model, gimbal, wheel).A - A0
-    start = open_loop_poles(model, gimbal, wheel)
-    scale = np.concatenate([[0.0], np.geomspace(1e-6, 1.0, 31)])
-    _, loci = track(lambda a: A0 + a * dA, scale, [p.value for p in start])
-    return loci[-1], [p.label for p in start]
+    return label_by_continuation(A0, dA, open_loop_poles(model, gimbal, wheel))
 
 
 def closed_loop_poles(model: BoomModel, gimbal: GimbalLoop | None = None, wheel: WheelLoop | None = None) -> list[Pole]:
     """Closed-loop poles, each labelled with the open-loop mode it continues from, by natural frequency.
 
     The gains are scaled from zero to their values (the closed-loop matrix is affine in that scale)
-    and the poles followed by continuity (:func:`track`); labels are those of
-    :meth:`BoomModel.poles` and ``"delay"``, ``"filter"`` for controller states.
+    and the poles followed by continuity (:func:`reactionboom.poles.label_by_continuation`); labels are
+    those of :meth:`BoomModel.poles` and ``"delay"``, ``"filter"`` for controller states.
     """
-    poles, labels = labelled_poles(model, gimbal, wheel)
-    order = np.argsort(np.abs(poles), kind="stable")
-    return [Pole(complex(poles[k]), labels[k]) for k in order]
+    return by_frequency(*_continued(model, gimbal, wheel))
 
 
 # --- root locus -----------------------------------------------------------------------------------
@@ -263,8 +176,8 @@ class RootLocus:
         Parameter values (SI), refined.
     loci : ndarray (K, n) complex
         ``loci[k, j]``: pole ``j`` at ``values[k]`` (1/s); column ``j`` is one continuous locus.
-    labels : tuple of str (n,)
-        The open-loop mode each locus starts from.
+    modes : tuple of PoleLabel (n,)
+        The open-loop mode each locus starts from (:attr:`labels`: their text).
     zeros : ndarray complex
         For a gain: the finite zeros of the loop it closes (where the loci end as the gain grows);
         empty otherwise.
@@ -274,8 +187,42 @@ class RootLocus:
     unit: str
     values: np.ndarray
     loci: np.ndarray
-    labels: tuple[str, ...]
+    modes: tuple[PoleLabel, ...]
     zeros: np.ndarray
+
+    @property
+    def labels(self) -> tuple[str, ...]:
+        """The label text of each locus (``str`` of :attr:`modes`)."""
+        return tuple(str(m) for m in self.modes)
+
+    def __repr__(self) -> str:
+        v = self.values
+        return (f"<RootLocus in {self.parameter} ({self.unit}) from {v[0]:.4g} to {v[-1]:.4g}: {len(v)} values, "
+                f"{self.loci.shape[1]} loci, {len(self.zeros)} zeros>")
+
+    def report(self, loop: str | None = None) -> str:
+        """The text table ``reactionboom rlocus`` prints: per locus (one of each conjugate pair) its start,
+        end and largest real part (1/s).
+
+        Parameters
+        ----------
+        loop : {"gimbal", "wheel"}, optional
+            The loop named in the heading; default: the loop of a gain (the gimbal loop for ``delay``;
+            a plant parameter's heading names no loop).
+        """
+        loop = loop if loop is not None else GAINS.get(self.parameter, "gimbal" if self.parameter == "delay" else None)
+        v = self.values
+        where = f"the {loop} loop" if loop is not None else "the closed loop"
+        lines = [f"root locus of {where} in {self.parameter} ({self.unit}) from {v[0]:.6g} to {v[-1]:.6g}, "
+                 f"{len(v)} values; poles in 1/s",
+                 f"{'locus':<14}{'start':>28}{'end':>28}{'max real part':>16}"]
+        for j, label in enumerate(self.labels):
+            z = self.loci[:, j]
+            if z[0].imag < 0:
+                continue  # the conjugate of a locus already shown
+            lines.append(f"{label:<14}{z[0].real:>14.5g}{z[0].imag:>+13.5g}j{z[-1].real:>14.5g}"
+                         f"{z[-1].imag:>+13.5g}j{z.real.max():>16.5g}")
+        return "\n".join(lines)
 
     def pole_zero_data(self) -> control.PoleZeroData:
         """As python-control's data object (draw with :func:`control.root_locus_plot` or
@@ -285,7 +232,7 @@ class RootLocus:
 
     def max_real_part(self, *, exclude_rigid: bool = False) -> np.ndarray:
         """Largest real part (1/s) at each value, over all loci or over the non-rigid ones."""
-        keep = [not (exclude_rigid and is_rigid(label)) for label in self.labels]
+        keep = [not (exclude_rigid and mode.rigid) for mode in self.modes]
         return self.loci[:, keep].real.max(axis=1)
 
     def as_dict(self) -> dict:
@@ -399,7 +346,7 @@ def root_locus(model: BoomModel, parameter: str = "D_B", values=None, *, gimbal:
     family = _Family(model, parameter, gimbal, wheel)
     for v in values:
         family.check(v)
-    start, labels = labelled_poles(*family.setup(values[0]))
+    start, labels = _continued(*family.setup(values[0]))
     v, loci = track(family.matrix, values, start, refine=refine, rtol=rtol, max_points=max_points)
     return RootLocus(parameter, PARAMETERS[parameter], v, loci, tuple(labels), _loop_zeros(family))
 
@@ -521,11 +468,29 @@ class StabilityLimit:
     truncation_limited: bool = False
     note: str = ""
 
+    def __repr__(self) -> str:
+        return f"<StabilityLimit {self._limit_text()} ({self.mode or 'no crossing'})>"
+
+    def _limit_text(self) -> str:
+        if not math.isfinite(self.value):
+            return "none up to the search bound"
+        if self.parameter == "D_B":
+            return f"D_B < {self.value:.6g} N m s"
+        return f"delay < {self.value:.6g} s"
+
+    def report(self) -> str:
+        """The line ``reactionboom margins --loop gimbal`` prints for the delay study (the limit, what sets
+        it, and a flag when it belongs to the truncated modal basis)."""
+        flag = "  [truncation-limited]" if self.truncation_limited else ""
+        held = (f"rate gain alone, K_B held, delay {self.fixed:g} s" if self.parameter == "D_B" else
+                f"delay alone, D_B {self.fixed:g} N m s")
+        return f"delay study ({held}): {self._limit_text()}; {self.note}{flag}"
+
 
 def _watched_max(poles: np.ndarray, labels) -> tuple[float, int]:
     """Largest relative real part over the non-rigid poles, and the index of that pole."""
     rel = poles.real / np.maximum(np.abs(poles), 1e-300)
-    rel = np.where([not is_rigid(label) for label in labels], rel, -np.inf)
+    rel = np.where([not label.rigid for label in labels], rel, -np.inf)
     k = int(np.argmax(rel))
     return float(rel[k]), k
 
@@ -543,14 +508,15 @@ def _verdict(model: BoomModel, mode: str | None, frequency: float) -> tuple[bool
     return False, f"set by {where}, below the two highest modelled modes"
 
 
-def _result(family: _Family, value: float, bracket, mode: str | None, frequency: float,
+def _result(family: _Family, value: float, bracket, label: PoleLabel | None, frequency: float,
             fixed: float) -> StabilityLimit:
+    mode = None if label is None else str(label)
     truncated, note = _verdict(family.model, mode, frequency)
     return StabilityLimit(family.name, value, bracket, mode, frequency, fixed, truncated, note)
 
 
 def _limit(family: _Family, grid: np.ndarray, *, rtol: float, fixed: float) -> StabilityLimit:
-    start, labels = labelled_poles(*family.setup(grid[0]))
+    start, labels = _continued(*family.setup(grid[0]))
     values, loci = track(family.matrix, grid, start)
     unstable = [_watched_max(p, labels)[0] > STABILITY_TOLERANCE for p in loci]
     if unstable[0]:

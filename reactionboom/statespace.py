@@ -18,8 +18,6 @@ states ``theta, beta, W1..WN`` (rad, rad, m), their rates, and ``omega_w``.
 from __future__ import annotations
 
 import functools
-import math
-from dataclasses import dataclass
 
 import control
 import numpy as np
@@ -40,33 +38,7 @@ from .model import (
     reduced_mechanics,
 )
 from .params import Config
-
-
-@dataclass(frozen=True)
-class Pole:
-    """One pole with the mode it belongs to.
-
-    Attributes
-    ----------
-    value : complex
-        The pole (1/s).
-    label : str
-        ``"rigid"``, ``"wheel"``, ``"libration k"`` or ``"flexible k"``.
-    """
-
-    value: complex
-    label: str
-
-    @property
-    def natural_frequency(self) -> float:
-        """``|s|`` (rad/s)."""
-        return abs(self.value)
-
-    @property
-    def damping_ratio(self) -> float:
-        """``-Re(s) / |s|``; NaN for a pole at the origin (undefined)."""
-        w = abs(self.value)
-        return -self.value.real / w if w > 0 else math.nan
+from .poles import FLEXIBLE, LIBRATION, RIGID, WHEEL, Pole, PoleLabel
 
 
 class BoomModel:
@@ -169,10 +141,10 @@ class BoomModel:
 
     @functools.cached_property
     def _poles(self) -> tuple[Pole, ...]:
-        return tuple(open_loop_poles(self.dynamics))
+        return tuple(plant_poles(self.dynamics))
 
     def poles(self) -> list[Pole]:
-        """Open-loop poles with mode labels, ascending natural frequency (see :func:`open_loop_poles`)."""
+        """Open-loop poles with mode labels, ascending natural frequency (see :func:`plant_poles`)."""
         return list(self._poles)
 
 
@@ -193,8 +165,10 @@ def _pairs(lam: np.ndarray) -> list[list[complex]]:
     return [list(lam[i : i + 2]) for i in range(0, len(lam), 2)]
 
 
-def open_loop_poles(dyn: BoomDynamics) -> list[Pole]:
-    """All open-loop poles of the linear model, labelled by mode.
+def plant_poles(dyn: BoomDynamics) -> list[Pole]:
+    """All poles of the linear plant (the open loop without controller states), labelled by mode.
+
+    (:func:`reactionboom.loops.open_loop_poles` adds the controller's states.)
 
     The free wheel gives one pole at the origin exactly (its speed appears in no equation).
     Without the orbit, the vehicle attitude and the boom angle are rigid: two double poles at the
@@ -203,17 +177,17 @@ def open_loop_poles(dyn: BoomDynamics) -> list[Pole]:
     the orbit on, those two modes become librations: the two lowest pairs.
     """
     M, G, K, _ = reduced_mechanics(dyn, "free", damped=True)
-    poles = [Pole(0j, "wheel")]
+    poles = [Pole(0j, PoleLabel(WHEEL))]
     if dyn.omega0 == 0.0:
         # damping and stiffness act on W alone: with zero rigid momentum, M_eff w_dd + C w_d + K w = 0
-        poles += [Pole(0j, "rigid")] * 4
+        poles += [Pole(0j, PoleLabel(RIGID))] * 4
         _, _, M_eff = flexible_modes(M, K[2:, 2:], n_rigid=2)
         flexible = _pairs(1.0 / np.linalg.eigvals(_first_order(M_eff, G[2:, 2:], K[2:, 2:])))
     else:
         pairs = _pairs(1.0 / np.linalg.eigvals(_first_order(M, G, K)))
         for k, pair in enumerate(pairs[:2]):
-            poles += [Pole(complex(p), f"libration {k + 1}") for p in pair]
+            poles += [Pole(complex(p), PoleLabel(LIBRATION, k + 1)) for p in pair]
         flexible = pairs[2:]
     for k, pair in enumerate(flexible):
-        poles += [Pole(complex(p), f"flexible {k + 1}") for p in sorted(pair, key=lambda p: p.imag)]
+        poles += [Pole(complex(p), PoleLabel(FLEXIBLE, k + 1)) for p in sorted(pair, key=lambda p: p.imag)]
     return poles

@@ -12,7 +12,7 @@ message lists every offending pole: its mode label, value (real, imaginary, 1/s)
 What ``sys`` may be
 -------------------
 * a :class:`reactionboom.tuning.TuningResult` (its labelled poles *and* their groups),
-* anything with a ``poles()`` method returning :class:`~reactionboom.statespace.Pole` objects
+* anything with a ``poles()`` method returning :class:`~reactionboom.poles.Pole` objects
   (a :class:`~reactionboom.statespace.BoomModel`: the open-loop poles), or a list of ``Pole``,
 * a ``control.StateSpace`` (or any object with an ``A`` matrix): its eigenvalues, labelled
   ``"pole k"`` by ascending natural frequency (a conjugate pair shares ``k``) -- or, with
@@ -67,15 +67,25 @@ from scipy.optimize import linear_sum_assignment
 
 from . import units
 from .errors import ConfigError, ParameterError, UnitError, check_finite
-from .statespace import Pole
+from .poles import (
+    DELAY,
+    FLEXIBLE,
+    GROUPS,
+    LABEL_KINDS,
+    POLE,
+    LabelledPole,
+    Pole,
+    label_by_frequency,
+    label_by_nearest,
+)
 
 _HZ = 2.0 * math.pi
 #: Names every selection understands besides labels.
 SPECIAL_SELECTIONS = ("all", "slow")
-#: Groups of :mod:`reactionboom.tuning` (for tuning results and spec checks).
-GROUP_NAMES = ("attitude", "wheel-loop", "flexible", "delay")
-#: First words of the labels of :func:`reactionboom.locus.closed_loop_poles`.
-LABEL_WORDS = ("rigid", "wheel", "libration", "flexible", "filter", "delay")
+#: Groups of :mod:`reactionboom.tuning` (for tuning results and spec checks): ``reactionboom.poles.GROUPS``.
+GROUP_NAMES = GROUPS
+#: Kinds of the labels of :func:`reactionboom.locus.closed_loop_poles` (``reactionboom.poles.LABEL_KINDS``).
+LABEL_WORDS = LABEL_KINDS
 #: Bounds, with the physical dimension of their value.
 BOUNDS = {"min_damping": units.DIMENSIONLESS, "max_real_part": units.RATE, "max_frequency": units.RATE}
 
@@ -84,55 +94,15 @@ class PoleCheckError(AssertionError):
     """A pole breaks a bound (or an expected pole is missing); the message lists each offender."""
 
 
-@dataclass(frozen=True)
-class LabelledPole:
-    """A pole with its label and (when known) its group."""
-
-    pole: Pole
-    group: str | None = None
-
-    @property
-    def label(self) -> str:
-        return self.pole.label
-
-    @property
-    def value(self) -> complex:
-        return self.pole.value
-
-    @property
-    def damping(self) -> float:
-        """Damping ratio; 0 for a pole at the origin (neutral)."""
-        z = self.pole.damping_ratio
-        return 0.0 if math.isnan(z) else z
-
-
 # --- poles of whatever was given ------------------------------------------------------------------
-def _by_frequency(values, prefix: str = "pole") -> list[LabelledPole]:
+def _by_frequency(values, prefix: str = POLE) -> list[LabelledPole]:
     """Eigenvalues labelled ``prefix k`` by ascending natural frequency, a conjugate pair sharing k."""
-    values = sorted((complex(v) for v in values), key=lambda s: (abs(s), s.imag))
-    out, k, prev = [], 0, None
-    for s in values:
-        if prev is None or not (abs(s - prev.conjugate()) <= 1e-12 * max(abs(s), 1e-300) and s.imag != 0):
-            k += 1
-            prev = s
-        else:
-            prev = None
-        out.append(LabelledPole(Pole(s, f"{prefix} {k}")))
-    return out
+    return [LabelledPole(p) for p in label_by_frequency(values, prefix)]
 
 
 def _matched(values, model) -> list[LabelledPole]:
     """Eigenvalues labelled by the open-loop pole of ``model`` each is nearest to (assignment)."""
-    values = np.asarray(list(values), dtype=complex)
-    ref = model.poles()
-    ref_v = np.array([p.value for p in ref])
-    scale = np.maximum(np.abs(ref_v)[:, None], np.abs(values)[None, :])
-    cost = np.abs(ref_v[:, None] - values[None, :]) / np.maximum(scale, 1e-300)
-    rows, cols = linear_sum_assignment(cost)
-    labels = {int(c): ref[int(r)].label for r, c in zip(rows, cols, strict=True)}
-    rest = [values[k] for k in range(len(values)) if k not in labels]
-    out = [LabelledPole(Pole(complex(values[k]), labels[k])) for k in sorted(labels)]
-    return out + _by_frequency(rest, "controller")
+    return [LabelledPole(p) for p in label_by_nearest(values, model.poles())]
 
 
 def labelled_poles(sys, *, model=None) -> list[LabelledPole]:
@@ -174,14 +144,13 @@ def _check_poles(poles) -> list[Pole]:
 
 def selects(name: str, pole: LabelledPole) -> bool:
     """Whether the selection ``name`` (module docstring) takes ``pole``."""
-    label = pole.label
     if name == "all":
         return True
     if name == "slow":
-        return not (label.startswith("flexible") or label == "delay")
+        return pole.mode.kind not in (FLEXIBLE, DELAY)
     if name in GROUP_NAMES and pole.group is not None and pole.group == name:
         return True
-    return label == name or label.split(" ")[0] == name
+    return pole.label == name or pole.mode.kind == name
 
 
 def _check_names(kind: str, names) -> tuple[str, ...]:
@@ -306,7 +275,7 @@ def assert_poles_within(sys, *, min_damping: float | None = None, max_real_part:
 def assert_poles_near(sys, expected, *, rtol: float, atol: float = 0.0, model=None) -> None:
     """Assert ``sys`` has a pole within ``rtol |e| + atol`` of every expected pole ``e``.
 
-    The expected poles (complex numbers, :class:`~reactionboom.statespace.Pole` objects, or
+    The expected poles (complex numbers, :class:`~reactionboom.poles.Pole` objects, or
     ``(label, value)`` pairs) are matched to the poles of ``sys`` by minimum total distance
     (:func:`scipy.optimize.linear_sum_assignment`), so each actual pole answers for one expected
     pole; ``sys`` may have more poles than expected (pin the ones that matter).
@@ -414,6 +383,14 @@ class SpecReport:
     def ok(self) -> bool:
         return all(line.ok for line in self.lines)
 
+    def __repr__(self) -> str:
+        failed = sum(not line.ok for line in self.lines)
+        return f"<SpecReport {self.spec.source}: {len(self.lines) - failed} of {len(self.lines)} bounds hold>"
+
+    def report(self) -> str:
+        """The text ``reactionboom poles --check`` prints after its heading (as :meth:`text`)."""
+        return self.text()
+
     def text(self) -> str:
         out = [line.text for line in self.lines]
         failed = sum(not line.ok for line in self.lines)
@@ -504,7 +481,7 @@ def check_spec(spec: Spec, sys, *, model=None) -> SpecReport:
         chosen = [p for p in poles if selects(b.selection, p) and not any(selects(n, p) for n in b.ignore)]
         head = b.describe()
         if not chosen:
-            present = ", ".join(sorted({p.label.split(" ")[0] for p in poles} | {p.group for p in poles if p.group}))
+            present = ", ".join(sorted({p.mode.kind for p in poles} | {p.group for p in poles if p.group}))
             lines.append(SpecLine(b, False, f"FAIL  {head}: no pole matches [{b.selection}] (present: {present})"))
             continue
         bad = violations(chosen, **{b.bound: b.limit})

@@ -30,6 +30,7 @@ LOW_LAYERS = [
     "reactionboom.beam",
     "reactionboom.fem",
     "reactionboom.model",
+    "reactionboom.poles",
 ]
 
 
@@ -112,7 +113,7 @@ def test_nothing_imports_cli(path):
     assert not offenders, f"{name} imports {offenders}"
 
 
-BELOW_STATESPACE = ("errors", "units", "params", "config", "beam", "fem", "model", "convergence")
+BELOW_STATESPACE = ("errors", "units", "params", "config", "beam", "fem", "model", "convergence", "poles")
 
 
 @pytest.mark.parametrize("stem", BELOW_STATESPACE)

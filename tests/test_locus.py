@@ -382,3 +382,14 @@ def test_cli_poles_closed_loop_gains_and_config(capsys, tmp_path):
     plant = sorted(abs(p.value) for p in model.poles())
     ours = sorted(abs(complex(r["real"], r["imag"])) for r in rows if r["label"] != "filter")
     np.testing.assert_allclose(ours, plant, rtol=1e-9, atol=1e-12)
+
+
+def test_stability_limit_report_is_the_line_margins_prints(model4, capsys):
+    from reactionboom.loops import load_loops
+
+    assert main(["margins", "--modes", "4"]) == 0
+    printed = capsys.readouterr().out.splitlines()
+    g, w = load_loops(None)
+    limit = max_rate_gain(model4, g.delay, roll_off=g.roll_off, K_B=g.K_B, pade_order=g.pade_order, wheel=w)
+    assert limit.report() in printed
+    assert repr(limit).startswith("<StabilityLimit D_B < ")

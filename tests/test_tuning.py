@@ -242,6 +242,14 @@ def test_result_is_frozen_and_serialisable(gimbal4):
     assert "OK" in text and "all requirements met" in text
 
 
+def test_result_repr_is_short(gimbal4):
+    text = repr(gimbal4)
+    assert text == (f"<TuningResult gimbal feasible: K_B={gimbal4.gimbal.K_B:.4g} D_B={gimbal4.gimbal.D_B:.4g}>")
+    assert "\n" not in text
+    assert gimbal4.config_comment() == gimbal4._config_comment()
+    assert gimbal4.config_comment().splitlines()[1:] == [r.line() for r in gimbal4.requirements]
+
+
 def test_groups_follow_mode_shapes_not_labels(nominal4):
     """With the wheel loop open the continuation labels of the two librations swap, the groups do not: the
     undamped libration (vehicle held, boom swinging) is in the wheel-loop group either way."""

@@ -84,6 +84,7 @@ gimbal roll-off corner placed in the first sweep and kept after) until no gain c
 1e-4 relative (at most :data:`MAX_SWEEPS` sweeps).
 """
 
+from ..poles import track_subset
 from .defaults import (
     CORNER_SEPARATION,
     DEFAULT_BANDWIDTH_HZ,
@@ -106,7 +107,7 @@ from .defaults import (
     STABILITY_TOLERANCE,
 )
 from .design import pole_groups
-from .family import PARAMETERS, ClosedLoopFamily, attitude_bandwidth, flexible_margins, step_output, track_subset
+from .family import PARAMETERS, ClosedLoopFamily, attitude_bandwidth, flexible_margins, step_output
 from .gimbal import tune_gimbal_loop
 from .joint import tune_loops
 from .result import FlexibleMargin, Requirement, TuningError, TuningResult

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import math
 
+from ..poles import GROUPS as GROUPS
+from ..poles import STABILITY_TOLERANCE as STABILITY_TOLERANCE
+
 #: Radians per second in one hertz.
 RAD_PER_HZ = 2.0 * math.pi
 
@@ -32,8 +35,6 @@ DEFAULT_DISTURBANCE_LEVEL = {"torque": 1e-4, "thrust": 1e-3}
 DEFAULT_FIRING = 600.0
 #: Gain margins are searched up to this factor (and down to its inverse).
 MAX_GAIN_FACTOR = 1e3
-#: Relative real part above which a pole is unstable (exact zeros come out at ~1e-14).
-STABILITY_TOLERANCE = 1e-10
 #: Relative tolerance of an equality requirement (bandwidth, settling time, roll-off corner).
 EQUALITY_RTOL = 1e-2
 #: A placed roll-off corner lies at least this many times above the attitude bandwidth (the classical
@@ -45,6 +46,4 @@ DESIGN_MARGIN = 2e-3
 #: Sweeps of the two-loop coordinate descent.
 MAX_SWEEPS = 4
 
-#: Groups of closed-loop poles (module docstring).
-GROUPS = ("attitude", "wheel-loop", "flexible", "delay")
 

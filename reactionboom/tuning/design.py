@@ -16,8 +16,9 @@ from ..loops import (
     check_model,
     closed_loop,
 )
+from ..poles import Pole, is_unstable, pole_group, track_subset
 from ..response import settling_time
-from ..statespace import BoomModel, Pole
+from ..statespace import BoomModel
 from .defaults import RAD_PER_HZ as _HZ
 from .family import (
     ClosedLoopFamily,
@@ -27,8 +28,6 @@ from .family import (
     min_damping,
     slowest_time,
     step_output,
-    track_subset,
-    unstable,
 )
 from .result import Requirement, TuningResult
 
@@ -79,10 +78,10 @@ class Designer:
     def poles(self, p) -> np.ndarray:
         """Poles at ``p`` in label order (their groups in :attr:`bands`).
 
-        The first call labels them by continuity from the open loop (:meth:`ClosedLoopFamily.labelled`); later
-        calls follow every pole by continuity from the last design along the straight path between the
-        two parameter vectors (:func:`track_subset` with all poles), so the labels -- and which filter a
-        ``filter`` pole belongs to -- carry over.
+        The first call labels them by continuity from the open loop (:meth:`ClosedLoopFamily.labelled`);
+        later calls follow every pole by continuity from the last design along the straight path between
+        the two parameter vectors (:func:`reactionboom.poles.track_subset` with all poles), so the labels
+        -- and which filter a ``filter`` pole belongs to -- carry over.
         """
         p = np.asarray(p, dtype=float)
         if self.anchor is None:
@@ -113,19 +112,8 @@ class Designer:
         the mode shape (``|phi| > |theta|``: wheel-loop) for the other slow ones."""
         theta = self.c_theta @ vectors
         phi = self.c_phi @ vectors
-        out = []
-        for k, label in enumerate(self.labels):
-            if label.startswith("flexible"):
-                out.append("flexible")
-            elif label == "delay":
-                out.append("delay")
-            elif label == "filter":
-                out.append("attitude" if self.family.filter_owner[k] == "gimbal" else "wheel-loop")
-            elif label == "wheel":
-                out.append("wheel-loop")
-            else:
-                out.append("wheel-loop" if abs(phi[k]) > abs(theta[k]) else "attitude")
-        return out
+        return [pole_group(label, theta=theta[k], phi=phi[k], filter_loop=self.family.filter_owner[k])
+                for k, label in enumerate(self.labels)]
 
     def bandwidth(self, p, w_hint: float) -> float:
         A, B, C, D = self.family.matrices(p)
@@ -159,13 +147,13 @@ class Designer:
             ev.margins += flexible_margins(self.family, p, poles, labels, loop, **(
                 {"points": 13, "rtol": 1e-3} if coarse else {}))
         if settling:
-            ev.settling = self.settling_time(p, poles)
+            ev.settling = self.envelope_settling_time(p, poles)
             ev.settling_simulated = self.simulated_settling(p, poles)
         if disturbance is not None:
             ev.wheel_speed = self.peak_wheel_speed(p, poles, *disturbance)
         return ev
 
-    def settling_time(self, p, poles) -> float:
+    def envelope_settling_time(self, p, poles) -> float:
         """2 % envelope settling time (s) of the attitude group (module docstring)."""
         sigma = [-s.real for s, b in zip(poles, self.bands, strict=True) if b == "attitude" and abs(s) > 1e-12]
         if not sigma or min(sigma) <= 0:
@@ -176,7 +164,7 @@ class Designer:
         """2 % settling time (s) of the simulated ``theta`` step (linear, Pade delay)."""
         A, B, C, D = self.family.matrices(p)
         i, j = self.family.inputs.index("theta_c"), self.family.outputs.index("theta")
-        if any(unstable(s) for s in poles):
+        if any(is_unstable(s) for s in poles):
             return math.inf
         slow = [s for s in poles if abs(s) > 1e-12 and s.real < 0 and abs(s) < self.w_flex / 3]
         t_end = 12.0 / min(-s.real for s in slow) if slow else 1e5
@@ -189,7 +177,7 @@ class Designer:
         A, B, C, D = self.family.matrices(p)
         i = self.family.inputs.index("T_D" if kind == "torque" else "F_J")
         j = self.family.outputs.index("omega_w")
-        if any(unstable(s) for s in poles if abs(s) > 1e-12):
+        if any(is_unstable(s) for s in poles if abs(s) > 1e-12):
             return math.inf
         t_end = min(20.0 * slowest_time(poles), 2e7)
         on = None if kind == "torque" else firing

@@ -8,20 +8,18 @@ import math
 
 import numpy as np
 import scipy.optimize
-from scipy.optimize import linear_sum_assignment
 
-from ..locus import track
 from ..loops import (
     GimbalLoop,
     WheelLoop,
     closed_loop,
     open_loop_poles,
 )
+from ..poles import FILTER, FLEXIBLE, PoleLabel, damping_ratio, is_unstable, label_by_continuation, track_subset
 from ..response import propagate
 from ..statespace import BoomModel
 from .defaults import (
     MAX_GAIN_FACTOR,
-    STABILITY_TOLERANCE,
 )
 from .defaults import RAD_PER_HZ as _HZ
 from .result import FlexibleMargin
@@ -72,7 +70,7 @@ class ClosedLoopFamily:
         n_rate = gimbal.roll_off.n_states if gimbal.roll_off is not None else 0
         owner, seen = [], 0
         for q in self.open_start:
-            if q.label == "filter":
+            if q.mode.kind == FILTER:
                 owner.append("gimbal" if seen < n_rate else "wheel")
                 seen += 1
             else:
@@ -120,15 +118,14 @@ class ClosedLoopFamily:
         q[list(gains)] = 0.0
         return q
 
-    def labelled(self, p) -> tuple[np.ndarray, list[str]]:
+    def labelled(self, p) -> tuple[np.ndarray, list[PoleLabel]]:
         """Closed-loop poles at ``p``, labelled by continuity from the open loop (every gain from 0 to
-        its value: what :func:`reactionboom.locus.closed_loop_poles` does)."""
+        its value: :func:`reactionboom.poles.label_by_continuation`, as
+        :func:`reactionboom.locus.closed_loop_poles` does)."""
         p = np.asarray(p, dtype=float)
         p0 = self.without(p, (*GIMBAL_GAINS, *WHEEL_GAINS))
         A0, dA = self.A(p0), self.A(p) - self.A(p0)
-        scale = np.concatenate([[0.0], np.geomspace(1e-6, 1.0, 31)])
-        _, loci = track(lambda a: A0 + a * dA, scale, [q.value for q in self.open_start])
-        return loci[-1], [q.label for q in self.open_start]
+        return label_by_continuation(A0, dA, self.open_start)
 
 
 # --- measures of a design -----------------------------------------------------------------------------
@@ -139,15 +136,10 @@ def min_damping(poles, bands, band, *, skip_origin=True) -> tuple[float, int | N
     for k, (s, b) in enumerate(zip(poles, bands, strict=True)):
         if b != band or (skip_origin and abs(s) < 1e-12):
             continue
-        z = _damping(complex(s))
+        z = damping_ratio(complex(s))
         if z < best:
             best, where = z, k
     return best, where
-
-
-def _damping(s: complex) -> float:
-    w = abs(s)
-    return -s.real / w if w > 0 else math.nan
 
 
 def _frequency_response(A, b, c, d, omega) -> np.ndarray:
@@ -204,66 +196,12 @@ def slowest_time(poles) -> float:
     return 1.0 / min(re) if re else math.inf
 
 
-# --- following a subset of poles ----------------------------------------------------------------------
-def track_subset(matrix, values, start, *, rtol: float = 0.05, max_depth: int = 20):
-    """Follow the poles ``start`` (a subset of the eigenvalues of ``matrix(values[0])``) along ``values``.
-
-    Like :func:`reactionboom.locus.track`, but only the given poles are followed (each matched to an
-    eigenvalue by minimum total distance from its linear prediction) and a step is refined until every
-    followed pole moves less than ``rtol`` of its size -- or lands within ``rtol / 10`` of its size
-    from the prediction -- and is three times closer to its match than to any other eigenvalue.  The
-    flexible poles the gain margins follow are few, lightly damped and well apart, so this costs a few
-    eigenvalue problems where following every pole (the slow ones fly as the gains grow) costs
-    hundreds.  Returns ``(values, loci)``, ``loci[k, j]`` pole ``j`` at ``values[k]``.
-    """
-    values = [float(v) for v in values]
-    cur = np.asarray(start, dtype=complex)
-    out_v, out = [values[0]], [cur]
-    pending = [(v, 0) for v in reversed(values[1:])]
-    floor = None
-
-    while pending:
-        v, depth = pending[-1]
-        ev = np.linalg.eigvals(matrix(v))
-        if floor is None:  # poles within round-off of the origin cannot be resolved (and need not be)
-            floor = 1e-9 * max(float(np.max(np.abs(ev))), 1e-300)
-        prev = out[-1]
-        pred = prev
-        if len(out) > 1 and out_v[-1] != out_v[-2]:
-            pred = prev + (prev - out[-2]) * ((v - out_v[-1]) / (out_v[-1] - out_v[-2]))
-        cost = np.abs(pred[:, None] - ev[None, :])
-        rows, cols = linear_sum_assignment(cost)
-        new = np.empty_like(prev)
-        new[rows] = ev[cols]
-        size = np.maximum(np.maximum(np.abs(prev), np.abs(new)), floor)
-        move = np.abs(new - prev)
-        err = np.abs(new - pred)
-        ok = (move <= rtol * size) | (err <= 0.1 * rtol * size) | (np.abs(prev) < floor)
-        others = cost.copy()
-        others[rows, cols] = np.inf
-        gap = others.min(axis=1) if ev.size > 1 else np.full(len(prev), np.inf)
-        ok &= (err <= gap / 3.0) | (gap < floor)
-        if depth < max_depth and not np.all(ok):
-            pending[-1] = (v, depth + 1)
-            a = out_v[-1]
-            pending.append((math.sqrt(a * v) if a > 0 and v > 0 else 0.5 * (a + v), depth + 1))
-            continue
-        pending.pop()
-        out_v.append(v)
-        out.append(new)
-    return np.array(out_v), np.array(out)
-
-
 # --- gain margins ----------------------------------------------------------------------------------
-def unstable(s, tol=STABILITY_TOLERANCE) -> bool:
-    return s.real > tol * max(abs(s), 1e-300)
-
-
-def _pair_indices(labels, prefix="flexible") -> dict[str, list[int]]:
+def _pair_indices(labels, kind=FLEXIBLE) -> dict[str, list[int]]:
     out: dict[str, list[int]] = {}
     for k, label in enumerate(labels):
-        if label.startswith(prefix):
-            out.setdefault(label, []).append(k)
+        if label.kind == kind:
+            out.setdefault(str(label), []).append(k)
     return out
 
 
@@ -271,7 +209,7 @@ def _crossing(matrix, lo, hi, poles_lo, going_unstable: bool, rtol=1e-5):
     """Bisect (geometrically) the scale where the followed poles cross, from ``lo`` (state ``not
     going_unstable``) to ``hi``; returns ``(scale, crossing frequency)``."""
     def state(poles):
-        return any(unstable(s) for s in poles)
+        return any(is_unstable(s) for s in poles)
 
     p_lo, p_hi = poles_lo, None
     while abs(hi - lo) > rtol * max(abs(hi), abs(lo)):
@@ -291,7 +229,7 @@ def flexible_margins(family: ClosedLoopFamily, p, poles, labels, loop: str, *, p
                      rtol: float = 1e-5) -> list[FlexibleMargin]:
     """Gain margins of every flexible mode when the gains of ``loop`` are scaled (module docstring):
     ``points`` scale values per direction (logarithmic to :data:`MAX_GAIN_FACTOR` and its inverse), the
-    flexible poles followed by :func:`track_subset`, crossings bisected to ``rtol``."""
+    flexible poles followed by :func:`reactionboom.poles.track_subset`, crossings bisected to ``rtol``."""
     gains = GIMBAL_GAINS if loop == "gimbal" else WHEEL_GAINS
     p = np.asarray(p, dtype=float)
     A0 = family.A(family.without(p, gains))
@@ -312,10 +250,10 @@ def flexible_margins(family: ClosedLoopFamily, p, poles, labels, loop: str, *, p
     for label, idx in pairs.items():
         cols = [where[i] for i in idx]
         s = poles[idx[0]] if poles[idx[0]].imag >= 0 else poles[idx[-1]]
-        now_unstable = any(unstable(poles[i]) for i in idx)
+        now_unstable = any(is_unstable(poles[i]) for i in idx)
         found = {}
         for name, values, loci in (("up", up_v, up), ("down", dn_v, dn)):
-            states = [any(unstable(loci[j][c]) for c in cols) for j in range(len(values))]
+            states = [any(is_unstable(loci[j][c]) for c in cols) for j in range(len(values))]
             change = next((j for j in range(1, len(values)) if states[j] != now_unstable), None)
             if change is None:
                 continue
@@ -328,7 +266,7 @@ def flexible_margins(family: ClosedLoopFamily, p, poles, labels, loop: str, *, p
         if now_unstable:  # the factor that stabilises, as its inverse (below 1)
             increase, reduction = 1.0 / k_up if math.isfinite(k_up) else 0.0, k_dn
         nearest = f_up if increase <= reduction else f_dn
-        out.append(FlexibleMargin(label, loop, abs(s) / _HZ, _damping(complex(s)), increase, reduction,
+        out.append(FlexibleMargin(label, loop, abs(s) / _HZ, damping_ratio(complex(s)), increase, reduction,
                                   nearest / _HZ if math.isfinite(nearest) else math.nan))
     return out
 

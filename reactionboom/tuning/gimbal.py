@@ -345,7 +345,7 @@ def _correct_settling(design: _GimbalDesign, fit: _Fit, w_bw: float, target: flo
             w_c = CORNER_SEPARATION * w if design.place else (design.p0[2] if design.family.has_corner[0] else None)
             f = design.fit(w_c, w)
         poles = design.designer.poles(f.p)
-        t = design.designer.settling_time(f.p, poles) if f.ok else math.inf
+        t = design.designer.envelope_settling_time(f.p, poles) if f.ok else math.inf
         return t, f
 
     tries = {w_bw: settle(w_bw, fit)}

@@ -158,6 +158,17 @@ class TuningResult:
         """Whether every requirement is met."""
         return all(r.met for r in self.requirements)
 
+    def __repr__(self) -> str:
+        loops = {"gimbal": "gimbal", "wheel": "wheel", "both": "gimbal+wheel"}.get(self.tuned, self.tuned)
+        gains = []
+        if self.gimbal is not None and self.tuned in ("gimbal", "both"):
+            gains += [f"K_B={self.gimbal.K_B:.4g}", f"D_B={self.gimbal.D_B:.4g}"]
+        if self.wheel is not None and self.tuned in ("wheel", "both"):
+            gains += [f"K_W={self.wheel.K_W:.4g}", f"D_W={self.wheel.D_W:.4g}"]
+        verdict = ("feasible" if self.feasible else
+                   f"NOT feasible ({len(self.failed)} of {len(self.requirements)} requirements fail)")
+        return f"<TuningResult {loops} {verdict}: {' '.join(gains)}>"
+
     @property
     def loop(self):
         """The tuned loop: a GimbalLoop, a WheelLoop, or ``(gimbal, wheel)`` for ``tuned == "both"``."""
@@ -225,12 +236,15 @@ class TuningResult:
 
     def config_text(self) -> str:
         """The loops as ``[gimbal_loop]`` / ``[wheel_loop]`` TOML tables (what ``--config`` reads)."""
-        return loops_toml(self.gimbal, self.wheel, comment=self._config_comment())
+        return loops_toml(self.gimbal, self.wheel, comment=self.config_comment())
 
-    def _config_comment(self) -> str:
+    def config_comment(self) -> str:
+        """The comment :meth:`config_text` writes above the tables: the verdict and one line per requirement."""
         lines = [f"tuned by reactionboom ({self.tuned}): {'all requirements met' if self.feasible else 'NOT FEASIBLE'}"]
         lines += [r.line() for r in self.requirements]
         return "\n".join(lines)
+
+    _config_comment = config_comment  # the name the command line used
 
 
 def format_number(x: float) -> str:
