@@ -85,27 +85,8 @@ gimbal roll-off corner placed in the first sweep and kept after) until no gain c
 """
 
 from ..poles import track_subset
-from .defaults import (
-    CORNER_SEPARATION,
-    DEFAULT_BANDWIDTH_HZ,
-    DEFAULT_DELAY,
-    DEFAULT_DISTURBANCE,
-    DEFAULT_DISTURBANCE_LEVEL,
-    DEFAULT_FIRING,
-    DEFAULT_LIBRATION_DAMPING,
-    DEFAULT_MIN_FLEXIBLE_DAMPING,
-    DEFAULT_MIN_GAIN_MARGIN,
-    DEFAULT_RIGID_DAMPING,
-    DEFAULT_ROLLOFF_FACTOR,
-    DEFAULT_WHEEL_SPEED_LIMIT,
-    DESIGN_MARGIN,
-    DISTURBANCES,
-    EQUALITY_RTOL,
-    GROUPS,
-    MAX_GAIN_FACTOR,
-    MAX_SWEEPS,
-    STABILITY_TOLERANCE,
-)
+from . import defaults
+from .defaults import *  # noqa: F403  (the defaults and fixed constants: defaults.__all__)
 from .design import pole_groups
 from .family import PARAMETERS, ClosedLoopFamily, attitude_bandwidth, flexible_margins, step_output
 from .gimbal import tune_gimbal_loop
@@ -114,37 +95,8 @@ from .result import FlexibleMargin, Requirement, TuningError, TuningResult
 from .wheel import tune_wheel_loop
 
 __all__ = [
-    "CORNER_SEPARATION",
-    "DEFAULT_BANDWIDTH_HZ",
-    "DEFAULT_DELAY",
-    "DEFAULT_DISTURBANCE",
-    "DEFAULT_DISTURBANCE_LEVEL",
-    "DEFAULT_FIRING",
-    "DEFAULT_LIBRATION_DAMPING",
-    "DEFAULT_MIN_FLEXIBLE_DAMPING",
-    "DEFAULT_MIN_GAIN_MARGIN",
-    "DEFAULT_RIGID_DAMPING",
-    "DEFAULT_ROLLOFF_FACTOR",
-    "DEFAULT_WHEEL_SPEED_LIMIT",
-    "DESIGN_MARGIN",
-    "DISTURBANCES",
-    "EQUALITY_RTOL",
-    "GROUPS",
-    "MAX_GAIN_FACTOR",
-    "MAX_SWEEPS",
-    "PARAMETERS",
-    "STABILITY_TOLERANCE",
-    "ClosedLoopFamily",
-    "FlexibleMargin",
-    "Requirement",
-    "TuningError",
-    "TuningResult",
-    "attitude_bandwidth",
-    "flexible_margins",
-    "pole_groups",
-    "step_output",
-    "track_subset",
-    "tune_gimbal_loop",
-    "tune_loops",
-    "tune_wheel_loop"
+    *defaults.__all__,
+    "PARAMETERS", "ClosedLoopFamily", "FlexibleMargin", "Requirement", "TuningError", "TuningResult",
+    "attitude_bandwidth", "flexible_margins", "pole_groups", "step_output", "track_subset", "tune_gimbal_loop",
+    "tune_loops", "tune_wheel_loop"
 ]

@@ -10,12 +10,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from ..errors import ParameterError, check_finite
-from ..loops import (
-    GimbalLoop,
-    WheelLoop,
-    check_model,
-    closed_loop,
-)
+from ..loops import GimbalLoop, WheelLoop, check_model, closed_loop
 from ..poles import Pole, is_unstable, pole_group, track_subset
 from ..response import settling_time
 from ..statespace import BoomModel

@@ -9,18 +9,11 @@ import math
 import numpy as np
 import scipy.optimize
 
-from ..loops import (
-    GimbalLoop,
-    WheelLoop,
-    closed_loop,
-    open_loop_poles,
-)
+from ..loops import GimbalLoop, WheelLoop, closed_loop, open_loop_poles
 from ..poles import FILTER, FLEXIBLE, PoleLabel, damping_ratio, is_unstable, label_by_continuation, track_subset
 from ..response import propagate
 from ..statespace import BoomModel
-from .defaults import (
-    MAX_GAIN_FACTOR,
-)
+from .defaults import MAX_GAIN_FACTOR
 from .defaults import RAD_PER_HZ as _HZ
 from .result import FlexibleMargin
 

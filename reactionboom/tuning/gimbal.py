@@ -41,9 +41,7 @@ from .design import (
     margin_requirements,
     pole_text,
 )
-from .family import (
-    min_damping,
-)
+from .family import min_damping
 from .result import Requirement, TuningResult, format_number
 
 

@@ -5,12 +5,7 @@ from __future__ import annotations
 import time
 
 from ..errors import ParameterError
-from ..loops import (
-    RollOff,
-    WheelLoop,
-    check_model,
-    rigid_body_wheel_gains,
-)
+from ..loops import RollOff, WheelLoop, check_model, rigid_body_wheel_gains
 from ..statespace import BoomModel
 from .defaults import (
     DEFAULT_DELAY,
@@ -25,11 +20,7 @@ from .defaults import (
     MAX_SWEEPS,
 )
 from .defaults import RAD_PER_HZ as _HZ
-from .design import (
-    Designer,
-    make_result,
-    margin_requirements,
-)
+from .design import Designer, make_result, margin_requirements
 from .gimbal import gimbal_requirements, tune_gimbal_loop
 from .result import TuningError, TuningResult, format_number
 from .wheel import attitude_hint, check_disturbance, tune_wheel_loop, wheel_requirements

@@ -8,17 +8,9 @@ from dataclasses import dataclass, field
 import control
 
 from ..errors import ParameterError
-from ..loops import (
-    GimbalLoop,
-    RollOff,
-    WheelLoop,
-    loop_table,
-    loops_toml,
-)
+from ..loops import GimbalLoop, RollOff, WheelLoop, loop_table, loops_toml
 from ..statespace import BoomModel, Pole
-from .defaults import (
-    GROUPS,
-)
+from .defaults import GROUPS
 from .defaults import RAD_PER_HZ as _HZ
 
 

@@ -9,14 +9,7 @@ import numpy as np
 import scipy.optimize
 
 from ..errors import ParameterError, check_finite
-from ..loops import (
-    DEFAULT_GIMBAL_LOOP,
-    GimbalLoop,
-    RollOff,
-    WheelLoop,
-    check_model,
-    rigid_body_wheel_gains,
-)
+from ..loops import DEFAULT_GIMBAL_LOOP, GimbalLoop, RollOff, WheelLoop, check_model, rigid_body_wheel_gains
 from ..statespace import BoomModel
 from .defaults import (
     DEFAULT_DISTURBANCE,
@@ -32,18 +25,8 @@ from .defaults import (
     EQUALITY_RTOL,
 )
 from .defaults import RAD_PER_HZ as _HZ
-from .design import (
-    Designer,
-    at_least,
-    check_damping,
-    check_order,
-    make_result,
-    margin_requirements,
-    pole_text,
-)
-from .family import (
-    min_damping,
-)
+from .design import Designer, at_least, check_damping, check_order, make_result, margin_requirements, pole_text
+from .family import min_damping
 from .result import Requirement, TuningError, TuningResult, format_number
 
 
