@@ -64,7 +64,7 @@ from scipy.optimize import brentq, minimize_scalar
 from . import units
 from .errors import ParameterError
 from .frequency import ORIGIN_RADIUS, BodeData, Resolvent, bode_data, frequency_grid
-from .locus import STABILITY_TOLERANCE, closed_loop_poles
+from .locus import closed_loop_poles
 from .loops import (
     DEFAULT_GIMBAL_LOOP,
     DEFAULT_WHEEL_LOOP,
@@ -75,6 +75,7 @@ from .loops import (
     closed_loop,
     loop_transfer,
 )
+from .poles import STABILITY_TOLERANCE
 from .statespace import BoomModel, Pole
 
 __all__ = [
