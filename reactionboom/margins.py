@@ -75,11 +75,11 @@ from .loops import (
     closed_loop,
     loop_transfer,
 )
-from .poles import STABILITY_TOLERANCE
+from .poles import STABILITY_TOLERANCE, poles_table
 from .statespace import BoomModel, Pole
 
 __all__ = [
-    "DiskMargin", "GainCrossing", "Margins", "ModeMargin", "PhaseCrossing", "damp_table", "damp_text", "margins",
+    "DiskMargin", "GainCrossing", "Margins", "ModeMargin", "PhaseCrossing", "damp_table", "margins",
 ]
 
 #: The loops that can be broken.
@@ -405,7 +405,7 @@ class Margins:
             lines.append(f"delay study (rate gain alone, K_B held, delay {limit.fixed:g} s): {value}; "
                          f"{limit.note}{flag}")
         lines.append("closed-loop poles (damp)")
-        lines.append(damp_text(damp_table(self.poles)))
+        lines.append(poles_table(self.poles))
         return "\n".join(lines)
 
     def as_dict(self) -> dict:
@@ -461,16 +461,6 @@ def damp_table(poles) -> list[dict]:
                      "natural_frequency_hz": _hz(p.natural_frequency),
                      "damping_ratio": float(zeta) if math.isfinite(zeta) else None})
     return rows
-
-
-def damp_text(rows) -> str:
-    """:func:`damp_table` rows as the text table of ``reactionboom poles`` (mode, real and imaginary part
-    in 1/s, natural frequency in Hz, damping ratio)."""
-    lines = [f"{'mode':<14}{'real (1/s)':>14}{'imag (1/s)':>14}{'f_n (Hz)':>13}{'zeta':>11}"]
-    for r in rows:
-        zeta = "-" if r["damping_ratio"] is None else f"{r['damping_ratio']:.4g}"
-        lines.append(f"{r['label']:<14}{r['real']:>14.6g}{r['imag']:>14.6g}{r['natural_frequency_hz']:>13.6g}{zeta:>11}")
-    return "\n".join(lines)
 
 
 def _gain_text(g: float) -> str:

@@ -25,8 +25,9 @@ from reactionboom.loops import (
     loop_transfer,
     pade_delay,
 )
-from reactionboom.margins import DiskMargin, damp_table, damp_text, margins
+from reactionboom.margins import DiskMargin, margins
 from reactionboom.params import Orbit
+from reactionboom.poles import poles_table
 
 HZ = 2 * math.pi
 G, W = DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP
@@ -379,7 +380,7 @@ def test_report_with_the_delay_study_and_the_short_repr(results):
     lines = r.report(limit).splitlines()
     assert ("delay study (rate gain alone, K_B held, delay 0.1 s): D_B < 12.7 N m s; set by flexible 1"
             "  [truncation-limited]") in lines
-    assert lines[-len(r.poles) - 2 :][:2] == ["closed-loop poles (damp)", damp_text(damp_table(r.poles)).split("\n")[0]]
+    assert lines[-len(r.poles) - 2 :] == ["closed-loop poles (damp)", *poles_table(r.poles).split("\n")]
     assert "delay study" not in r.report()
     text = repr(r)
     assert "\n" not in text and len(text) < 120, text
