@@ -8,7 +8,9 @@ natural frequency order changes; the grouping rule on a known closed loop.
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import pickle
 
 import numpy as np
 import pytest
@@ -75,6 +77,9 @@ def test_pole_keeps_its_text_label():
     assert text.label == "flexible 2" and text.mode == PoleLabel("flexible", 2)
     assert repr(text) == "Pole(value=(-1+2j), label='flexible 2')"
     assert Pole(1j, mode=PoleLabel("wheel")).label == "wheel"
+    moved = dataclasses.replace(text, value=3j)
+    assert moved.mode == text.mode and moved.value == 3j
+    assert pickle.loads(pickle.dumps(text)) == text
     with pytest.raises(ParameterError):
         Pole(1j)
     # what the rest of the package still imports from statespace
