@@ -10,12 +10,13 @@ Torquing the gimbal positively turns the boom one way (+beta) and the vehicle th
 attitude error needs a positive torque: ``+K_B (theta - theta_c)``.  The gimbal rate ``eps_dot`` is
 collocated with ``T_B`` (virtual work ``T_B d eps``), so ``eps_dot / T_B`` is positive real and
 ``-D_B eps_dot`` damps.  With zero momentum the rigid vehicle-boom pair obeys
-``J_rel eps_dd + D_B eps_dot + r K_B eps = 0`` (see :func:`rigid_body_gimbal_gains`): stable for
-``K_B, D_B > 0``; a negative ``K_B`` gives a real unstable pole, a negative ``D_B`` an unstable
-pair (the tests check all three).  ``K_B`` is in N m/rad, ``D_B`` in N m s.  The pick-off's delay
-``tau`` is a Pade approximation of chosen order in every linear system of this module (the order
-<= 10: :func:`control.pade` builds polynomials, which is harmless up to there) and exact in
-:func:`simulate`; the optional roll-off ``F_B`` (low-pass and/or notches, :class:`RollOff`) acts on
+``J_rel eps_dd + D_B eps_dot + r K_B eps = 0`` (see
+:meth:`reactionboom.rigid.RigidBodySynthesis.gimbal_gains`): stable for ``K_B, D_B > 0``; a negative
+``K_B`` gives a real unstable pole, a negative ``D_B`` an unstable pair (the tests check all three).
+``K_B`` is in N m/rad, ``D_B`` in N m s.  The pick-off's delay ``tau`` is a Pade approximation of
+chosen order in every linear system of this module (the order <= 10: :func:`control.pade` builds
+polynomials, which is harmless up to there) and exact in :func:`reactionboom.response.simulate`; the
+optional roll-off ``F_B`` (low-pass and/or notches, :class:`RollOff`) acts on
 the rate path only: the attitude term is the slow horizon-sensor signal.
 
 Wheel loop (damps the gravity-gradient librations; paper: ``T_W = K_W (theta + eps - D_W omega_w)``)::
@@ -35,6 +36,10 @@ Signals of :func:`closed_loop`: inputs ``theta_c`` (rad), ``F_J`` (N), ``T_D`` (
 plant's ``theta, beta, eps, eps_dot, delta, omega_w`` and the torques ``T_B, T_W`` (N m); internal
 signals ``eps_dot_delayed``, ``eps_dot_measured``, ``root_angle`` (``theta + eps``),
 ``root_angle_measured`` can be asked for as outputs too.
+
+The control law's parameters are declared once in :mod:`reactionboom.law` (re-exported here); the
+rigid-body synthesis of both loops is :mod:`reactionboom.rigid` (:func:`rigid_body_gimbal_gains`,
+:func:`rigid_body_wheel_gains` re-exported here).
 """
 
 from __future__ import annotations
@@ -51,7 +56,22 @@ import scipy.linalg
 
 from . import units
 from .errors import ConfigError, ParameterError, UnitError, check_finite
-from .model import OUTPUTS, reduced_mechanics
+from .frequency import Resolvent
+from .law import (  # noqa: F401 - the declaration, re-exported (reactionboom.loops.LAW_PARAMETERS ...)
+    GAIN_UNITS,
+    LAW_PARAMETERS,
+    LOOP_GAINS,
+    LawParameter,
+    law_parameter,
+    law_parameters,
+)
+from .model import OUTPUTS
+from .rigid import (  # noqa: F401 - re-exported (reactionboom.loops.rigid_body_gimbal_gains ...)
+    RigidBodySynthesis,
+    rigid_body,
+    rigid_body_gimbal_gains,
+    rigid_body_wheel_gains,
+)
 from .statespace import BoomModel, Pole
 
 #: Default order of the Pade approximation of the rate pick-off delay.
@@ -64,11 +84,10 @@ CLOSED_LOOP_INPUTS = ("theta_c", "F_J", "T_D")
 CLOSED_LOOP_OUTPUTS = (*OUTPUTS, "T_B", "T_W")
 #: Internal signals that may also be asked for as outputs.
 INTERNAL_SIGNALS = ("eps_dot_delayed", "eps_dot_measured", "root_angle", "root_angle_measured")
-#: Units of the loop parameters.
-GAIN_UNITS = {"K_B": "N*m/rad", "D_B": "N*m*s", "K_W": "N*m/rad", "D_W": "s", "delay": "s"}
 
 _TORQUE_TIME = (1, 2, -1)  # N m s
-_HZ = 2.0 * math.pi
+_HZ = units.HZ  # rad/s per Hz (the configuration writer below)
+_SIDEREAL_RATE = 2.0 * math.pi / units.SIDEREAL_DAY  # rad/s: the geosynchronous orbital rate
 
 
 # --- roll-off filters ------------------------------------------------------------------------------
@@ -160,11 +179,32 @@ class RollOff:
             out.append((f"notch{k}", abcd))
         return out
 
+    def state_space(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[str]]:
+        """``(A, B, C, D, state names)`` of the sections of :meth:`blocks` in series (SISO)."""
+        return _series(self.blocks())
+
     def frequency_response(self, omega) -> np.ndarray:
-        """``F(j omega)`` (complex) at ``omega`` (rad/s)."""
+        """``F(j omega)`` (complex) at ``omega`` (rad/s), by the package's one resolvent
+        (:class:`reactionboom.frequency.Resolvent`) of :meth:`state_space`."""
         omega = np.atleast_1d(np.asarray(omega, dtype=float))
-        A, B, C, D, _ = _series(self.blocks())
-        return _evaluate(A, B, C, D, 1j * omega)
+        A, B, C, D, _ = self.state_space()
+        return Resolvent.from_matrices(A, B, C, D)(omega)[0, 0]
+
+
+def _series(blocks):
+    """Series connection of SISO ``(name, (A, B, C, D))`` sections: ``(A, B, C, D, state names)``."""
+    A, B, C, D = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.ones((1, 1))
+    names: list[str] = []
+    for name, (A2, B2, C2, D2) in blocks:
+        n1, n2 = A.shape[0], A2.shape[0]
+        A = np.block([[A, np.zeros((n1, n2))], [B2 @ C, A2]])
+        B = np.vstack([B, B2 @ D])
+        C = np.hstack([D2 @ C, C2])
+        D = D2 @ D
+        names += [f"{name}_{k + 1}" for k in range(n2)]
+    return A, B, C, D, names
+
+
 
 
 # --- the loops -------------------------------------------------------------------------------------
@@ -251,100 +291,6 @@ def check_loops(gimbal, wheel) -> tuple[GimbalLoop, WheelLoop]:
     return gimbal, wheel
 
 
-def check_model(model) -> BoomModel:
-    if not isinstance(model, BoomModel):
-        raise ParameterError(f"model must be a reactionboom BoomModel, got {type(model).__name__}")
-    return model
-
-
-# --- rigid-body synthesis ----------------------------------------------------------------------------
-def _rigid_blocks(model: BoomModel):
-    """Rigid ``(theta, beta)`` blocks of mass and stiffness with the free wheel Routh-reduced."""
-    M, _, K, _ = reduced_mechanics(model.dynamics, "free", damped=False)
-    return M[:2, :2], K[:2, :2]
-
-
-def rigid_body_gimbal_gains(model: BoomModel, bandwidth_hz: float = 2e-4, damping: float = 0.7) -> tuple[float, float]:
-    """``(K_B, D_B)`` placing the rigid vehicle-boom attitude pair at ``bandwidth_hz`` and ``damping``.
-
-    Both bodies float freely and the gimbal torque is internal, so it exchanges momentum between them:
-    with the rigid mass matrix ``[[M_tt, M_tb], [M_tb, M_bb]]`` of ``(theta, beta)`` (free wheel
-    removed by its constant momentum, gravity gradient neglected: it is ``~(w0 / w)^2`` smaller at the
-    loop's frequency), zero momentum gives ``theta = -r beta`` with ``r = M_tb / M_tt``, and the
-    relative motion has the reduced inertia ``J_rel = M_bb - M_tb^2 / M_tt``::
-
-        J_rel beta_dd = T_B = K_B theta - D_B beta_dot = -r K_B beta - D_B beta_dot
-
-    so ``w^2 = r K_B / J_rel`` and ``2 zeta w = D_B / J_rel``: ``K_B = J_rel w^2 / r``,
-    ``D_B = 2 zeta w J_rel``.  (For the nominal craft ``J_rel = 2100 kg m^2`` and ``r = 0.828``: the
-    boom's inertia about the composite centre, 1.45e4 kg m^2, is 5.6 times the vehicle's, so the
-    vehicle does most of the turning.  With the pivot at the vehicle's mass centre the formulas reduce
-    to the two-body ``J_rel = I_F I_b / (I_F + I_b)`` and ``K_B = I_F w^2``: tested.)
-
-    Parameters
-    ----------
-    model : BoomModel
-    bandwidth_hz : float
-        Natural frequency of the rigid closed-loop pair (Hz); keep it well below the first
-        antiresonance (about 2e-3 Hz for the nominal craft).
-    damping : float
-        Damping ratio of that pair.
-    """
-    check_model(model)
-    w = _HZ * check_finite("bandwidth_hz", bandwidth_hz, positive=True)
-    zeta = check_finite("damping", damping, positive=True)
-    M, _ = _rigid_blocks(model)
-    r = M[0, 1] / M[0, 0]
-    J_rel = M[1, 1] - M[0, 1] ** 2 / M[0, 0]
-    return J_rel * w**2 / r, 2.0 * zeta * w * J_rel
-
-
-def rigid_body_wheel_gains(model: BoomModel, bandwidth_hz: float | None = None,
-                           damping: float = 0.7) -> tuple[float, float]:
-    """``(K_W, D_W)`` damping the boom's gravity-gradient libration, vehicle held by the gimbal loop.
-
-    With the vehicle held to the local vertical (the gimbal loop is much faster), the total angular
-    momentum equation of vehicle plus boom (its ``theta`` row, where the internal gimbal torque does not
-    appear) reads ``M_tb beta_dd + K_tb beta = -T_W``: the wheel's reaction is the only torque, the
-    boom's angle ``beta = theta + eps`` (rigid) librates at ``w_l^2 = K_tb / M_tb`` (``3 w0^2``: the
-    classical pitch libration).  The wheel law gives ``T_W = c s beta / (1 + tau s)`` with
-    ``c = I_w / D_W`` and ``tau = I_w / (K_W D_W)``, so the closed loop is the cubic
-    ``M_tb (s^2 + w_l^2)(1 + tau s) + c s = 0``.  Matching it to ``(s + a)(s^2 + 2 zeta w s + w^2)``
-    (with ``a`` free) gives ``tau = (1 - w_l^2 / w^2) / (2 zeta w)``, ``a = w_l^2 / (w^2 tau)`` and
-    ``c = M_tb tau (w^2 + 2 zeta w a - w_l^2)``; then ``D_W = I_w / c`` and ``K_W = c / tau``.
-
-    Parameters
-    ----------
-    model : BoomModel
-    bandwidth_hz : float, optional
-        Natural frequency ``w`` of the damped libration (Hz); default three times the orbital rate.
-        Must exceed the libration frequency.
-    damping : float
-        Its damping ratio.
-    """
-    check_model(model)
-    if bandwidth_hz is None:
-        if model.config.orbit.rate == 0.0:
-            raise ParameterError("rigid_body_wheel_gains: give bandwidth_hz when the orbit is off")
-        w = 3.0 * model.config.orbit.rate
-    else:
-        w = _HZ * check_finite("bandwidth_hz", bandwidth_hz, positive=True)
-    zeta = check_finite("damping", damping, positive=True)
-    M, K = _rigid_blocks(model)
-    inertia, w_l2 = M[0, 1], K[0, 1] / M[0, 1]
-    if w_l2 < 0.0:
-        raise ParameterError(f"the boom's libration is unstable (w_l^2 = {w_l2:.3g} rad^2/s^2); no damping design")
-    if not w * w > w_l2:
-        raise ParameterError(
-            f"bandwidth {w / _HZ:.4g} Hz must exceed the libration frequency {math.sqrt(w_l2) / _HZ:.4g} Hz"
-        )
-    tau = (1.0 - w_l2 / w**2) / (2.0 * zeta * w)
-    a = w_l2 / (w**2 * tau)
-    c = inertia * tau * (w**2 + 2.0 * zeta * w * a - w_l2)
-    I_w = model.config.wheel.inertia
-    return c / tau, I_w / c
-
-
 #: Nominal gimbal loop.  Gains from :func:`rigid_body_gimbal_gains` (2e-4 Hz, damping 0.7) for
 #: :func:`reactionboom.nominal`, rounded (4.007e-3 N m/rad, 3.694 N m s); a 0.1 s rate pick-off
 #: delay (Pade order 4) and a second-order Butterworth roll-off at 1e-3 Hz, which gain-stabilises
@@ -353,7 +299,7 @@ def rigid_body_wheel_gains(model: BoomModel, bandwidth_hz: float | None = None,
 #: like the frequencies), fifty times less than the rigid-body design; filtered, about 12.7 N m s
 #: (set by the first flexible mode, nearly independent of the delay), a gain margin of 3.4.
 DEFAULT_GIMBAL_LOOP = GimbalLoop(
-    K_B=4.0e-3, D_B=3.7, delay=0.1, pade_order=4, roll_off=RollOff(lowpass_frequency=_HZ * 1e-3, lowpass_order=2)
+    K_B=4.0e-3, D_B=3.7, delay=0.1, pade_order=4, roll_off=RollOff(lowpass_frequency=units.HZ * 1e-3, lowpass_order=2)
 )
 #: Nominal wheel loop.  Gains from :func:`rigid_body_wheel_gains` (three times the orbital rate,
 #: damping 0.7) for :func:`reactionboom.nominal`, rounded (1.185e-3 N m/rad, 1.94e-2 s), and a
@@ -362,34 +308,19 @@ DEFAULT_GIMBAL_LOOP = GimbalLoop(
 #: roll-off the libration closes at 2.4e-4 rad/s with damping 0.69 (the design); with it, at
 #: 2.6e-4 rad/s with damping 0.48.
 DEFAULT_WHEEL_LOOP = WheelLoop(
-    K_W=1.2e-3, D_W=1.9e-2, roll_off=RollOff(lowpass_frequency=20 * 7.292115857915991e-05, lowpass_order=2)
+    K_W=1.2e-3, D_W=1.9e-2, roll_off=RollOff(lowpass_frequency=20 * _SIDEREAL_RATE, lowpass_order=2)
 )
 
 
+
+
+def check_model(model) -> BoomModel:
+    if not isinstance(model, BoomModel):
+        raise ParameterError(f"model must be a reactionboom BoomModel, got {type(model).__name__}")
+    return model
+
+
 # --- state-space blocks ------------------------------------------------------------------------------
-def _series(blocks):
-    """Series connection of SISO ``(name, (A, B, C, D))`` sections: ``(A, B, C, D, state names)``."""
-    A, B, C, D = np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.ones((1, 1))
-    names: list[str] = []
-    for name, (A2, B2, C2, D2) in blocks:
-        n1, n2 = A.shape[0], A2.shape[0]
-        A = np.block([[A, np.zeros((n1, n2))], [B2 @ C, A2]])
-        B = np.vstack([B, B2 @ D])
-        C = np.hstack([D2 @ C, C2])
-        D = D2 @ D
-        names += [f"{name}_{k + 1}" for k in range(n2)]
-    return A, B, C, D, names
-
-
-def _evaluate(A, B, C, D, s) -> np.ndarray:
-    """SISO ``C (sI - A)^-1 B + D`` at the complex points ``s``."""
-    n = A.shape[0]
-    out = np.empty(len(s), dtype=complex)
-    for k, sk in enumerate(s):
-        out[k] = D[0, 0] + (C @ np.linalg.solve(sk * np.eye(n) - A, B))[0, 0] if n else D[0, 0]
-    return out
-
-
 def pade_delay(delay: float, order: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """``(A, B, C, D)`` of the ``[order/order]`` Pade approximation of ``exp(-s delay)``.
 
@@ -442,7 +373,7 @@ def _rate_path(gimbal: GimbalLoop, *, exact_delay: bool = False) -> tuple[list, 
                                 [str(k + 1) for k in range(A.shape[0])]))
             signal = "eps_dot_delayed"
     if gimbal.roll_off is not None and gimbal.roll_off.n_states:
-        A, B, C, D, names = _series(gimbal.roll_off.blocks())
+        A, B, C, D, names = gimbal.roll_off.state_space()
         blocks.append(_siso((A, B, C, D), "rate_filter", signal, "eps_dot_measured", names))
         signal = "eps_dot_measured"
     return blocks, signal
@@ -452,7 +383,7 @@ def _angle_path(wheel: WheelLoop) -> tuple[list, str]:
     blocks = [_gain([[1.0, 1.0]], ["theta", "eps"], "root_angle", "root_angle_sensor")]
     signal = "root_angle"
     if wheel.roll_off is not None and wheel.roll_off.n_states:
-        A, B, C, D, names = _series(wheel.roll_off.blocks())
+        A, B, C, D, names = wheel.roll_off.state_space()
         blocks.append(_siso((A, B, C, D), "angle_filter", signal, "root_angle_measured", names))
         signal = "root_angle_measured"
     return blocks, signal
@@ -496,7 +427,8 @@ def _interconnect(blocks, inputs, outputs, name) -> control.StateSpace:
 
 
 def closed_loop(model: BoomModel, gimbal: GimbalLoop | None = None, wheel: WheelLoop | None = None, *,
-                inputs=CLOSED_LOOP_INPUTS, outputs=CLOSED_LOOP_OUTPUTS) -> control.StateSpace:
+                inputs=CLOSED_LOOP_INPUTS, outputs=CLOSED_LOOP_OUTPUTS, delay_input: bool = False,
+                name: str = "closed_loop") -> control.StateSpace:
     """The satellite with its loops closed, joined by :func:`control.interconnect` on signal names.
 
     Parameters
@@ -508,6 +440,12 @@ def closed_loop(model: BoomModel, gimbal: GimbalLoop | None = None, wheel: Wheel
     inputs, outputs : sequence of str
         Signal names (defaults :data:`CLOSED_LOOP_INPUTS`, :data:`CLOSED_LOOP_OUTPUTS`; also
         :data:`INTERNAL_SIGNALS` as outputs).
+    delay_input : bool
+        Leave the rate pick-off's delay out (when the gimbal loop has one): its output
+        ``eps_dot_delayed`` is then an input of the loop, to be listed in ``inputs`` (the delay-free
+        loop that :func:`reactionboom.response.simulate` steps with a delay line).
+    name : str
+        The system's name.
 
     Returns
     -------
@@ -524,7 +462,7 @@ def closed_loop(model: BoomModel, gimbal: GimbalLoop | None = None, wheel: Wheel
     """
     check_model(model)
     gimbal, wheel = check_loops(gimbal, wheel)
-    return _interconnect(_blocks(model, gimbal, wheel), inputs, outputs, "closed_loop")
+    return _interconnect(_blocks(model, gimbal, wheel, exact_delay=delay_input), inputs, outputs, name)
 
 
 def loop_transfer(model: BoomModel, loop: str = "gimbal", gimbal: GimbalLoop | None = None,
@@ -565,108 +503,6 @@ def open_loop_poles(model: BoomModel, gimbal=None, wheel=None) -> list[Pole]:
 def zero_gains(gimbal: GimbalLoop, wheel: WheelLoop) -> tuple[GimbalLoop, WheelLoop]:
     """The same loops (delays, filters) with every gain zero: the loops open, their states kept."""
     return dataclasses.replace(gimbal, K_B=0.0, D_B=0.0), dataclasses.replace(wheel, K_W=0.0)
-
-
-# --- simulation with the exact delay ------------------------------------------------------------------
-def simulate(model: BoomModel, timepts, gimbal: GimbalLoop | None = None, wheel: WheelLoop | None = None, *,
-             inputs=None, initial_state=None, outputs=CLOSED_LOOP_OUTPUTS, steps_per_delay: int = 20):
-    """Linear closed-loop response with the rate pick-off's delay exact (a delay line, not Pade).
-
-    The loop without the delay is discretised exactly for inputs linear between samples (first-order
-    hold) on a uniform step ``h = delay / m``; the delayed rate is then a stored sample, so the only
-    approximation is the hold between samples (error ``O(h^2)``).
-
-    Parameters
-    ----------
-    model : BoomModel
-    timepts : array_like
-        Uniformly spaced times (s), from 0.
-    gimbal, wheel : GimbalLoop, WheelLoop or None
-    inputs : dict, optional
-        ``{"theta_c": values, "F_J": values, "T_D": values}``, each a scalar or an array over
-        ``timepts``; missing inputs are zero.
-    initial_state : array_like, optional
-        Initial state of the loop without the delay (plant, rate filter, angle filter); the delay line
-        starts from zero.
-    outputs : sequence of str
-    steps_per_delay : int
-        ``m``, the internal steps per delay (at least).
-
-    Returns
-    -------
-    control.TimeResponseData
-    """
-    check_model(model)
-    gimbal, wheel = check_loops(gimbal, wheel)
-    t = np.asarray(timepts, dtype=float)
-    if t.ndim != 1 or len(t) < 2 or not np.all(np.isfinite(t)):
-        raise ParameterError("timepts must be a 1-D array of at least two finite times")
-    dt = np.diff(t)
-    if not np.allclose(dt, dt[0], rtol=1e-9, atol=0) or dt[0] <= 0:
-        raise ParameterError("timepts must be uniformly spaced and increasing")
-    if isinstance(steps_per_delay, bool) or not isinstance(steps_per_delay, int) or steps_per_delay < 1:
-        raise ParameterError(f"steps_per_delay must be a positive integer, got {steps_per_delay!r}")
-    tau = gimbal.delay
-    blocks = _blocks(model, gimbal, wheel, exact_delay=True)
-    ext = list(CLOSED_LOOP_INPUTS) + (["eps_dot_delayed"] if tau > 0 else [])
-    outputs = list(outputs)
-    names = outputs if "eps_dot" in outputs else [*outputs, "eps_dot"]
-    sys = _interconnect(blocks, ext, names, "closed_loop_delay_free")
-    sub, m = _fine_steps(dt[0], tau, steps_per_delay)
-    h = dt[0] / sub
-    n_fine = (len(t) - 1) * sub + 1
-    tf = t[0] + h * np.arange(n_fine)
-    u = np.zeros((len(ext), n_fine))
-    inputs = {} if inputs is None else dict(inputs)
-    for name, value in inputs.items():
-        if name not in CLOSED_LOOP_INPUTS:
-            raise ParameterError(f"unknown input {name!r}; accepted: {', '.join(CLOSED_LOOP_INPUTS)}")
-        value = np.broadcast_to(np.asarray(value, dtype=float), t.shape)
-        u[CLOSED_LOOP_INPUTS.index(name)] = np.interp(tf, t, value)
-    A, B, C, D = sys.A, sys.B, sys.C, sys.D
-    n, nu = A.shape[0], B.shape[1]
-    # first-order-hold discretisation: expm of [[A, B, 0], [0, 0, I/h], [0, 0, 0]] * h
-    big = np.zeros((n + 2 * nu, n + 2 * nu))
-    big[:n, :n], big[:n, n : n + nu], big[n : n + nu, n + nu :] = A * h, B * h, np.eye(nu)
-    E = scipy.linalg.expm(big)
-    Phi, G1, G2 = E[:n, :n], E[:n, n : n + nu], E[:n, n + nu :]
-    Gam0, Gam1 = G1 - G2, G2
-    x = np.zeros((n, n_fine))
-    if initial_state is not None:
-        x0 = np.asarray(initial_state, dtype=float)
-        if x0.shape != (n,):
-            raise ParameterError(f"initial_state must have {n} entries (the loop's states without the delay), "
-                                 f"got shape {x0.shape}")
-        x[:, 0] = x0
-    rate_row = C[names.index("eps_dot")]  # D is zero for the plant's outputs
-    y_rate = np.zeros(n_fine)
-    y_rate[0] = rate_row @ x[:, 0]
-    for k in range(n_fine - 1):
-        if m:
-            u[-1, k] = y_rate[k - m] if k >= m else 0.0
-            u[-1, k + 1] = y_rate[k + 1 - m] if k + 1 >= m else 0.0
-        x[:, k + 1] = Phi @ x[:, k] + Gam0 @ u[:, k] + Gam1 @ u[:, k + 1]
-        y_rate[k + 1] = rate_row @ x[:, k + 1]
-    y = (C @ x + D @ u)[: len(outputs)]
-    keep = slice(0, n_fine, sub)
-    return control.TimeResponseData(
-        t, y[:, keep], x[:, keep], u[: len(CLOSED_LOOP_INPUTS), keep], output_labels=list(outputs),
-        state_labels=sys.state_labels, input_labels=list(CLOSED_LOOP_INPUTS), sysname="closed_loop_exact_delay",
-    )
-
-
-def _fine_steps(dt: float, tau: float, steps_per_delay: int) -> tuple[int, int]:
-    """``(sub, m)``: internal steps per output step and per delay, ``h = dt / sub = tau / m``."""
-    if tau == 0.0:
-        return 1, 0
-    for m in range(steps_per_delay, 100 * steps_per_delay + 1):
-        q = dt * m / tau
-        if q > 0.5 and abs(q - round(q)) < 1e-9 * max(q, 1.0):
-            return round(q), m
-    raise ParameterError(
-        f"the output step {dt:g} s and the delay {tau:g} s must be commensurate: choose timepts whose "
-        "step times a small integer is a multiple of the delay"
-    )
 
 
 # --- configuration: [gimbal_loop] and [wheel_loop] ------------------------------------------------------

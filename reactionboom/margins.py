@@ -5,7 +5,7 @@ Everything comes from the state-space frequency response of the loop transfer ``
 controller returns, the other loop closed; the closed loop is ``control.feedback(L, 1)``, ``1 + L``),
 evaluated by :func:`reactionboom.frequency.freqresp`'s evaluator (balanced real Schur form, one step of
 refinement) on :func:`reactionboom.frequency.frequency_grid` of ``L``'s one channel, refined around its
-lightly damped poles and zeros.  No transfer-function polynomial is formed (DESIGN.md, "Numerical traps").
+lightly damped poles and zeros.  No transfer-function polynomial is formed (docs/numerical-methods.md).
 The closed-loop poles are eigenvalues of the closed-loop state matrix.
 
 Definitions (MATLAB's ``allmargin`` is the model for the whole-loop quantities)
@@ -61,9 +61,10 @@ import numpy as np
 import scipy.linalg
 from scipy.optimize import brentq, minimize_scalar
 
+from . import units
 from .errors import ParameterError
-from .frequency import ORIGIN_RADIUS, BodeData, _Resolvent, _transmission_zeros, bode_data, frequency_grid
-from .locus import STABILITY_TOLERANCE, closed_loop_poles
+from .frequency import ORIGIN_RADIUS, BodeData, Resolvent, bode_data, frequency_grid
+from .locus import closed_loop_poles
 from .loops import (
     DEFAULT_GIMBAL_LOOP,
     DEFAULT_WHEEL_LOOP,
@@ -74,20 +75,31 @@ from .loops import (
     closed_loop,
     loop_transfer,
 )
+from .poles import STABILITY_TOLERANCE, poles_table
 from .statespace import BoomModel, Pole
 
-__all__ = ["DiskMargin", "GainCrossing", "Margins", "ModeMargin", "PhaseCrossing", "damp_table", "margins"]
+__all__ = [
+    "DiskMargin", "GainCrossing", "Margins", "ModeMargin", "PhaseCrossing", "damp_table", "margins",
+]
 
 #: The loops that can be broken.
 LOOPS = ("gimbal", "wheel")
 #: Default number of log-spaced base points of the grid (before the refinement around poles and zeros).
 DEFAULT_POINTS = 1000
-_HZ = 1.0 / (2.0 * math.pi)
 _XTOL = 1e-15  # relative frequency tolerance of the root-finder
 
 
 def _db(gain: float) -> float:
     return 20.0 * math.log10(gain) if gain > 0 else -math.inf
+
+
+def _hz(w: float) -> float:
+    """``w`` (rad/s) in Hz, as ``w * (1 / 2 pi)`` (the product, not the quotient: the printed digits)."""
+    return w * (1.0 / units.HZ)
+
+
+def _json(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
 
 
 # --- results ----------------------------------------------------------------------------------------------
@@ -108,7 +120,7 @@ class PhaseCrossing:
 
     @property
     def frequency_hz(self) -> float:
-        return self.frequency * _HZ
+        return _hz(self.frequency)
 
     @property
     def gain_margin_db(self) -> float:
@@ -140,44 +152,94 @@ class GainCrossing:
 
     @property
     def frequency_hz(self) -> float:
-        return self.frequency * _HZ
+        return _hz(self.frequency)
 
 
 @dataclass(frozen=True)
 class ModeMargin:
-    """Gain margin at one flexible resonance (module docstring, "Gain margin at a flexible resonance").
+    """Gain margin of one flexible mode for one loop: the package's one definition.
+
+    The factor by which the loop's gains (all of them: ``K_B`` and ``D_B``, or ``K_W`` and ``K_W D_W``) can
+    be scaled before the mode's closed-loop pole reaches the imaginary axis.  At the crossing
+    ``s = j w_c``, ``k L(j w_c) = -1``, so the factor is ``1 / |L(j w_c)|`` at a phase crossing of the loop
+    transfer near the mode.  Two computations of it (they agree to 1e-4: ``tests/test_tuning.py``),
+    told apart by :attr:`method`:
+
+    * ``"frequency"`` (:func:`margins`): the phase crossing of largest ``|L|`` in the band the mode owns
+      (module docstring, "Gain margin at a flexible resonance"); ``inf`` when ``L`` does not cross
+      -180 deg there (a phase-stabilised mode).  :attr:`band` is set; :attr:`damping`,
+      :attr:`increase`, :attr:`reduction` are NaN.
+    * ``"eigenvalue"`` (:func:`reactionboom.tuning.flexible_margins`, the tuner's): the mode's pole followed
+      by continuity as the gains are scaled up and down (to
+      :data:`reactionboom.tuning.MAX_GAIN_FACTOR` and its inverse), the crossings bisected:
+      :attr:`increase` and :attr:`reduction` both, :attr:`gain_margin` the smaller; below 1 for an
+      unstable mode (its inverse is the factor that would stabilise it).
 
     Attributes
     ----------
     label : str
         ``"flexible k"``.
-    natural_frequency : float
-        The open-loop mode's natural frequency (rad/s).
-    band : (float, float)
-        The band of frequencies (rad/s) the mode owns.
+    natural_frequency_hz : float
+        Natural frequency (Hz) of the mode's pole: the open-loop one (``"frequency"``), the closed-loop
+        one (``"eigenvalue"``).
     gain_margin : float
-        ``1 / |L|`` at the band's phase crossing of largest ``|L|``; ``inf`` when there is none.
-    frequency : float
-        That crossing's frequency (rad/s); NaN when there is none.
+        The margin (1); ``inf``: none found.
+    crossing_hz : float
+        Frequency of the crossing it belongs to (Hz); NaN when there is none.
+    loop : str
+        ``"gimbal"`` or ``"wheel"``: whose gains are scaled.
+    band : (float, float) or None
+        The band of frequencies (rad/s) the mode owns (``"frequency"``).
+    damping : float
+        Damping ratio of the mode's closed-loop pole (``"eigenvalue"``; NaN otherwise).
+    increase, reduction : float
+        Factors up and down to the crossings (``"eigenvalue"``; ``inf``: none within the search; NaN
+        otherwise).
+    method : str
+        ``"frequency"`` or ``"eigenvalue"``.
     """
 
     label: str
-    natural_frequency: float
-    band: tuple[float, float]
+    natural_frequency_hz: float
     gain_margin: float
-    frequency: float
+    crossing_hz: float
+    loop: str = ""
+    band: tuple[float, float] | None = None
+    damping: float = math.nan
+    increase: float = math.nan
+    reduction: float = math.nan
+    method: str = "frequency"
 
     @property
-    def natural_frequency_hz(self) -> float:
-        return self.natural_frequency * _HZ
+    def natural_frequency(self) -> float:
+        """:attr:`natural_frequency_hz` in rad/s."""
+        return self.natural_frequency_hz * units.HZ
+
+    @property
+    def frequency(self) -> float:
+        """The crossing's frequency (rad/s); NaN when there is none."""
+        return self.crossing_hz * units.HZ
 
     @property
     def frequency_hz(self) -> float:
-        return self.frequency * _HZ
+        """The crossing's frequency (Hz): :attr:`crossing_hz`."""
+        return self.crossing_hz
+
+    @property
+    def margin(self) -> float:
+        """:attr:`gain_margin` (the tuner's name)."""
+        return self.gain_margin
 
     @property
     def gain_margin_db(self) -> float:
         return _db(self.gain_margin)
+
+    def as_dict(self) -> dict:
+        """JSON-ready, the tuner's keys (``frequency_hz`` there is :attr:`natural_frequency_hz`; ``None``
+        for infinities and NaN)."""
+        return {"label": self.label, "loop": self.loop, "frequency_hz": self.natural_frequency_hz,
+                "damping": self.damping, "increase": _json(self.increase), "reduction": _json(self.reduction),
+                "margin": _json(self.gain_margin), "crossing_hz": _json(self.crossing_hz)}
 
 
 @dataclass(frozen=True)
@@ -213,7 +275,7 @@ class DiskMargin:
 
     @property
     def frequency_hz(self) -> float:
-        return self.frequency * _HZ
+        return _hz(self.frequency)
 
     @property
     def gain_margin_db(self) -> tuple[float, float]:
@@ -292,6 +354,60 @@ class Margins:
         best = min(self.gain_crossings, key=lambda c: c.delay_margin, default=None)
         return math.nan if best is None else best.frequency
 
+    def __repr__(self) -> str:
+        best = min(self.gain_crossings, key=lambda c: abs(c.phase_margin), default=None)
+        pm = "no gain crossing" if best is None else f"PM {best.phase_margin:.3g} deg at {best.frequency_hz:.3g} Hz"
+        worst = min(self.modes, key=lambda m: m.gain_margin, default=None)
+        gm = f"GM {self.gain_margin:.3g}" if worst is None else f"GM({worst.label}) {worst.gain_margin:.3g}"
+        state = "stable" if self.stable else "UNSTABLE"
+        return f"<Margins {self.loop} loop: {pm}, {gm}, disk {self.disk.alpha:.3g}, {state}>"
+
+    def report(self, rate_gain_limit=None) -> str:
+        """The text report of ``reactionboom margins``: crossings, per-mode margins, the stable gain range,
+        delay and disk margins and the closed-loop poles (frequencies in Hz).
+
+        Parameters
+        ----------
+        rate_gain_limit : reactionboom.locus.RateGainLimit, optional
+            The delay study of the gimbal loop (:func:`reactionboom.locus.max_rate_gain`), reported when
+            given.
+        """
+        port = "T_B" if self.loop == "gimbal" else "T_W"
+        lines = [f"{self.loop} loop broken at {port} (L = -torque returned / torque injected, closed loop 1 + L); "
+                 "frequencies in Hz", self.note,
+                 f"phase crossings (arg L = -180 deg): {len(self.phase_crossings)}",
+                 f"{'frequency':>14} {'gain margin':>13} {'dB':>9}  direction"]
+        lines += [f"{c.frequency_hz:>14.6g} {_gain_text(c.gain_margin)}  {c.direction}" for c in self.phase_crossings]
+        lines += [f"gain crossings (|L| = 1): {len(self.gain_crossings)}",
+                  f"{'frequency':>14} {'phase margin (deg)':>19} {'delay margin (s)':>17}"]
+        lines += [f"{c.frequency_hz:>14.6g} {c.phase_margin:>19.4f} {c.delay_margin:>17.6g}"
+                  for c in self.gain_crossings]
+        lines += ["gain margin at each flexible resonance (phase crossing of largest |L| in the mode's band)",
+                  f"{'mode':<13}{'f_n':>12} {'crossing':>12} {'gain margin':>13} {'dB':>9}"]
+        for m in self.modes:
+            crossing = f"{m.frequency_hz:>12.6g}" if math.isfinite(m.frequency) else f"{'none':>12}"
+            lines.append(f"{m.label:<13}{m.natural_frequency_hz:>12.6g} {crossing} {_gain_text(m.gain_margin)}")
+        lines.append(f"static gain k in the loop stable for {self.lower_gain_margin:.6g} < k < {self.gain_margin:.6g}")
+        if math.isfinite(self.delay_margin):
+            lines.append(f"delay margin {self.delay_margin:.6g} s at {_hz(self.delay_margin_frequency):.6g} Hz; "
+                         f"phase margin {self.phase_margin:.4f} deg")
+        else:
+            lines.append("delay margin: none (|L| never crosses 1)")
+        d = self.disk
+        lines.append(f"disk margin (symmetric): alpha = {d.alpha:.6g} (max |S - T| = {d.peak:.6g} at "
+                     f"{d.frequency_hz:.6g} Hz); gain {d.gain_margin[0]:.4g} to {d.gain_margin[1]:.4g} "
+                     f"({d.gain_margin_db[0]:+.2f} / {d.gain_margin_db[1]:+.2f} dB), phase +-{d.phase_margin:.2f} deg")
+        limit = rate_gain_limit
+        if limit is not None:
+            value = ("none up to the search bound" if not math.isfinite(limit.value)
+                     else f"D_B < {limit.value:.6g} N m s")
+            flag = "  [truncation-limited]" if limit.truncation_limited else ""
+            lines.append(f"delay study (rate gain alone, K_B held, delay {limit.fixed:g} s): {value}; "
+                         f"{limit.note}{flag}")
+        lines.append("closed-loop poles (damp)")
+        lines.append(poles_table(self.poles))
+        return "\n".join(lines)
+
     def as_dict(self) -> dict:
         """JSON-ready (frequencies in Hz, no infinities or NaN: ``None`` instead)."""
 
@@ -318,7 +434,7 @@ class Margins:
             "lower_gain_margin": num(self.lower_gain_margin),
             "phase_margin_deg": num(self.phase_margin),
             "delay_margin_s": num(self.delay_margin),
-            "delay_margin_frequency_hz": num(self.delay_margin_frequency * _HZ),
+            "delay_margin_frequency_hz": num(_hz(self.delay_margin_frequency)),
             "modes": [
                 {"label": m.label, "natural_frequency_hz": num(m.natural_frequency_hz),
                  "crossing_frequency_hz": num(m.frequency_hz), "gain_margin": num(m.gain_margin),
@@ -350,9 +466,15 @@ def damp_table(poles) -> list[dict]:
     for p in poles:
         zeta = p.damping_ratio
         rows.append({"label": p.label, "real": float(p.value.real), "imag": float(p.value.imag),
-                     "natural_frequency_hz": p.natural_frequency * _HZ,
+                     "natural_frequency_hz": _hz(p.natural_frequency),
                      "damping_ratio": float(zeta) if math.isfinite(zeta) else None})
     return rows
+
+
+def _gain_text(g: float) -> str:
+    """A gain margin and its dB (``-`` when 0 or infinite), 23 characters."""
+    db = f"{20 * math.log10(g):+9.2f}" if 0 < g < math.inf else f"{'-':>9}"
+    return f"{g:>13.6g} {db}"
 
 
 # --- the computation ------------------------------------------------------------------------------------
@@ -365,9 +487,9 @@ def _check_loop(loop, gimbal, wheel) -> None:
         raise ParameterError(f"the {loop} loop is open ({names} all zero): there is no loop to break")
 
 
-def _default_range(L: control.StateSpace, res: _Resolvent) -> tuple[float, float]:
+def _default_range(L: control.StateSpace, res: Resolvent) -> tuple[float, float]:
     """Two decades beyond every pole and finite zero of ``L`` away from the origin (rad/s)."""
-    roots = np.abs(np.concatenate([np.linalg.eigvals(L.A), _transmission_zeros(res)]))
+    roots = np.abs(np.concatenate([np.linalg.eigvals(L.A), res.transmission_zeros()]))
     roots = roots[np.isfinite(roots) & (roots > res.origin_radius)]
     if not len(roots):
         raise ParameterError("the loop has no pole or zero away from the origin: give wmin and wmax (rad/s)")
@@ -438,7 +560,7 @@ def _disk_margin(evaluate, omega: np.ndarray, G: np.ndarray) -> DiskMargin:
     return DiskMargin.of(peak, where)
 
 
-def _mode_margins(model: BoomModel, crossings: list[PhaseCrossing]) -> list[ModeMargin]:
+def _mode_margins(model: BoomModel, loop: str, crossings: list[PhaseCrossing]) -> list[ModeMargin]:
     flexible = sorted(((p.label, abs(p.value)) for p in model.poles()
                        if p.label.startswith("flexible") and p.value.imag > 0), key=lambda m: m[1])
     if not flexible:
@@ -454,8 +576,8 @@ def _mode_margins(model: BoomModel, crossings: list[PhaseCrossing]) -> list[Mode
         lo, hi = float(edges[k]), float(edges[k + 1])
         inside = [c for c in crossings if lo <= c.frequency < hi]
         best = min(inside, key=lambda c: c.gain_margin, default=None)
-        out.append(ModeMargin(label, float(wn), (lo, hi), math.inf if best is None else best.gain_margin,
-                              math.nan if best is None else best.frequency))
+        out.append(ModeMargin(label, _hz(float(wn)), math.inf if best is None else best.gain_margin,
+                              math.nan if best is None else _hz(best.frequency), loop, (lo, hi)))
     return out
 
 
@@ -522,7 +644,7 @@ def margins(model: BoomModel, loop: str = "gimbal", *, gimbal: GimbalLoop | None
     gimbal, wheel = check_loops(gimbal, wheel)
     _check_loop(loop, gimbal, wheel)
     L = loop_transfer(model, loop, gimbal, wheel)
-    res = _Resolvent.of(L)
+    res = Resolvent.of(L)
     if wmin is None or wmax is None:
         low, high = _default_range(L, res)
         wmin, wmax = (low if wmin is None else wmin), (high if wmax is None else wmax)
@@ -541,7 +663,7 @@ def margins(model: BoomModel, loop: str = "gimbal", *, gimbal: GimbalLoop | None
     stable, unstable, neutral = _stability(poles, _origin_radius(closed_loop(model, gimbal, wheel).A))
     return Margins(
         loop, stable, n_rhp, tuple(phase), tuple(_gain_crossings(evaluate, bode.omega, bode.response)),
-        tuple(_mode_margins(model, phase)), _disk_margin(evaluate, bode.omega, bode.response), tuple(poles), bode,
+        tuple(_mode_margins(model, loop, phase)), _disk_margin(evaluate, bode.omega, bode.response), tuple(poles), bode,
         _note(loop, stable, unstable, neutral, n_rhp), neutral,
     )
 
