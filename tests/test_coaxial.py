@@ -430,3 +430,29 @@ def test_bad_cluster_and_response_are_refused():
 def test_replace_sweeps_the_torqued_body():
     c = dataclasses.replace(EXAMPLES["three bodies"], torqued=0)
     assert c.torqued == 0 and c.torqued_spin_rate == 20.0
+
+
+# --- validity of the linear model (issue 13, defect 6) ----------------------------------------------------
+def test_linear_valid_flag_follows_the_stated_validity():
+    from reactionboom.coaxial import LINEAR_VALIDITY_DEG
+
+    cluster = CoaxialCluster([SpinningBody(2.0, 1.5, 10.0)])
+    unit = math.degrees(linear_response(cluster, 1.0, 3.0).max_deviation)  # deg per N m (linear in T)
+    below = linear_response(cluster, 0.99 * LINEAR_VALIDITY_DEG / unit, 3.0)
+    above = linear_response(cluster, 1.01 * LINEAR_VALIDITY_DEG / unit, 3.0)
+    assert below.linear_valid and below.validity_warning() is None
+    assert not above.linear_valid
+    assert not linear_response(cluster, -1.01 * LINEAR_VALIDITY_DEG / unit, 3.0).linear_valid  # either sign
+    # the issue's case: 1e6 N m for 3 s, a 2.3e6 deg "deviation"
+    big = linear_response(cluster, 1e6, 3.0)
+    assert not big.linear_valid
+    text = big.validity_warning()
+    assert "2.29e+06 deg" in text and "simulate_nonlinear" in text and "\n" not in text
+
+
+def test_validity_limit_is_where_the_referee_disagrees_by_percent():
+    # the stated bound beside LINEAR_VALIDITY_DEG: at 10 deg the linear error is a few per cent (< 20 %)
+    from reactionboom.coaxial import LINEAR_VALIDITY_DEG
+
+    table = linearisation_error(EXAMPLES["dual spin"], 1.0, deviations_deg=(1.0, LINEAR_VALIDITY_DEG))
+    assert 0.005 < table.at(LINEAR_VALIDITY_DEG) < 0.2

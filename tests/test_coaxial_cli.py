@@ -113,3 +113,25 @@ def test_bad_input_exits_2_with_one_line(capsys, extra, message):
     err = capsys.readouterr().err
     assert err.startswith("reactionboom: error:") and err.count("\n") == 1
     assert message in err
+
+
+# --- validity warning (issue 13, defect 6) -----------------------------------------------------------------
+def test_past_the_linear_validity_warns_on_stderr_and_flags_the_json(capsys):
+    argv = ["spin", "--body", "2,1.5,10", "--torque", "1e6", "--duration", "3"]
+    assert main([*argv, "--json"]) == 0
+    captured = capsys.readouterr()
+    data = json.loads(captured.out)  # stdout stays one valid JSON object
+    assert data["linear_valid"] is False
+    assert data["max_deviation_deg"] > 1e6
+    assert captured.err.startswith("reactionboom: warning:") and captured.err.count("\n") == 1
+    assert "10 deg" in captured.err and "simulate_nonlinear" in captured.err
+    assert main(argv) == 0  # the table too
+    captured = capsys.readouterr()
+    assert "linear_valid" in captured.out and "simulate_nonlinear" in captured.err
+
+
+def test_within_the_linear_validity_no_warning_and_no_new_key(capsys):
+    assert main([*ARGS, "--json"]) == 0
+    captured = capsys.readouterr()
+    assert "linear_valid" not in json.loads(captured.out)  # the golden output is unchanged
+    assert captured.err == ""

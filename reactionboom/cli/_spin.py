@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import csv
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -149,6 +150,10 @@ def run(args) -> int:
     if args.output:
         _write_figure(args.output, response, construction, path)
     data = summary(cluster, response, construction, path)
+    warning = response.validity_warning()
+    if warning is not None:  # the key only then: the output of a valid run stays as it was
+        data["linear_valid"] = False
+        print(f"reactionboom: warning: {warning}", file=sys.stderr)
     if args.json:
         print_json(data)
         return 0
@@ -162,5 +167,6 @@ def run(args) -> int:
              "max_reaction_torque": "N*m", "time_end": "s"}
     for key, value in data.items():
         shown = "-" if value is None else (f"{value:.6g}" if isinstance(value, float) else value)
+        shown = "False" if value is False else shown
         print(f"{key:<26}{shown!s:>16}  {units.get(key, '')}")
     return 0

@@ -20,7 +20,8 @@ Linear models (python-control, named signals)
     (``T_X, T_Y -> dtheta, dmu``), :func:`simulate_linear`
 Closed-form response
     :func:`linear_response` -> :class:`SpinAxisResponse` (deviation, rates, reaction torques,
-    nutation circle, largest deviation), :class:`SpinAxisPath`, :func:`default_t_end`
+    nutation circle, largest deviation, ``linear_valid`` against :data:`LINEAR_VALIDITY_DEG`),
+    :class:`SpinAxisPath`, :func:`default_t_end`
 Graphical method
     :func:`graphical_construction` -> :class:`GraphicalConstruction`
 Nonlinear referee
@@ -44,6 +45,7 @@ from ._data import (
 )
 from ._graphical import GraphicalConstruction, graphical_construction
 from ._linear import (
+    LINEAR_VALIDITY_DEG,
     SpinAxisPath,
     SpinAxisResponse,
     body_frame_model,
@@ -61,6 +63,7 @@ from ._nonlinear import (
 )
 
 __all__ = [
+    "LINEAR_VALIDITY_DEG",
     "CoaxialCluster",
     "ConstructionSnapshot",
     "GraphicalConstruction",

@@ -73,6 +73,12 @@ from scipy.optimize import minimize_scalar
 from ..errors import ParameterError, check_finite
 from ._cluster import CoaxialCluster
 
+#: Largest spin-axis deviation (deg) up to which the linear model is taken as valid.  Its error against
+#: the nonlinear referee grows as the square of the deviation (:func:`linearisation_error`; tested): about
+#: 1e-3 relative at 1 deg and a few per cent (below 20 %) at 10 deg; beyond, the small-angle kinematics
+#: and angle definitions no longer describe the motion and the nonlinear referee
+#: (:func:`simulate_nonlinear`) must be used.
+LINEAR_VALIDITY_DEG = 10.0
 
 def _integral_exp(omega: float, t):
     """``E(omega, t) = int_0^t exp(i omega u) du`` without cancellation (``t`` at ``omega = 0``)."""
@@ -287,6 +293,21 @@ class SpinAxisResponse:
             )
             best = max(best, -res.fun)
         return float(max(best, after))
+
+    @property
+    def linear_valid(self) -> bool:
+        """Whether the largest deviation is within the linear model's validity, :data:`LINEAR_VALIDITY_DEG`
+        (beyond it, use the nonlinear referee :func:`~reactionboom.coaxial.simulate_nonlinear`)."""
+        return math.degrees(self.max_deviation) <= LINEAR_VALIDITY_DEG
+
+    def validity_warning(self) -> str | None:
+        """One line saying the linear model is invalid for this response, or ``None`` when it is valid."""
+        if self.linear_valid:
+            return None
+        return (f"the largest spin-axis deviation, {math.degrees(self.max_deviation):.3g} deg, is past the linear "
+                f"model's validity (about {LINEAR_VALIDITY_DEG:g} deg; its error grows as the square of the "
+                "deviation): these numbers are not the motion; use the nonlinear referee "
+                "reactionboom.coaxial.simulate_nonlinear (and linearisation_error for the error)")
 
 
 def linear_response(cluster: CoaxialCluster, torque: float, duration: float) -> SpinAxisResponse:
