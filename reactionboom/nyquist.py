@@ -14,10 +14,12 @@ Method
   mode comes out wrong) and ``1e-4`` rad/s is the size of the orbital librations themselves.  So the
   contour is given to it here: the frequency grid of :func:`reactionboom.frequency.frequency_grid` for
   ``L`` (refined around every lightly damped pole and zero), ``[0, w_min]`` filled in, and points
-  inserted across every undamped pole; the indentation radius ``r`` is :data:`INDENT_FRACTION` of the
-  smallest of ``w_min`` and the real parts of the poles of ``L`` off the imaginary axis, so python-control
-  indents (to the right, its default) around the poles on the axis only: the free wheel's pole at the
-  origin, the rigid modes with the orbit off.
+  inserted across every pole on the imaginary axis (the origin included); the indentation radius ``r``
+  is :data:`INDENT_FRACTION` of the smallest of ``w_min`` and the real parts of the poles of ``L`` off the
+  imaginary axis, so python-control indents (to the right, its default) around the poles on the axis
+  only: the free wheel's pole at the origin, the rigid modes with the orbit off.  (With its defaults,
+  python-control miscounts the gimbal loop destabilised at the first boom mode, and the wheel loop
+  destabilised by a gain decrease.)
   python-control takes the side of an indentation from the sign of ``Re p``, which for a pole on the
   axis is round-off (the rigid-body Jordan block at the origin with the orbit off splits into
   ``+-3e-10``); the poles on the axis (``|Re s| <= STABILITY_TOLERANCE |s|``, or ``|s| <= sqrt(eps)
@@ -221,10 +223,11 @@ def _on_axis(poles: np.ndarray, radius: float) -> np.ndarray:
 
 
 def _contour_frequencies(omega: np.ndarray, axis_poles: np.ndarray, r: float) -> np.ndarray:
-    """``[0, w_min]``, the grid and ``INDENT_POINTS`` across each undamped pole on the upper axis."""
+    """``[0, w_min]``, the grid and ``INDENT_POINTS`` across ``[w - r, w + r]`` of each pole ``j w`` on the
+    axis (``[0, r]`` for one at the origin), which python-control moves onto the indentation."""
     parts = [np.linspace(0.0, omega[0], INDENT_POINTS), omega]
-    for w in axis_poles.imag[axis_poles.imag > r]:
-        parts.append(np.linspace(w - r, w + r, INDENT_POINTS))
+    for w in np.unique(axis_poles.imag[axis_poles.imag >= 0.0]):
+        parts.append(np.linspace(max(w - r, 0.0), w + r, INDENT_POINTS))
     return np.unique(np.concatenate(parts))
 
 
