@@ -53,15 +53,7 @@ from scipy.optimize import minimize_scalar
 from .errors import ParameterError
 from .frequency import ORIGIN_RADIUS, freqresp, frequency_grid
 from .locus import STABILITY_TOLERANCE
-from .loops import (
-    DEFAULT_GIMBAL_LOOP,
-    DEFAULT_WHEEL_LOOP,
-    GimbalLoop,
-    WheelLoop,
-    check_loops,
-    check_model,
-    loop_transfer,
-)
+from .loops import DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP, GimbalLoop, WheelLoop, check_loops, loop_transfer
 from .margins import DEFAULT_POINTS, LOOPS
 from .statespace import BoomModel
 
@@ -271,13 +263,11 @@ def nyquist(model: BoomModel, loop: str = "gimbal", *, gimbal: GimbalLoop | None
     Parameters
     ----------
     model : BoomModel
-        The plant.
-    loop : str
-        ``"gimbal"`` (``L`` broken at ``T_B``) or ``"wheel"`` (at ``T_W``).
+    loop : {"gimbal", "wheel"}
+        Where ``L`` is broken: at the plant input ``T_B`` or ``T_W``.
     gimbal, wheel : GimbalLoop, WheelLoop or None
-        The loops (default :data:`~reactionboom.loops.DEFAULT_GIMBAL_LOOP`,
-        :data:`~reactionboom.loops.DEFAULT_WHEEL_LOOP`, the same as :func:`reactionboom.margins.margins`);
-        ``None`` leaves a loop open.
+        The controller, as in :func:`reactionboom.margins.margins` (the nominal loops by default;
+        ``None`` for a loop left open).
     omega : array_like, optional
         Frequencies (rad/s), positive, of the positive imaginary axis; default
         :func:`~reactionboom.frequency.frequency_grid` of ``L`` over its default range (a decade below the
@@ -302,8 +292,7 @@ def nyquist(model: BoomModel, loop: str = "gimbal", *, gimbal: GimbalLoop | None
     >>> data.encirclements, data.open_loop_unstable, data.closed_loop_unstable, data.criterion_holds
     (-2, 2, 0, True)
     """
-    check_model(model)
-    gimbal, wheel = check_loops(gimbal, wheel)
+    gimbal, wheel = check_loops(gimbal, wheel)  # the model is checked by loop_transfer
     if loop not in LOOPS:
         raise ParameterError(f"loop must be 'gimbal' or 'wheel', got {loop!r}")
     gains = (gimbal.K_B, gimbal.D_B) if loop == "gimbal" else (wheel.K_W, wheel.D_W)
