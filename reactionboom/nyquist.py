@@ -153,7 +153,7 @@ class NyquistData:
         sense = "clockwise positive" + (f": {-n} counter-clockwise" if n < 0 else "")
         where = f"{self.description}, " if self.description else ""
         verdict = "holds" if self.criterion_holds else "FAILS: the count disagrees with the eigenvalues"
-        state = "stable" if self.stable else f"UNSTABLE ({z} poles in the right half-plane)"
+        state = "stable" if self.stable else f"UNSTABLE ({z} pole{'s' * (z != 1)} in the right half-plane)"
         if self.neutral:
             state += f"; {self.neutral} pole(s) at the origin that the loop cannot move"
         ms = self.sensitivity_peak

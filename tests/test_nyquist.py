@@ -100,7 +100,7 @@ def test_destabilised_past_the_reported_gain_margin(model4, loop):
     gimbal, wheel = _scaled(loop, inside)
     near = nyquist(model4, loop, gimbal=gimbal, wheel=wheel)
     _check_criterion(near, model4, loop, gimbal, wheel)
-    assert near.stable and near.open_loop_unstable == P
+    assert near.stable and near.open_loop_unstable == P == m.open_loop_unstable  # margins' count of P too
 
 
 @pytest.mark.parametrize("loop, gimbal, wheel", [
