@@ -102,7 +102,11 @@ def test_freqresp_beats_python_control_at_low_frequency():
     """Orbit on, cantilever-with-tip basis, below the librations: against 34-digit arithmetic.
 
     python-control is off by up to about 4e-7 here (the free wheel's exact pole at the origin and
-    gravity-gradient terms of 1e-9 next to stiffness terms of 1e4); the refined Schur solve is not.
+    gravity-gradient terms of 1e-9 next to stiffness terms of 1e4); the refined Schur solve is within
+    its bound on every channel: ``10 eps kappa`` relative, ``kappa`` the componentwise condition number
+    of the channel at that frequency (the refined solve is componentwise backward stable, so its
+    forward error is a small multiple of ``eps kappa``; 10 is that multiple, as in the module's
+    docstring).  Here ``eps kappa`` runs from 2e-16 to 6e-10 over the 24 channels.
     """
     mpmath = pytest.importorskip("mpmath")
     mpmath.mp.dps = 34
@@ -110,11 +114,13 @@ def test_freqresp_beats_python_control_at_low_frequency():
     omega = np.array([1e-7, 3e-7, 1e-6])
     ours = freqresp(sys, omega)
     A, B, C = (mpmath.matrix(m.tolist()) for m in (sys.A, sys.B, sys.C))
-    for f, w in enumerate(omega):
-        M = mpmath.mpc(0, w) * mpmath.eye(sys.nstates) - A
-        for j in range(sys.ninputs):
-            exact = np.array([complex(v) for v in C * mpmath.lu_solve(M, B.column(j))])
-            np.testing.assert_allclose(ours[:, j, f], exact, rtol=1e-10)
+    for j, input in enumerate(sys.input_labels):
+        for i, output in enumerate(sys.output_labels):
+            bound = 10 * EPS * componentwise_condition(sys, omega, input, output)
+            for f, w in enumerate(omega):
+                M = mpmath.mpc(0, w) * mpmath.eye(sys.nstates) - A
+                exact = complex((C[i, :] * mpmath.lu_solve(M, B.column(j)))[0])
+                assert abs(ours[i, j, f] - exact) <= bound[f] * abs(exact), (input, output, w)
 
 
 def test_freqresp_checks_signals_and_frequencies():
