@@ -41,7 +41,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import re
 import warnings
 from dataclasses import dataclass, field
 
@@ -49,8 +48,7 @@ import control
 import numpy as np
 import scipy.linalg
 
-from . import units
-from .errors import ConfigError, ParameterError, UnitError, check_finite
+from .errors import ParameterError, check_finite
 from .model import OUTPUTS, reduced_mechanics
 from .statespace import BoomModel, Pole
 
@@ -669,186 +667,16 @@ def _fine_steps(dt: float, tau: float, steps_per_delay: int) -> tuple[int, int]:
     )
 
 
-# --- configuration: [gimbal_loop] and [wheel_loop] ------------------------------------------------------
-_DIMENSION_NAMES = {**units.DIMENSION_NAMES, _TORQUE_TIME: "torque times time (N*m*s)"}
-_SCHEMA = {
-    "gimbal_loop": {
-        "K_B": units.TORQUE, "D_B": _TORQUE_TIME, "delay": units.TIME, "pade_order": int,
-        "lowpass_frequency": units.RATE, "lowpass_order": int, "notch_frequency": units.RATE,
-        "notch_zero_damping": units.DIMENSIONLESS, "notch_pole_damping": units.DIMENSIONLESS,
-    },
-    "wheel_loop": {
-        "K_W": units.TORQUE, "D_W": units.TIME,
-        "lowpass_frequency": units.RATE, "lowpass_order": int, "notch_frequency": units.RATE,
-        "notch_zero_damping": units.DIMENSIONLESS, "notch_pole_damping": units.DIMENSIONLESS,
-    },
-}
-_LIST_KEYS = ("notch_frequency", "notch_zero_damping", "notch_pole_damping")
+# --- configuration files ------------------------------------------------------------------------------
+#: Names of the loop tables' reader and writer, which live in :mod:`reactionboom.config.loops`; kept
+#: importable from here (lazily: config.loops imports this module) for notebook 05, the README's older
+#: form and existing scripts.
+_MOVED_TO_CONFIG = ("load_loops", "loops_from_dict", "loops_toml", "loop_table")
 
 
-def _loop_quantity(where: str, value, dimension) -> float:
-    accepted = _DIMENSION_NAMES[dimension]
-    if isinstance(value, bool) or not isinstance(value, str | int | float):
-        raise ConfigError(f"{where}: expected a {accepted} as a number or a quantity string")
-    try:
-        return units.parse_quantity(value, dimension)
-    except UnitError as exc:
-        text = str(exc)
-        if dimension not in units.DIMENSION_NAMES:  # units.py names it by its exponents
-            text = f"{text.split(', expected')[0]}, expected a {accepted}"
-        elif "expected" not in text:
-            text = f"{text}; expected a {accepted}"
-        raise ConfigError(f"{where}: {text}") from None
+def __getattr__(name):
+    if name in _MOVED_TO_CONFIG:
+        import importlib
 
-
-def _loop_values(source: str, table: str, entries) -> dict:
-    if not isinstance(entries, dict):
-        raise ConfigError(f"{source}: [{table}] must be a table, got {entries!r}")
-    schema, out = _SCHEMA[table], {}
-    for key, value in entries.items():
-        if key not in schema:
-            raise ConfigError(f"{source}: unknown key {key!r} in [{table}]; accepted keys: {', '.join(schema)}")
-        where = f"{source}: [{table}] {key} = {value!r}"
-        if schema[key] is int:
-            if isinstance(value, bool) or not isinstance(value, int):
-                raise ConfigError(f"{where}: expected an integer")
-            out[key] = value
-        elif key == "lowpass_frequency" and isinstance(value, str) and value.strip().lower() == "none":
-            out[key] = None  # no low-pass
-        elif key in _LIST_KEYS:
-            items = value if isinstance(value, list) else [value]
-            out[key] = [_loop_quantity(where, v, schema[key]) for v in items]
-        else:
-            out[key] = _loop_quantity(where, value, schema[key])
-    return out
-
-
-def _roll_off(source: str, table: str, values: dict, base: RollOff | None) -> RollOff | None:
-    keys = ("lowpass_frequency", "lowpass_order", *_LIST_KEYS)
-    if not any(k in values for k in keys):
-        return base
-    base = RollOff() if base is None else base
-    lowpass = values.get("lowpass_frequency", base.lowpass_frequency)
-    order = values.get("lowpass_order", base.lowpass_order)
-    notches = base.notches
-    if "notch_frequency" in values:
-        freqs = values["notch_frequency"]
-        dampings = {}
-        for key, default in (("notch_zero_damping", Notch.zero_damping), ("notch_pole_damping", Notch.pole_damping)):
-            given = values.get(key, [default])
-            if len(given) not in (1, len(freqs)):
-                raise ConfigError(
-                    f"{source}: [{table}] {key} gives {len(given)} values for {len(freqs)} notch frequencies; "
-                    "give one value or one per notch"
-                )
-            dampings[key] = given * len(freqs) if len(given) == 1 else given
-        notches = tuple(
-            Notch(f, z, p) for f, z, p in zip(freqs, dampings["notch_zero_damping"], dampings["notch_pole_damping"],
-                                               strict=True)
-        )
-    elif "notch_zero_damping" in values or "notch_pole_damping" in values:
-        raise ConfigError(f"{source}: [{table}] gives a notch damping without notch_frequency")
-    return RollOff(lowpass_frequency=lowpass, lowpass_order=order, notches=notches)
-
-
-def loops_from_dict(data: dict, *, source: str = "<config>", gimbal: GimbalLoop | None = None,
-                    wheel: WheelLoop | None = None) -> tuple[GimbalLoop, WheelLoop]:
-    """``(GimbalLoop, WheelLoop)`` from parsed TOML; what the tables do not give comes from ``gimbal`` and
-    ``wheel`` (default :data:`DEFAULT_GIMBAL_LOOP`, :data:`DEFAULT_WHEEL_LOOP`).
-
-    Keys of ``[gimbal_loop]``: ``K_B`` (torque per radian: ``"4e-3 N*m/rad"``), ``D_B``
-    (``"3.7 N*m*s"``), ``delay`` (``"0.1 s"``), ``pade_order`` (integer), ``lowpass_frequency``
-    (``"1e-3 Hz"``, or ``"none"``: no low-pass), ``lowpass_order`` (1 or 2), ``notch_frequency``
-    (a frequency or a list),
-    ``notch_zero_damping``, ``notch_pole_damping`` (numbers, one or one per notch); of
-    ``[wheel_loop]``: ``K_W``, ``D_W`` (``"0.019 s"``) and the same filter keys.  Bare numbers are SI
-    (a frequency in rad/s).  Errors name the file, the key, the value and what is accepted.
-    """
-    gimbal = DEFAULT_GIMBAL_LOOP if gimbal is None else gimbal
-    wheel = DEFAULT_WHEEL_LOOP if wheel is None else wheel
-    if not isinstance(data, dict):
-        raise ConfigError(f"{source}: expected tables, got {data!r}")
-    out = {}
-    for table, base in (("gimbal_loop", gimbal), ("wheel_loop", wheel)):
-        values = _loop_values(source, table, data.get(table, {}))
-        fields = {k: values[k] for k in ("K_B", "D_B", "delay", "pade_order", "K_W", "D_W") if k in values}
-        raw = data.get(table, {})
-        try:
-            roll_off = _roll_off(source, table, values, base.roll_off)
-            out[table] = dataclasses.replace(base, roll_off=roll_off, **fields)
-        except ConfigError:
-            raise
-        except ParameterError as exc:
-            match = re.match(rf"{table}\.(\w+)", str(exc))
-            if match and match.group(1) in raw:
-                key = match.group(1)
-                raise ConfigError(f"{source}: [{table}] {key} = {raw[key]!r}: {exc}") from None
-            raise ConfigError(f"{source}: [{table}] {exc}") from None
-    return out["gimbal_loop"], out["wheel_loop"]
-
-
-def load_loops(path=None) -> tuple[GimbalLoop, WheelLoop]:
-    """The loops of a configuration file's ``[gimbal_loop]`` and ``[wheel_loop]`` tables (the other tables
-    are :func:`reactionboom.load_config`'s); ``None`` gives the defaults."""
-    if path is None:
-        return DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP
-    from .config import read_toml
-
-    return loops_from_dict(read_toml(path), source=str(path))
-
-
-# --- configuration output: the inverse of loops_from_dict ----------------------------------------------
-def loop_table(loop) -> dict:
-    """A loop as the entries of its configuration table (SI numbers: rad/s for frequencies; a loop
-    without a low-pass has ``lowpass_frequency`` ``None``, written ``"none"``)."""
-    if isinstance(loop, GimbalLoop):
-        out = {"K_B": loop.K_B, "D_B": loop.D_B, "delay": loop.delay, "pade_order": loop.pade_order}
-    elif isinstance(loop, WheelLoop):
-        out = {"K_W": loop.K_W, "D_W": loop.D_W}
-    else:
-        raise ParameterError(f"expected a GimbalLoop or WheelLoop, got {type(loop).__name__}")
-    f = RollOff() if loop.roll_off is None else loop.roll_off
-    out["lowpass_frequency"] = f.lowpass_frequency
-    if f.lowpass_frequency is not None:
-        out["lowpass_order"] = f.lowpass_order
-    if f.notches:  # none: the default loops have none either
-        out["notch_frequency"] = [n.frequency for n in f.notches]
-        out["notch_zero_damping"] = [n.zero_damping for n in f.notches]
-        out["notch_pole_damping"] = [n.pole_damping for n in f.notches]
-    return out
-
-
-def _hz_text(w: float) -> str:
-    """``w`` (rad/s) in Hz with the fewest digits that read back to the same ``w``."""
-    for digits in range(1, 18):
-        text = f"{w / _HZ:.{digits}g}"
-        if float(text) * _HZ == w:
-            return text
-    return repr(w / _HZ)
-
-
-def _toml_value(key: str, value) -> str:
-    if value is None:
-        return '"none"'
-    if isinstance(value, list):
-        return "[" + ", ".join(_toml_value(key, v) for v in value) + "]"
-    if isinstance(value, int):
-        return str(value)
-    if key in ("lowpass_frequency", "notch_frequency"):
-        return f'"{_hz_text(value)} Hz"'
-    unit = {"K_B": "N*m/rad", "K_W": "N*m/rad", "D_B": "N*m*s", "D_W": "s", "delay": "s"}.get(key)
-    return f'"{value!r} {unit}"' if unit else repr(value)
-
-
-def loops_toml(gimbal: GimbalLoop | None, wheel: WheelLoop | None, *, comment: str = "") -> str:
-    """``[gimbal_loop]`` and ``[wheel_loop]`` tables that :func:`load_loops` (and every command's
-    ``--config``) reads back to the same loops (every gain, the delay and the filter, exactly; no
-    low-pass is ``"none"``).  A loop given as ``None`` (open) is written with zero gains."""
-    out = [f"# {line}" for line in comment.splitlines()]
-    for table, loop, default in (("gimbal_loop", gimbal, dataclasses.replace(DEFAULT_GIMBAL_LOOP, K_B=0.0, D_B=0.0)),
-                                 ("wheel_loop", wheel, dataclasses.replace(DEFAULT_WHEEL_LOOP, K_W=0.0, D_W=0.0))):
-        loop = default if loop is None else loop
-        out.append(f"[{table}]")
-        out += [f"{k} = {_toml_value(k, v)}" for k, v in loop_table(loop).items()]
-        out.append("")
-    return "\n".join(out)
+        return getattr(importlib.import_module("reactionboom.config"), name)
+    raise AttributeError(f"module 'reactionboom.loops' has no attribute {name!r}")

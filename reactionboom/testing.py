@@ -50,7 +50,9 @@ One TOML table per selection, with any of the bound keys (numbers in SI, or quan
     max_frequency = "0.02 Hz"
 
 and optionally the design's ``[gimbal_loop]`` / ``[wheel_loop]`` tables (as in a configuration file;
-they override the ``--config`` file's).  Unknown tables or keys, wrong units and bad values are
+they override the ``--config`` file's).  The file is read by :mod:`reactionboom.config.spec`
+(:func:`load_spec`, :func:`spec_from_dict`, :class:`Spec`, :class:`SpecBound` are re-exported here).
+Unknown tables or keys, wrong units and bad values are
 refused with the file, the key, the value and what is accepted (exit status 2).  The report prints
 one line per bound, ``OK`` or ``FAIL`` with the numbers; a bound whose selection matches no pole is a
 ``FAIL`` (a spec for modes the design does not have is wrong).
@@ -65,19 +67,20 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from . import units
-from .errors import ConfigError, ParameterError, UnitError, check_finite
+from .config.spec import (
+    BOUNDS,
+    GROUP_NAMES,
+    LABEL_WORDS,
+    SPECIAL_SELECTIONS,
+    Spec,
+    SpecBound,
+    load_spec,
+    spec_from_dict,
+)
+from .errors import ParameterError, check_finite
 from .statespace import Pole
 
 _HZ = 2.0 * math.pi
-#: Names every selection understands besides labels.
-SPECIAL_SELECTIONS = ("all", "slow")
-#: Groups of :mod:`reactionboom.tuning` (for tuning results and spec checks).
-GROUP_NAMES = ("attitude", "wheel-loop", "flexible", "delay")
-#: First words of the labels of :func:`reactionboom.locus.closed_loop_poles`.
-LABEL_WORDS = ("rigid", "wheel", "libration", "flexible", "filter", "delay")
-#: Bounds, with the physical dimension of their value.
-BOUNDS = {"min_damping": units.DIMENSIONLESS, "max_real_part": units.RATE, "max_frequency": units.RATE}
 
 
 class PoleCheckError(AssertionError):
@@ -365,35 +368,7 @@ def _expected(expected) -> list[tuple[str, complex]]:
     return out
 
 
-# --- spec files ------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class SpecBound:
-    """One bound of a spec: ``selection``, ``bound`` name, ``limit`` (SI) and selections to ignore."""
-
-    selection: str
-    bound: str
-    limit: float
-    ignore: tuple = ()
-
-    def describe(self) -> str:
-        unit = {"min_damping": "", "max_real_part": " 1/s", "max_frequency": " rad/s"}[self.bound]
-        extra = f" ({self.limit / _HZ:.6g} Hz)" if self.bound == "max_frequency" else ""
-        return f"[{self.selection}] {self.bound} {self.limit:.6g}{unit}{extra}"
-
-
-@dataclass(frozen=True)
-class Spec:
-    """A parsed spec file: the bounds and the raw loop tables (if any)."""
-
-    source: str
-    bounds: tuple
-    loop_tables: dict
-
-    @property
-    def selections(self) -> list[str]:
-        return sorted({b.selection for b in self.bounds})
-
-
+# --- spec files (read by reactionboom.config.spec) -------------------------------------------------
 @dataclass(frozen=True)
 class SpecLine:
     """The outcome of one bound."""
@@ -425,74 +400,6 @@ class SpecReport:
         return {"spec": self.spec.source, "ok": self.ok,
                 "bounds": [{"selection": line.bound.selection, "bound": line.bound.bound, "limit": line.bound.limit,
                             "ok": line.ok, "text": line.text} for line in self.lines]}
-
-
-def _valid_selection(name: str) -> bool:
-    if name in SPECIAL_SELECTIONS or name in GROUP_NAMES or name in LABEL_WORDS:
-        return True
-    word, _, number = name.partition(" ")
-    return word in ("flexible", "libration") and number.isdigit() and int(number) >= 1
-
-
-def spec_from_dict(data: dict, *, source: str = "<spec>") -> Spec:
-    """Validate parsed TOML into a :class:`Spec` (module docstring for the schema)."""
-    if not isinstance(data, dict):
-        raise ConfigError(f"{source}: expected tables, got {data!r}")
-    accepted = (f"a selection ({', '.join(SPECIAL_SELECTIONS + GROUP_NAMES + LABEL_WORDS)}, or a label such as "
-                "\"flexible 3\"), gimbal_loop or wheel_loop")
-    bounds, loops = [], {}
-    for table, entries in data.items():
-        if table in ("gimbal_loop", "wheel_loop"):
-            loops[table] = entries
-            continue
-        if not _valid_selection(table):
-            raise ConfigError(f"{source}: unknown table [{table}]; accepted tables: {accepted}")
-        if not isinstance(entries, dict):
-            raise ConfigError(f"{source}: [{table}] must be a table of bounds, got {entries!r}")
-        ignore = entries.get("ignore", [])
-        if isinstance(ignore, str):
-            ignore = [ignore]
-        if not isinstance(ignore, list) or not all(isinstance(n, str) for n in ignore):
-            raise ConfigError(f"{source}: [{table}] ignore = {ignore!r}: expected a list of labels or selections")
-        for name in ignore:
-            if not _valid_selection(name):
-                raise ConfigError(f"{source}: [{table}] ignore = {ignore!r}: unknown selection {name!r}; "
-                                  f"accepted: {accepted.rsplit(',', 1)[0]}")
-        found = False
-        for key, value in entries.items():
-            if key == "ignore":
-                continue
-            if key not in BOUNDS:
-                raise ConfigError(f"{source}: unknown key {key!r} in [{table}]; accepted keys: "
-                                  f"{', '.join(BOUNDS)}, ignore")
-            where = f"{source}: [{table}] {key} = {value!r}"
-            if isinstance(value, bool) or not isinstance(value, int | float | str):
-                raise ConfigError(f"{where}: expected a number or a quantity string")
-            try:
-                limit = units.parse_quantity(value, BOUNDS[key])
-            except UnitError as exc:
-                raise ConfigError(f"{where}: {exc}") from None
-            if not math.isfinite(limit):
-                raise ConfigError(f"{where}: must be finite")
-            if key == "min_damping" and not -1.0 <= limit <= 1.0:
-                raise ConfigError(f"{where}: a damping ratio lies between -1 and 1")
-            if key == "max_frequency" and not limit > 0:
-                raise ConfigError(f"{where}: a natural frequency bound must be positive (rad/s, or give Hz)")
-            bounds.append(SpecBound(table, key, float(limit), tuple(ignore)))
-            found = True
-        if not found:
-            raise ConfigError(f"{source}: [{table}] gives no bound; accepted keys: {', '.join(BOUNDS)}")
-    if not bounds:
-        raise ConfigError(f"{source}: the spec gives no bound; add a table such as [flexible] with "
-                          "min_damping = 0.0025")
-    return Spec(source, tuple(bounds), loops)
-
-
-def load_spec(path) -> Spec:
-    """Read and validate a spec file."""
-    from .config import read_toml
-
-    return spec_from_dict(read_toml(path), source=str(path))
 
 
 def check_spec(spec: Spec, sys, *, model=None) -> SpecReport:
@@ -531,6 +438,21 @@ def _worst(poles, bound) -> LabelledPole:
 
 
 __all__ = [
-    "BOUNDS", "GROUP_NAMES", "LabelledPole", "PoleCheckError", "Spec", "SpecReport", "assert_poles_near",
-    "assert_poles_within", "check_spec", "labelled_poles", "load_spec", "selects", "spec_from_dict", "violations",
+    "BOUNDS",
+    "GROUP_NAMES",
+    "LABEL_WORDS",
+    "SPECIAL_SELECTIONS",
+    "LabelledPole",
+    "PoleCheckError",
+    "Spec",
+    "SpecBound",
+    "SpecReport",
+    "assert_poles_near",
+    "assert_poles_within",
+    "check_spec",
+    "labelled_poles",
+    "load_spec",
+    "selects",
+    "spec_from_dict",
+    "violations",
 ]

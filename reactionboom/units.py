@@ -7,7 +7,9 @@ agreement (1959) and the standard acceleration of gravity.
 Quantity strings are a number followed by a unit expression: ``"150 ft"``, ``"1.9e7 psi"``,
 ``"1930 slug*ft^2"``, ``"0.9225e-2 slug/in^3"``, ``"7.29e-5 rad/s"``.  Units are multiplied with
 ``*`` (or a space) and divided with ``/``, read left to right (``a/b*c`` is ``(a/b)*c``);
-``^`` raises a unit to an integer power.  ``lb`` alone is refused as ambiguous: write ``lbf``
+``^`` raises a unit to an integer power.  Times may be in ``s``, ``ms``, ``us`` (or ``µs``), ``min``, ``h``,
+``day``; frequencies in ``Hz`` or ``mHz`` (an angular rate: ``1 Hz`` is ``2 pi rad/s``).
+``lb`` alone is refused as ambiguous: write ``lbf``
 (pound-force) or ``lbm`` (pound-mass).
 
 A dependency such as pint would also do this; the toolbox needs fifteen units and one dimension
@@ -44,6 +46,7 @@ PRESSURE = (1, -1, -2)
 BENDING_STIFFNESS = (1, 3, -2)
 TORQUE = (1, 2, -2)
 FORCE = (1, 1, -2)
+TORQUE_TIME = (1, 2, -1)  # N m s: the gimbal loop's rate gain
 
 DIMENSION_NAMES = {
     DIMENSIONLESS: "dimensionless number or angle (rad, deg)",
@@ -58,6 +61,7 @@ DIMENSION_NAMES = {
     BENDING_STIFFNESS: "bending stiffness (N*m^2)",
     TORQUE: "torque (N*m)",
     FORCE: "force (N)",
+    TORQUE_TIME: "torque times time (N*m*s)",
 }
 
 # name -> (factor to SI, dimension)
@@ -73,6 +77,9 @@ _UNITS: dict[str, tuple[float, tuple[int, int, int]]] = {
     "slug": (SLUG, MASS),
     "lbm": (POUND_MASS, MASS),
     "s": (1.0, TIME),
+    "ms": (1e-3, TIME),
+    "us": (1e-6, TIME),
+    "µs": (1e-6, TIME),
     "min": (60.0, TIME),
     "h": (3600.0, TIME),
     "day": (86400.0, TIME),
@@ -80,6 +87,7 @@ _UNITS: dict[str, tuple[float, tuple[int, int, int]]] = {
     "deg": (math.pi / 180.0, DIMENSIONLESS),
     "rev": (2.0 * math.pi, DIMENSIONLESS),
     "Hz": (2.0 * math.pi, RATE),
+    "mHz": (2e-3 * math.pi, RATE),
     "N": (1.0, FORCE),
     "lbf": (POUND_FORCE, FORCE),
     "Pa": (1.0, PRESSURE),
@@ -90,7 +98,7 @@ _UNITS: dict[str, tuple[float, tuple[int, int, int]]] = {
 }
 
 _NUMBER = re.compile(r"^\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)\s*(.*?)\s*$")
-_TERM = re.compile(r"^([A-Za-z]+)(?:\^([+-]?\d+))?$")
+_TERM = re.compile(r"^([A-Za-zµ]+)(?:\^([+-]?\d+))?$")
 
 
 def _unit(expr: str) -> tuple[float, tuple[int, int, int]]:
@@ -117,14 +125,18 @@ def _unit(expr: str) -> tuple[float, tuple[int, int, int]]:
             raise UnitError(f"unknown unit {name!r} in {expr!r}; known units: {', '.join(_UNITS)}")
         f, d = _UNITS[name]
         sign = -1 if op == "/" else 1
-        factor *= f ** (sign * power)
+        try:
+            factor *= f ** (sign * power)
+        except OverflowError:
+            raise UnitError(f"unit {token!r} in {expr!r}: the power {power} is out of range") from None
         for k in range(3):
             dim[k] += sign * power * d[k]
         op = "*"
     return factor, (dim[0], dim[1], dim[2])
 
 
-def _article(noun: str) -> str:
+def article(noun: str) -> str:
+    """``noun`` with its indefinite article (``"an angular rate"``)."""
     return ("an " if noun[:1] in "aeiou" else "a ") + noun
 
 
@@ -159,10 +171,51 @@ def parse_quantity(text, dimension: tuple[int, int, int]) -> float:
     factor, dim = _unit(unit)
     if dim != dimension:
         raise UnitError(
-            f"{text!r} is {_article(DIMENSION_NAMES.get(dim, str(dim)))}, "
-            f"expected {_article(DIMENSION_NAMES.get(dimension, str(dimension)))}"
+            f"{text!r} is {article(DIMENSION_NAMES.get(dim, str(dim)))}, "
+            f"expected {article(DIMENSION_NAMES.get(dimension, str(dimension)))}"
         )
     return value * factor
+
+
+def quantity(text, dimension: tuple[int, int, int], *, dimension_name: str | None = None,
+             positive: bool = False, nonnegative: bool = False) -> float:
+    """The one reader of a user's quantity (configuration files and command-line options alike): the SI
+    value of ``text`` (a number, taken as SI, or a quantity string), checked finite (and positive or
+    non-negative when asked).
+
+    Parameters
+    ----------
+    text : str or float
+        ``"150 ft"``, ``"2 h"``, ``"1 mHz"``, ``45.72`` ...
+    dimension : tuple of int
+        Expected (mass, length, time) exponents.
+    dimension_name : str, optional
+        How the expected dimension is named in messages (default :data:`DIMENSION_NAMES`).
+    positive, nonnegative : bool
+        Also require ``> 0`` (``>= 0``).
+
+    Raises
+    ------
+    UnitError
+        One line: what could not be read, or what the value is and what is expected.
+    """
+    accepted = dimension_name or DIMENSION_NAMES.get(dimension, str(dimension))
+    try:
+        value = parse_quantity(text, dimension)
+    except UnitError as exc:
+        message = str(exc)
+        if "expected" not in message:
+            message = f"{message}; expected {article(accepted)}"
+        elif dimension not in DIMENSION_NAMES:
+            message = f"{message.split(', expected')[0]}, expected {article(accepted)}"
+        raise UnitError(message) from None
+    if not math.isfinite(value):
+        raise UnitError(f"must be finite, got {value!r}")
+    if positive and not value > 0:
+        raise UnitError(f"must be positive, got {value!r}")
+    if nonnegative and not value >= 0:
+        raise UnitError(f"must be zero or positive, got {value!r}")
+    return value
 
 
 def dimension_of(unit: str) -> tuple[int, int, int]:

@@ -1,4 +1,4 @@
-"""Configuration files: TOML, one table per part of the satellite, values with units.
+"""The satellite's tables of a configuration file: one table per part of the satellite, values with units.
 
 Example (every key optional; what a file does not give comes from :func:`reactionboom.nominal`)::
 
@@ -38,13 +38,11 @@ the key, the value and what is accepted.
 from __future__ import annotations
 
 import dataclasses
-import re
-import tomllib
-from pathlib import Path
 
-from . import units
-from .errors import ConfigError, ParameterError
-from .params import Boom, Config, Section, StemTube, nominal
+from .. import units
+from ..errors import ConfigError, ParameterError
+from ..params import Boom, Config, Section, StemTube, nominal
+from .reading import check_keys, check_tables, read_toml, remap_error, table_quantity
 
 #: Accepted keys of each table and their physical dimension.
 SCHEMA: dict[str, dict[str, tuple[int, int, int]]] = {
@@ -70,49 +68,24 @@ SCHEMA: dict[str, dict[str, tuple[int, int, int]]] = {
     "damping": {"ratio": units.DIMENSIONLESS},
 }
 
-#: Tables read by other parts of the toolbox (control loops); accepted here and left to them.
+#: Tables of the control loops (:mod:`reactionboom.config.loop_tables`); :func:`config_from_dict` accepts
+#: them and leaves them to their reader.
 OTHER_TABLES: tuple[str, ...] = ("gimbal_loop", "wheel_loop")
+#: The model table (:mod:`reactionboom.config.document`), likewise accepted and left to its reader.
+MODEL_TABLE = "model"
 
 _TUBE_KEYS = ("diameter", "thickness", "density", "modulus")
 _DIRECT_KEYS = ("mass_per_length", "bending_stiffness")
 
 
-def read_toml(path) -> dict:
-    """Parse a TOML file, turning I/O and syntax errors into :class:`ConfigError`."""
-    path = Path(path)
-    try:
-        with path.open("rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such configuration file") from None
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
-
-
 def _quantity(source: str, table: str, key: str, value, dimension) -> float:
-    accepted = units.DIMENSION_NAMES[dimension]
-    where = f"{source}: [{table}] {key} = {value!r}"
-    if isinstance(value, bool) or not isinstance(value, str | int | float):
-        raise ConfigError(f"{where}: expected a {accepted} as a number or a quantity string")
-    try:
-        return units.parse_quantity(value, dimension)
-    except ParameterError as exc:
-        message = str(exc) if "expected" in str(exc) else f"{exc}; expected a {accepted}"
-        raise ConfigError(f"{where}: {message}") from None
+    return table_quantity(f"{source}: [{table}] {key} = {value!r}", value, dimension)
 
 
 def _table_values(source: str, table: str, entries) -> dict:
-    if not isinstance(entries, dict):
-        raise ConfigError(f"{source}: [{table}] must be a table, got {entries!r}")
     schema = SCHEMA[table]
     out = {}
-    for key, value in entries.items():
-        if key not in schema:
-            raise ConfigError(
-                f"{source}: unknown key {key!r} in [{table}]; accepted keys: {', '.join(schema)}"
-            )
+    for key, value in check_keys(source, table, entries, schema).items():
         if key == "gimbal_offset":
             if not isinstance(value, list) or len(value) != 2:
                 raise ConfigError(
@@ -128,20 +101,11 @@ def _table_values(source: str, table: str, entries) -> dict:
 
 
 def _build(source: str, table: str, raw: dict, builder, *args, **kwargs):
-    """Call a parameter constructor, prefixing its validation error with the file name and, when the
-    error names a key of the file's table, that key and its value as written (``"-1 ft"``, not only
-    its SI value)."""
+    """Call a parameter constructor, its validation error remapped to the file's key (:func:`remap_error`)."""
     try:
         return builder(*args, **kwargs)
     except ParameterError as exc:
-        match = re.match(rf"{re.escape(table)}\.(\w+)(?:\[(\d)\])?", str(exc))
-        key = match and match.group(1)
-        if key in raw:
-            value, shown = raw[key], key
-            if match.group(2) is not None and isinstance(value, list):
-                value, shown = value[int(match.group(2))], f"{key}[{match.group(2)}]"
-            raise ConfigError(f"{source}: [{table}] {shown} = {value!r}: {exc}") from None
-        raise ConfigError(f"{source}: [{table}] {exc}") from None
+        raise remap_error(source, table, raw, exc) from None
 
 
 def _boom(source: str, values: dict, base: Boom, raw: dict) -> Boom:
@@ -191,14 +155,8 @@ def config_from_dict(data: dict, *, source: str = "<config>", base: Config | Non
         Where missing values come from; :func:`reactionboom.nominal` by default.
     """
     base = nominal() if base is None else base
-    if not isinstance(data, dict):
-        raise ConfigError(f"{source}: expected tables, got {data!r}")
+    check_tables(source, data, (*SCHEMA, *OTHER_TABLES, MODEL_TABLE))
     for table, entries in data.items():
-        if table not in SCHEMA and table not in OTHER_TABLES:
-            raise ConfigError(
-                f"{source}: unknown table [{table}]; accepted tables: "
-                f"{', '.join([f'[{t}]' for t in (*SCHEMA, *OTHER_TABLES)])}"
-            )
         if table in SCHEMA and not isinstance(entries, dict):
             raise ConfigError(f"{source}: {table} must be a table [{table}], got {entries!r}")
     values = {table: _table_values(source, table, data.get(table, {})) for table in SCHEMA}
