@@ -1,7 +1,9 @@
 """The control loops' tables of a configuration file, ``[gimbal_loop]`` and ``[wheel_loop]``, as plain values.
 
 This module sits at the bottom layer with the rest of :mod:`reactionboom.config` (it imports neither
-python-control nor the loop classes): it reads a table into validated SI values (every key's dimension,
+python-control nor the loop classes): its keys, units and integer-ness come from the one declaration of
+the control law's parameters (:data:`reactionboom.law.LAW_PARAMETERS`); it reads a table into validated
+SI values (every key's dimension,
 sign and range checked here, with the same messages as the loop classes give) and writes such values back
 as a table.  :mod:`reactionboom.config.loops` builds :class:`~reactionboom.loops.GimbalLoop` and
 :class:`~reactionboom.loops.WheelLoop` from them, one layer up, so ``params`` can validate a whole design
@@ -22,9 +24,10 @@ from dataclasses import dataclass
 
 from .. import units
 from ..errors import ConfigError, ParameterError, check_finite
+from ..law import LAW_PARAMETERS, LawParameter, law_parameters
 from .reading import check_keys, table_quantity
 
-#: Highest Pade order accepted (as :data:`reactionboom.loops.MAX_PADE_ORDER`).
+#: Highest Pade order accepted (as :data:`reactionboom.loops.MAX_PADE_ORDER`; tests/test_config.py checks).
 MAX_PADE_ORDER = 10
 #: The loop tables, in the order they are written.
 LOOP_TABLES = ("gimbal_loop", "wheel_loop")
@@ -42,26 +45,26 @@ class Key:
     allowed: object = "any"
 
 
-_FILTER_KEYS = {
-    "lowpass_frequency": Key(units.RATE, "Hz", allowed="positive"),
-    "lowpass_order": Key(int, allowed=(1, 2)),
-    "notch_frequency": Key(units.RATE, "Hz", listed=True, allowed="positive"),
-    "notch_zero_damping": Key(units.DIMENSIONLESS, listed=True, allowed="nonnegative"),
-    "notch_pole_damping": Key(units.DIMENSIONLESS, listed=True, allowed="positive"),
-}
-#: Accepted keys of each loop table.
+#: The range each parameter's value must lie in (the loop classes enforce the same; "any" when absent).
+_ALLOWED = {"delay": "nonnegative", "pade_order": (1, MAX_PADE_ORDER), "lowpass_frequency": "positive",
+            "lowpass_order": (1, 2), "notch_frequency": "positive", "notch_zero_damping": "nonnegative",
+            "notch_pole_damping": "positive"}
+
+
+def _key(p: LawParameter) -> Key:
+    """The table key of a declared parameter (frequencies are written in Hz, read in any rate unit)."""
+    unit = "Hz" if p.dimension == units.RATE else p.unit
+    return Key(int if p.integer else p.dimension, unit, p.name.startswith("notch_"), _ALLOWED.get(p.name, "any"))
+
+
+#: Accepted keys of each loop table, from the declaration of the control law's parameters.
 LOOP_SCHEMA: dict[str, dict[str, Key]] = {
-    "gimbal_loop": {
-        "K_B": Key(units.TORQUE, "N*m/rad"), "D_B": Key(units.TORQUE_TIME, "N*m*s"),
-        "delay": Key(units.TIME, "s", allowed="nonnegative"), "pade_order": Key(int, allowed=(1, MAX_PADE_ORDER)),
-        **_FILTER_KEYS,
-    },
-    "wheel_loop": {"K_W": Key(units.TORQUE, "N*m/rad"), "D_W": Key(units.TIME, "s"), **_FILTER_KEYS},
+    table: {p.name: _key(p) for p in LAW_PARAMETERS if p.table == table} for table in LOOP_TABLES
 }
 #: Keys that may hold one value per notch.
-LIST_KEYS = tuple(k for k, spec in _FILTER_KEYS.items() if spec.listed)
+LIST_KEYS = tuple(k for k, spec in LOOP_SCHEMA["gimbal_loop"].items() if spec.listed)
 #: Keys of the roll-off filter (the rest are the loop's own fields).
-FILTER_KEYS = tuple(_FILTER_KEYS)
+FILTER_KEYS = tuple(p.name for p in law_parameters("gimbal") if p.kind == "filter" or p.name == "lowpass_order")
 #: What each range check is called in messages (the loop classes' names for the same checks).
 _SUBJECT = {"lowpass_frequency": "roll-off lowpass_frequency", "notch_frequency": "notch frequency",
             "notch_zero_damping": "notch zero_damping", "notch_pole_damping": "notch pole_damping"}
@@ -72,7 +75,7 @@ def _checked(table: str, key: str, spec: Key, value):
         lo, hi = spec.allowed
         if not lo <= value <= hi:
             what = "1 or 2" if (lo, hi) == (1, 2) else f"an integer from {lo} to {hi}"
-            name = f"roll-off {key}" if key in _FILTER_KEYS else f"{table}.{key}"
+            name = f"roll-off {key}" if key in FILTER_KEYS else f"{table}.{key}"
             raise ParameterError(f"{name} must be {what}, got {value!r}")
         return value
     name = _SUBJECT.get(key, f"{table}.{key}")

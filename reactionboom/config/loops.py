@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 
 from ..errors import ConfigError, ParameterError
+from ..law import law_parameters
 from ..loops import DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP, GimbalLoop, Notch, RollOff, WheelLoop
 from .loop_tables import FILTER_KEYS, LOOP_TABLES, loop_table_text, loop_tables
 from .reading import read_toml, remap_error
@@ -85,12 +86,10 @@ def load_loops(path=None) -> tuple[GimbalLoop, WheelLoop]:
 def loop_table(loop) -> dict:
     """A loop as the entries of its configuration table (SI numbers: rad/s for frequencies; a loop
     without a low-pass has ``lowpass_frequency`` ``None``, written ``"none"``)."""
-    if isinstance(loop, GimbalLoop):
-        out = {"K_B": loop.K_B, "D_B": loop.D_B, "delay": loop.delay, "pade_order": loop.pade_order}
-    elif isinstance(loop, WheelLoop):
-        out = {"K_W": loop.K_W, "D_W": loop.D_W}
-    else:
+    if not isinstance(loop, GimbalLoop | WheelLoop):
         raise ParameterError(f"expected a GimbalLoop or WheelLoop, got {type(loop).__name__}")
+    which = "gimbal" if isinstance(loop, GimbalLoop) else "wheel"
+    out = {p.name: getattr(loop, p.name) for p in law_parameters(which) if p.name not in FILTER_KEYS}
     f = RollOff() if loop.roll_off is None else loop.roll_off
     out["lowpass_frequency"] = f.lowpass_frequency
     if f.lowpass_frequency is not None:
