@@ -1,16 +1,16 @@
 """The CI check a design would commit: its closed-loop poles stay where the requirements put them.
 
 Run with ``python -m pytest examples/test_my_design.py`` from the repository root.  ``design.toml`` is
-the output of ``reactionboom tune --write-config examples/design.toml``: the satellite and the tuned
-``[gimbal_loop]`` / ``[wheel_loop]`` gains.  The first test checks the requirements' bounds on the poles
+the output of ``reactionboom tune --write-config examples/design.toml``: the tuned ``[gimbal_loop]`` /
+``[wheel_loop]`` gains, the ``[model]`` they were tuned on and the satellite.
+The first test checks the requirements' bounds on the poles
 (any change of the gains, the filters or the satellite that breaks one fails with the offending poles
 listed); the second pins the poles of the tuned design (any change that moves them fails).
 """
 
 from pathlib import Path
 
-import reactionboom as rb
-from reactionboom.loops import load_loops
+from reactionboom.config import load_design
 from reactionboom.testing import assert_poles_near, assert_poles_within
 from reactionboom.tuning import pole_groups
 
@@ -19,9 +19,8 @@ DESIGN = Path(__file__).with_name("design.toml")
 
 def design_poles():
     """The closed loop's poles, labelled, with their groups (attitude, wheel-loop, flexible, delay)."""
-    model = rb.BoomModel(rb.load_config(DESIGN))  # 16 cantilever-with-tip modes, as tuned
-    gimbal, wheel = load_loops(DESIGN)
-    return pole_groups(model, gimbal, wheel)
+    design = load_design(DESIGN)  # satellite, loops and [model], read once
+    return pole_groups(design.boom_model(), *design.loops)  # the model it was tuned on
 
 
 def test_poles_within_the_requirements():

@@ -84,7 +84,7 @@ def test_bode_command_writes_svg_and_pdf(tmp_path, capsys, suffix):
 @pytest.mark.parametrize(
     ("argv", "needle"),
     [
-        (["bode", "--output", "gimbal_rate"], "valid outputs: theta, beta, eps, eps_dot, delta, omega_w"),
+        (["bode", "--signal", "gimbal_rate"], "valid outputs: theta, beta, eps, eps_dot, delta, omega_w"),
         (["bode", "--input", "T_X"], "valid inputs: T_B, T_W, F_J, T_D"),
         (["bode", "--fmin", "1", "--fmax", "0.1"], "--fmin must be below --fmax"),
         (["bode", "--fmin", "-1"], "--fmin must be a positive frequency"),

@@ -53,6 +53,11 @@ def main(argv=None) -> int:
     except ReactionBoomError as exc:
         print(f"reactionboom: error: {exc}".replace("\n", " "), file=sys.stderr)
         return 2
+    except OverflowError as exc:  # e.g. length = "1e300 m": finite, but its powers are not
+        print(f"reactionboom: error: a computation overflowed ({exc.args[-1] if exc.args else exc}): an input is "
+              "out of any physical range",
+              file=sys.stderr)
+        return 2
     except BrokenPipeError:  # output piped into `head` and the like
         sys.stdout = open(os.devnull, "w")  # silence the flush at exit
         return 0

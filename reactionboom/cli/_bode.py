@@ -5,12 +5,18 @@ from __future__ import annotations
 import csv
 import math
 
-from ..errors import ParameterError, ReactionBoomError
-from ..model import INPUTS, OUTPUTS
-from ._common import add_model_options, build_model
+from ..errors import ParameterError
+from ..units import RATE
+from ._common import add_force_option, announce, check_outputs, option_quantity, output_file, write_figure
+from ._design import add_model_options, build_model, design_file
 
 #: Default plotting range (Hz): the rigid-body region up to the first six boom modes.
 DEFAULT_FMIN_HZ, DEFAULT_FMAX_HZ = 1e-4, 1.0
+#: The model's signals (as reactionboom.model.INPUTS/OUTPUTS, which importing would cost every command's
+#: start-up; tests/test_bode.py checks they agree).
+INPUTS = ("T_B", "T_W", "F_J", "T_D")
+OUTPUTS = ("theta", "beta", "eps", "eps_dot", "delta", "omega_w")
+_TWO_PI = 2 * math.pi
 
 
 def register(sub) -> None:
@@ -21,19 +27,39 @@ def register(sub) -> None:
         "lightly damped pole and zero; magnitude in dB, phase in degrees, frequency in Hz.",
     )
     p.add_argument("--input", default="T_B", help=f"input signal: {', '.join(INPUTS)} (default T_B)")
-    p.add_argument("--output", default="eps_dot", help=f"output signal: {', '.join(OUTPUTS)} (default eps_dot)")
+    p.add_argument("--signal", "--output-signal", dest="signal", default="eps_dot", metavar="OUTPUT",
+                   help=f"output signal: {', '.join(OUTPUTS)} (default eps_dot)")
     add_model_options(p)
-    p.add_argument("--fmin", type=float, default=DEFAULT_FMIN_HZ, metavar="HZ",
-                   help=f"lowest frequency, Hz (default {DEFAULT_FMIN_HZ:g})")
-    p.add_argument("--fmax", type=float, default=DEFAULT_FMAX_HZ, metavar="HZ",
-                   help=f"highest frequency, Hz (default {DEFAULT_FMAX_HZ:g})")
+    p.add_argument("--fmin", default=None, metavar="F",
+                   help=f"lowest frequency: Hz, or a quantity such as '1 mHz' (default {DEFAULT_FMIN_HZ:g} Hz)")
+    p.add_argument("--fmax", default=None, metavar="F",
+                   help=f"highest frequency: Hz, or a quantity (default {DEFAULT_FMAX_HZ:g} Hz)")
     p.add_argument("--points", type=int, default=500, metavar="K",
                    help="log-spaced base points before refinement (default 500)")
     p.add_argument("--classical", action="store_true",
                    help="draw the classical pinned-free and clamped-free boom-with-tip frequencies")
-    p.add_argument("-o", "--output-file", dest="figure", metavar="FILE", help="write the plot (.png, .svg or .pdf)")
+    p.add_argument("-o", "--output", dest="figure", metavar="FILE", help="write the plot (.png, .svg or .pdf)")
     p.add_argument("--csv", metavar="FILE", help="write frequency_hz,magnitude_db,phase_deg, one row per grid point")
+    add_force_option(p)
     p.set_defaults(func=run)
+
+
+def frequency_hz(option: str, text, default: float) -> float:
+    """A frequency option in Hz: a bare number is Hz; a quantity string (``"1 mHz"``, ``"0.1 rad/s"``) is
+    converted."""
+    if text is None:
+        return default
+    try:
+        return _positive_hz(option, float(text))
+    except ValueError:
+        pass
+    return _positive_hz(option, option_quantity(option, text, RATE) / _TWO_PI)
+
+
+def _positive_hz(option: str, value: float) -> float:
+    if not (math.isfinite(value) and value > 0):
+        raise ParameterError(f"{option} must be a positive frequency in Hz, got {value!r}")
+    return value
 
 
 def _check_signal(name: str, valid, kind: str) -> str:
@@ -43,53 +69,45 @@ def _check_signal(name: str, valid, kind: str) -> str:
 
 
 def run(args) -> int:
+    _check_signal(args.input, INPUTS, "input")
+    _check_signal(args.signal, OUTPUTS, "output")
+    fmin = frequency_hz("--fmin", args.fmin, DEFAULT_FMIN_HZ)
+    fmax = frequency_hz("--fmax", args.fmax, DEFAULT_FMAX_HZ)
+    if not fmin < fmax:
+        raise ParameterError(f"--fmin must be below --fmax, got {fmin!r} and {fmax!r} Hz")
+    check_outputs(("-o", args.figure, "figure"), ("--csv", args.csv, "file"))
+    design_file(args)  # the whole --config file is validated
     from ..frequency import bode_data, frequency_grid
 
-    _check_signal(args.input, INPUTS, "input")
-    _check_signal(args.output, OUTPUTS, "output")
-    for name in ("fmin", "fmax"):
-        value = getattr(args, name)
-        if not (math.isfinite(value) and value > 0):
-            raise ParameterError(f"--{name} must be a positive frequency in Hz, got {value!r}")
-    if not args.fmin < args.fmax:
-        raise ParameterError(f"--fmin must be below --fmax, got {args.fmin!r} and {args.fmax!r} Hz")
-    if args.figure is not None:
-        from ..plots._common import check_figure_path
-
-        check_figure_path(args.figure)
     model = build_model(args)
     sys = model.linearize()
-    two_pi = 2 * math.pi
-    omega = frequency_grid(sys, wmin=args.fmin * two_pi, wmax=args.fmax * two_pi, points=args.points,
-                           input=args.input, output=args.output)
-    data = bode_data(sys, omega, input=args.input, output=args.output)
+    omega = frequency_grid(sys, wmin=fmin * _TWO_PI, wmax=fmax * _TWO_PI, points=args.points,
+                           input=args.input, output=args.signal)
+    data = bode_data(sys, omega, input=args.input, output=args.signal)
     if args.csv is not None:
-        _write_csv(args.csv, data)
+        with output_file(args.csv, option="--csv", force=args.force) as tmp:
+            _write_csv(tmp, data)
     if args.figure is not None:
-        from ..plots._common import save_figure
         from ..plots.bode import bode_plot
 
         classical = None
         if args.classical:
-            classical = {k: v / two_pi for k, v in model.classical_frequencies().items()}
-        title = f"{args.output} / {args.input}: {model.n_modes} {model.basis} modes"
-        save_figure(bode_plot(data, classical=classical, title=title), args.figure)
-    print(f"{args.output}/{args.input}: {len(data.omega)} frequencies, {args.fmin:g} to {args.fmax:g} Hz; "
+            classical = {k: v / _TWO_PI for k, v in model.classical_frequencies().items()}
+        title = f"{args.signal} / {args.input}: {model.n_modes} {model.basis} modes"
+        write_figure(bode_plot(data, classical=classical, title=title), args.figure, force=args.force)
+    print(f"{args.signal}/{args.input}: {len(data.omega)} frequencies, {fmin:g} to {fmax:g} Hz; "
           f"{model.n_modes} {model.basis} modes")
     print("resonances (Hz):     " + ", ".join(f"{x:.6g}" for x in data.resonance_hz))
     print("antiresonances (Hz): " + ", ".join(f"{x:.6g}" for x in data.antiresonance_hz))
-    for name, path in (("plot", args.figure), ("table", args.csv)):
+    for what, path in (("plot ", args.figure), ("table ", args.csv)):
         if path is not None:
-            print(f"wrote {name} {path}")
+            announce(path, what=what)
     return 0
 
 
 def _write_csv(path, data) -> None:
-    try:
-        with open(path, "w", newline="") as fh:
-            writer = csv.writer(fh)
-            writer.writerow(["frequency_hz", "magnitude_db", "phase_deg"])
-            for row in zip(data.frequency_hz, data.magnitude_db, data.phase_deg, strict=True):
-                writer.writerow([f"{v:.12g}" for v in row])
-    except OSError as exc:
-        raise ReactionBoomError(f"cannot write --csv {str(path)!r}: {exc.strerror}") from None
+    with open(path, "w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(["frequency_hz", "magnitude_db", "phase_deg"])
+        for row in zip(data.frequency_hz, data.magnitude_db, data.phase_deg, strict=True):
+            writer.writerow([f"{v:.12g}" for v in row])

@@ -6,39 +6,23 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from ..errors import ReactionBoomError
-from ..units import TIME, TORQUE, parse_quantity
-from ._common import add_model_options, build_model, finite_or_none, print_json
+from ._bode import frequency_hz
+from ._common import (
+    OptionError,
+    add_force_option,
+    announce,
+    check_outputs,
+    finite_or_none,
+    print_json,
+    print_poles,
+    write_figure,
+)
+from ._design import add_delay_option, add_gains_option, add_model_options, build_model, loops_from_args
 
-#: ``--gains`` names and their dimensions (the values are SI numbers or quantity strings).
-GAIN_DIMENSIONS = {"K_B": TORQUE, "D_B": (1, 2, -1), "K_W": TORQUE, "D_W": TIME}
 #: Parameters each ``--loop`` may run over (besides the plant's).
 LOOP_PARAMETERS = {"gimbal": ("K_B", "D_B", "delay"), "wheel": ("K_W", "D_W")}
 DEFAULT_PARAMETER = {"gimbal": "D_B", "wheel": "K_W"}
 _TWO_PI = 6.283185307179586
-
-
-class LoopOptionError(ReactionBoomError, ValueError):
-    """Malformed loop options on the command line (gains, range, parameter)."""
-
-
-def parse_gains(text: str) -> dict[str, float]:
-    """``"K_B=4e-3,D_B=3.7"`` -> ``{"K_B": 0.004, "D_B": 3.7}`` (SI numbers or quantity strings)."""
-    out = {}
-    for item in text.split(","):
-        name, sep, value = item.partition("=")
-        name, value = name.strip(), value.strip()
-        if not sep or not name or not value:
-            raise LoopOptionError(f"--gains: expected NAME=VALUE[,NAME=VALUE...], got {text!r}")
-        if name not in GAIN_DIMENSIONS:
-            raise LoopOptionError(f"--gains: unknown gain {name!r}; accepted: {', '.join(GAIN_DIMENSIONS)}")
-        if name in out:
-            raise LoopOptionError(f"--gains: {name} given twice")
-        try:
-            out[name] = parse_quantity(value, GAIN_DIMENSIONS[name])
-        except ReactionBoomError as exc:
-            raise LoopOptionError(f"--gains: {name}={value}: {exc}") from None
-    return out
 
 
 def parse_range(text: str) -> tuple[float, float]:
@@ -49,35 +33,10 @@ def parse_range(text: str) -> tuple[float, float]:
             raise ValueError
         span = float(lo), float(hi)
     except ValueError:
-        raise LoopOptionError(f"--range: expected LO:HI (two numbers, SI), got {text!r}") from None
-    if not span[0] < span[1]:
-        raise LoopOptionError(f"--range: LO must be below HI, got {text!r}")
+        raise OptionError(f"--range: expected LO:HI (two numbers, SI), got {text!r}") from None
+    if not (span[0] < span[1] and all(map(math.isfinite, span))):
+        raise OptionError(f"--range: LO must be below HI (both finite), got {text!r}")
     return span
-
-
-def add_gains_option(parser) -> None:
-    parser.add_argument(
-        "--gains", metavar="K_B=..,D_B=..", default=None,
-        help="loop gains overriding the configuration's [gimbal_loop]/[wheel_loop] (SI: K_B, K_W in N*m/rad, "
-        "D_B in N*m*s, D_W in s; quantity strings accepted)",
-    )
-
-
-def loops_from_args(args):
-    """``(GimbalLoop, WheelLoop)``: the ``--config`` file's loop tables (defaults when absent), then
-    ``--gains`` and ``--delay``."""
-    from ..loops import load_loops
-
-    gimbal, wheel = load_loops(args.config)
-    gains = parse_gains(args.gains) if args.gains else {}
-    gimbal = dataclasses.replace(gimbal, **{k: v for k, v in gains.items() if k in ("K_B", "D_B")})
-    wheel = dataclasses.replace(wheel, **{k: v for k, v in gains.items() if k in ("K_W", "D_W")})
-    delay = getattr(args, "delay", None)
-    if delay is not None:
-        if not delay >= 0:
-            raise LoopOptionError(f"--delay must be zero or positive (s), got {delay!r}")
-        gimbal = dataclasses.replace(gimbal, delay=delay)
-    return gimbal, wheel
 
 
 def register(sub) -> None:
@@ -97,11 +56,12 @@ def register(sub) -> None:
     p.add_argument("--points", metavar="N", type=int, default=101,
                    help="initial number of parameter values (refined where poles move fast; default 101)")
     add_gains_option(p)
-    p.add_argument("--delay", metavar="S", type=float, default=None, help="rate pick-off delay (s)")
+    add_delay_option(p)
     add_model_options(p)
-    p.add_argument("--max-frequency", metavar="HZ", type=float, default=None,
-                   help="frame the plot on poles up to this natural frequency (Hz)")
+    p.add_argument("--max-frequency", metavar="F", default=None,
+                   help="frame the plot on poles up to this natural frequency (Hz, or a quantity: '2 mHz')")
     p.add_argument("-o", "--output", metavar="FILE", default=None, help="write the plot (.png, .svg or .pdf)")
+    add_force_option(p)
     p.add_argument("--json", action="store_true", help="print the parameter values and the loci as JSON")
     p.set_defaults(func=run)
     register_margins(sub)
@@ -121,13 +81,14 @@ def register_margins(sub) -> None:
     p.add_argument("--loop", choices=list(LOOP_PARAMETERS), default="gimbal",
                    help="the loop broken at the plant input (default gimbal)")
     add_gains_option(p)
-    p.add_argument("--delay", metavar="S", type=float, default=None, help="rate pick-off delay (s)")
+    add_delay_option(p)
     p.add_argument("--no-roll-off", metavar="LOOP", action="append", choices=list(LOOP_PARAMETERS), default=[],
                    help="drop that loop's roll-off filter (gimbal: the rate path's, wheel: the angle signal's); "
                    "may be repeated")
     add_model_options(p)
     p.add_argument("-o", "--output", metavar="FILE", default=None,
                    help="write the Bode plot of L with its crossings marked (.png, .svg or .pdf)")
+    add_force_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run_margins)
 
@@ -154,7 +115,6 @@ def _gm(g: float) -> str:
 def print_margins(result, limit=None) -> None:
     """The text report of ``reactionboom margins``."""
     from ..margins import damp_table
-    from ._modes import print_poles
 
     hz = 1.0 / _TWO_PI
     port = "T_B" if result.loop == "gimbal" else "T_W"
@@ -196,10 +156,7 @@ def print_margins(result, limit=None) -> None:
 def run_margins(args) -> int:
     from ..margins import margins
 
-    if args.output is not None:
-        from ..plots._common import check_figure_path
-
-        check_figure_path(args.output)
+    check_outputs(("-o", args.output, "figure"))
     gimbal, wheel = loops_from_args(args)
     if "gimbal" in args.no_roll_off:
         gimbal = dataclasses.replace(gimbal, roll_off=None)
@@ -209,19 +166,18 @@ def run_margins(args) -> int:
     result = margins(model, args.loop, gimbal=gimbal, wheel=wheel)
     limit = _rate_limit(model, gimbal, wheel) if args.loop == "gimbal" else None
     if args.output:
-        from ..plots.margins import margins_plot, save_figure
+        from ..plots.margins import margins_plot
 
-        try:
-            save_figure(margins_plot(result), args.output)
-        except OSError as exc:
-            raise ReactionBoomError(f"cannot write -o {args.output!r}: {exc.strerror}") from None
+        write_figure(margins_plot(result), args.output, force=args.force)
     if args.json:
         out = {"basis": model.basis, "n_modes": model.n_modes, **result.as_dict()}
         if limit is not None:
             out["rate_gain_limit"] = _rate_limit_dict(limit)
         print_json(out)
-        return 0
-    print_margins(result, limit)
+    else:
+        print_margins(result, limit)
+    if args.output:
+        announce(args.output, to_stderr=args.json)
     return 0
 
 
@@ -230,37 +186,32 @@ def _parameter(args) -> str:
 
     name = args.param or DEFAULT_PARAMETER[args.loop]
     if name not in PARAMETERS:
-        raise LoopOptionError(f"--param: unknown parameter {name!r}; accepted: {', '.join(PARAMETERS)}")
+        raise OptionError(f"--param: unknown parameter {name!r}; accepted: {', '.join(PARAMETERS)}")
     if name not in PLANT_PARAMETERS and name not in LOOP_PARAMETERS[args.loop]:
         other = next(loop for loop, names in LOOP_PARAMETERS.items() if name in names)
-        raise LoopOptionError(f"--param {name} belongs to the {other} loop; use --loop {other}")
+        raise OptionError(f"--param {name} belongs to the {other} loop; use --loop {other}")
     return name
 
 
 def run(args) -> int:
     from ..locus import root_locus
 
-    if args.output is not None:
-        from ..plots._common import check_figure_path
-
-        check_figure_path(args.output)
-    if args.max_frequency is not None and not args.max_frequency > 0:
-        raise LoopOptionError(f"--max-frequency must be positive (Hz), got {args.max_frequency!r}")
+    check_outputs(("-o", args.output, "figure"))
+    max_hz = None if args.max_frequency is None else frequency_hz("--max-frequency", args.max_frequency, None)
     name = _parameter(args)
     span = parse_range(args.range) if args.range else None
     gimbal, wheel = loops_from_args(args)
     model = build_model(args)
     locus = root_locus(model, name, gimbal=gimbal, wheel=wheel, span=span, points=args.points)
     if args.output:
-        from ..plots.locus import root_locus_plot, save_figure
+        from ..plots.locus import root_locus_plot
 
-        fmax = None if args.max_frequency is None else _TWO_PI * args.max_frequency
-        try:
-            save_figure(root_locus_plot(locus, max_frequency=fmax), args.output)
-        except OSError as exc:
-            raise ReactionBoomError(f"cannot write -o {args.output!r}: {exc.strerror}") from None
+        fmax = None if max_hz is None else _TWO_PI * max_hz
+        write_figure(root_locus_plot(locus, max_frequency=fmax), args.output, force=args.force)
     if args.json:
         print_json({"loop": args.loop, "basis": model.basis, "n_modes": model.n_modes, **locus.as_dict()})
+        if args.output:
+            announce(args.output, to_stderr=True)
         return 0
     v = locus.values
     print(f"root locus of the {args.loop} loop in {name} ({locus.unit}) from {v[0]:.6g} to {v[-1]:.6g}, "
@@ -272,4 +223,6 @@ def run(args) -> int:
             continue  # the conjugate of a locus already shown
         print(f"{label:<14}{z[0].real:>14.5g}{z[0].imag:>+13.5g}j{z[-1].real:>14.5g}{z[-1].imag:>+13.5g}j"
               f"{z.real.max():>16.5g}")
+    if args.output:
+        announce(args.output)
     return 0

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
-from ._common import add_model_options, build_model, print_json
+from ._common import OptionError, poles_rows, print_json, print_poles
+from ._design import add_gains_option, add_model_options, build_model, design, design_file, loops_from_args, parse_gains
 
 HZ = 1.0 / (2.0 * math.pi)
 
@@ -37,8 +36,7 @@ def register(sub) -> None:
     )
     add_model_options(p)
     p.add_argument("--closed-loop", action="store_true", help="close the gimbal and wheel loops")
-    p.add_argument("--gains", metavar="K_B=..,D_B=..,K_W=..,D_W=..", default=None,
-                   help="loop gains with --closed-loop (SI: K_B, K_W in N*m/rad, D_B in N*m*s, D_W in s)")
+    add_gains_option(p)
     p.add_argument("--check", metavar="SPEC.toml", default=None,
                    help="check the poles against a spec file's bounds (exit 1 when one is broken)")
     p.add_argument("--json", action="store_true", help="print one JSON list (with --check: the report)")
@@ -64,6 +62,7 @@ def modes_table(model) -> dict:
 
 
 def run_modes(args) -> int:
+    design_file(args)  # the whole file is validated, loop tables included
     table = modes_table(build_model(args))
     if args.json:
         print_json(table)
@@ -85,41 +84,20 @@ def run_modes(args) -> int:
     return 0
 
 
-def poles_rows(poles) -> list[dict]:
-    rows = []
-    for p in poles:
-        zeta = p.damping_ratio
-        rows.append({
-            "label": p.label,
-            "real": p.value.real,
-            "imag": p.value.imag,
-            "natural_frequency_hz": p.natural_frequency * HZ,
-            "damping_ratio": None if not np.isfinite(zeta) else zeta,
-        })
-    return rows
-
-
-def print_poles(rows) -> None:
-    print(f"{'mode':<14}{'real (1/s)':>14}{'imag (1/s)':>14}{'f_n (Hz)':>13}{'zeta':>11}")
-    for r in rows:
-        zeta = "-" if r["damping_ratio"] is None else f"{r['damping_ratio']:.4g}"
-        print(f"{r['label']:<14}{r['real']:>14.6g}{r['imag']:>14.6g}{r['natural_frequency_hz']:>13.6g}{zeta:>11}")
-
-
 def run_poles(args) -> int:
+    if args.gains is not None and not args.closed_loop:
+        raise OptionError("--gains needs --closed-loop")
+    if args.gains is not None:
+        parse_gains(args.gains)  # refused before the model is assembled
     if args.check is not None:
         return _check_poles(args)
     if args.closed_loop:
         from ..locus import closed_loop_poles
-        from ._loops import loops_from_args
 
         gimbal, wheel = loops_from_args(args)
         rows = poles_rows(closed_loop_poles(build_model(args), gimbal, wheel))
-    elif args.gains is not None:
-        from ._loops import LoopOptionError
-
-        raise LoopOptionError("--gains needs --closed-loop")
     else:
+        design_file(args)  # the whole file is validated, loop tables included
         rows = poles_rows(build_model(args).poles())
     if args.json:
         print_json(rows)
@@ -130,30 +108,16 @@ def run_poles(args) -> int:
 
 def _check_poles(args) -> int:
     """``poles --check SPEC``: the bounds of a spec file on the (closed-loop) poles and their groups."""
-    import dataclasses
+    from ..testing import check_spec
 
-    from ..testing import check_spec, load_spec
-
-    spec = load_spec(args.check)
-    if not args.closed_loop:
-        from ._loops import LoopOptionError
-
-        if args.gains is not None:
-            raise LoopOptionError("--gains needs --closed-loop")
-        if spec.loop_tables:
-            raise LoopOptionError(f"{spec.source} gives loop tables: check it with --closed-loop")
+    spec = design(args).spec
+    if not args.closed_loop and spec.loop_tables:
+        raise OptionError(f"{spec.source} gives loop tables: check it with --closed-loop")
     model = build_model(args)
     if args.closed_loop:
-        from ..loops import loops_from_dict
         from ..tuning import pole_groups
-        from ._loops import loops_from_args, parse_gains
 
         gimbal, wheel = loops_from_args(args)
-        if spec.loop_tables:
-            gains = parse_gains(args.gains) if args.gains else {}
-            gimbal, wheel = loops_from_dict(spec.loop_tables, source=spec.source, gimbal=gimbal, wheel=wheel)
-            gimbal = dataclasses.replace(gimbal, **{k: v for k, v in gains.items() if k in ("K_B", "D_B")})
-            wheel = dataclasses.replace(wheel, **{k: v for k, v in gains.items() if k in ("K_W", "D_W")})
         poles = pole_groups(model, gimbal, wheel)
         what = (f"closed loop: K_B {gimbal.K_B:.6g} N*m/rad, D_B {gimbal.D_B:.6g} N*m*s, delay {gimbal.delay:g} s; "
                 f"K_W {wheel.K_W:.6g} N*m/rad, D_W {wheel.D_W:.6g} s")

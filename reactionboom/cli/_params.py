@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from ..units import to_unit
-from ._common import add_config_option, print_json, resolved_config
+from ._common import print_json
+from ._design import add_config_option, design_file
 
 
 def register(sub) -> None:
@@ -52,7 +53,7 @@ def rows(config):
 
 
 def run(args) -> int:
-    config = resolved_config(args)
+    config = design_file(args).config  # the whole file is validated (loop tables and [model] too)
     table = rows(config)
     if args.json:
         print_json({key: value for key, value, *_ in table})

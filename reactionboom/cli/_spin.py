@@ -5,14 +5,9 @@ from __future__ import annotations
 import argparse
 import csv
 import math
-from pathlib import Path
 
-import numpy as np
-
-from ..errors import ParameterError, ReactionBoomError
-from ._common import finite_or_none, print_json
-
-_FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
+from ..errors import ParameterError
+from ._common import add_force_option, announce, check_outputs, finite_or_none, output_file, print_json, write_figure
 
 
 def _body(text: str) -> tuple[float, float, float]:
@@ -54,6 +49,7 @@ def register(sub) -> None:
                    help="write the path with the graphical construction (.png, .svg or .pdf)")
     p.add_argument("--csv", metavar="FILE", default=None,
                    help="write the time history (header row, SI units)")
+    add_force_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -75,6 +71,8 @@ def _cluster(args):
 
 def summary(cluster, response, construction, path) -> dict:
     """The JSON object: derived quantities (SI, rad) of the cluster and its response."""
+    import numpy as np
+
     _centre, radius = response.nutation_circle
     t_xr, t_yr = response.reaction_torque(path.time)
     g = construction
@@ -99,41 +97,31 @@ def summary(cluster, response, construction, path) -> dict:
     }
 
 
-def _write_csv(filename: str, response, path) -> None:
+def _write_csv(filename, response, path) -> None:
     wx, wy = response.rates_body(path.time)
     tx, _ = response.torque_body(path.time)
     t_xr, t_yr = response.reaction_torque(path.time)
     header = ["time_s", "dtheta_rad", "dmu_rad", "w_x_rad_s", "w_y_rad_s", "T_x_Nm", "T_xR_Nm",
               "T_yR_Nm"]
-    try:
-        with open(filename, "w", newline="") as fh:
-            writer = csv.writer(fh)
-            writer.writerow(header)
-            for row in zip(path.time, path.dtheta, path.dmu, wx, wy, tx, t_xr, t_yr, strict=True):
-                writer.writerow([f"{v + 0.0:.12g}" for v in row])
-    except OSError as exc:
-        raise ReactionBoomError(f"cannot write --csv {filename!r}: {exc.strerror}") from None
+    with open(filename, "w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(header)
+        for row in zip(path.time, path.dtheta, path.dmu, wx, wy, tx, t_xr, t_yr, strict=True):
+            writer.writerow([f"{v + 0.0:.12g}" for v in row])
 
 
-def _write_figure(filename: str, response, construction, path) -> None:
+def _write_figure(filename: str, response, construction, path, force: bool) -> None:
     from ..coaxial import construction_data
-    from ..plots.coaxial import save_figure, spin_axis_path_plot
+    from ..plots.coaxial import spin_axis_path_plot
 
     snap = None if construction is None else construction_data(response)
-    fig = spin_axis_path_plot(path, construction=snap)
-    try:
-        save_figure(fig, filename)
-    except OSError as exc:
-        raise ReactionBoomError(f"cannot write -o {filename!r}: {exc.strerror}") from None
+    write_figure(spin_axis_path_plot(path, construction=snap), filename, force=force)
 
 
 def run(args) -> int:
     from ..coaxial import default_t_end, graphical_construction, linear_response, spin_axis_path
 
-    if args.output is not None and Path(args.output).suffix.lower() not in _FIGURE_SUFFIXES:
-        raise ParameterError(
-            f"-o FILE must end in .png, .svg or .pdf, got {args.output!r}"
-        )
+    check_outputs(("-o", args.output, "figure"), ("--csv", args.csv, "file"))
     cluster = _cluster(args)
     response = linear_response(cluster, args.torque, args.duration)
     t_end = default_t_end(cluster, response.duration) if args.time is None else args.time
@@ -145,12 +133,16 @@ def run(args) -> int:
     except ParameterError:
         construction = None  # spin 0, H = 0, resonance or T = 0: no finite circles
     if args.csv:
-        _write_csv(args.csv, response, path)
+        with output_file(args.csv, option="--csv", force=args.force) as tmp:
+            _write_csv(tmp, response, path)
     if args.output:
-        _write_figure(args.output, response, construction, path)
+        _write_figure(args.output, response, construction, path, args.force)
     data = summary(cluster, response, construction, path)
+    written = [p for p in (args.csv, args.output) if p]
     if args.json:
         print_json(data)
+        for p in written:
+            announce(p, to_stderr=True)
         return 0
     print(f"{'quantity':<26}{'value':>16}  unit")
     units = {"transverse_inertia": "kg*m^2", "spin_momentum": "N*m*s",
@@ -163,4 +155,6 @@ def run(args) -> int:
     for key, value in data.items():
         shown = "-" if value is None else (f"{value:.6g}" if isinstance(value, float) else value)
         print(f"{key:<26}{shown!s:>16}  {units.get(key, '')}")
+    for p in written:
+        announce(p)
     return 0

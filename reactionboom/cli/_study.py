@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import math
 
-from ..model import BASES
-from ._common import add_config_option, model_config, print_json
+from ..config.document import BASIS_NAMES
+from ._common import add_force_option, announce, check_outputs, print_json, write_figure
+from ._design import add_config_option, model_config
 
 
 def register(sub) -> None:
@@ -16,11 +17,13 @@ def register(sub) -> None:
         "the finite-element referee, per basis and number of modes (orbit off: the referee's setting).",
     )
     add_config_option(p)
-    p.add_argument("--basis", nargs="+", choices=list(BASES), default=list(BASES), help="bases to compare (all)")
+    p.add_argument("--basis", nargs="+", choices=list(BASIS_NAMES), default=list(BASIS_NAMES),
+                   help="bases to compare (all)")
     p.add_argument("--max-modes", type=int, default=16, metavar="N", help="largest mode count (default 16)")
     p.add_argument("--k", type=int, default=4, metavar="K", help="resonances and antiresonances compared (4)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("-o", "--output", metavar="FILE", help="write the convergence plot (.png, .svg, .pdf)")
+    add_force_option(p)
     p.set_defaults(func=run, orbit_rate=None, damping=None)
 
 
@@ -37,18 +40,16 @@ def mode_counts(max_modes: int) -> tuple[int, ...]:
 def run(args) -> int:
     from ..convergence import convergence_table
 
-    if args.output is not None:
-        from ..plots._common import check_figure_path
-
-        check_figure_path(args.output)
+    check_outputs(("-o", args.output, "figure"))
     table = convergence_table(model_config(args), bases=args.basis, mode_counts=mode_counts(args.max_modes), k=args.k)
     if args.output is not None:
-        from ..plots._common import save_figure
         from ..plots.convergence import convergence_plot
 
-        save_figure(convergence_plot(table), args.output)
+        write_figure(convergence_plot(table), args.output, force=args.force)
     if args.json:
         print_json(table.to_dict())
+        if args.output is not None:
+            announce(args.output, to_stderr=True)
         return 0
     print(f"relative error against the FE referee (orbit off); first {table.k} resonances | antiresonances")
     print("reference (Hz): resonances " + ", ".join(f"{x:.7g}" for x in table.reference_resonances_hz)
@@ -59,6 +60,8 @@ def run(args) -> int:
             res = " ".join(_fmt(x) for x in table.resonance_error[basis][i])
             anti = " ".join(_fmt(x) for x in table.antiresonance_error[basis][i])
             print(f"  N={n:<3d} {res} | {anti}")
+    if args.output is not None:
+        announce(args.output)
     return 0
 
 

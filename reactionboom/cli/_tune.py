@@ -3,31 +3,39 @@
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 
-from ..errors import ReactionBoomError, check_finite
-from ..units import DIMENSIONLESS, FORCE, RATE, TIME, TORQUE, parse_quantity
-from ._common import add_model_options, build_model, model_config, print_json
+from ..errors import ReactionBoomError
+from ..units import DIMENSIONLESS, FORCE, RATE, TIME, TORQUE
+from ._bode import frequency_hz
+from ._common import (
+    OptionError,
+    add_force_option,
+    announce,
+    check_outputs,
+    option_quantity,
+    output_file,
+    print_json,
+    write_figure,
+    write_text,
+)
+from ._design import (
+    add_delay_option,
+    add_gains_option,
+    add_model_options,
+    build_model,
+    design,
+    loops_from_args,
+    model_config,
+)
 
 _TWO_PI = 2.0 * math.pi
-
-
-class TuneOptionError(ReactionBoomError, ValueError):
-    """Malformed ``tune`` or ``step`` options."""
+TuneOptionError = OptionError  # the name the messages of this module were raised under
 
 
 def _quantity(option: str, text, dimension, *, positive=False, nonnegative=False) -> float:
-    try:
-        value = float(text)
-    except (TypeError, ValueError):
-        try:
-            value = parse_quantity(text, dimension)
-        except ReactionBoomError as exc:
-            raise TuneOptionError(f"{option}: {exc}") from None
-    try:
-        return check_finite(option, value, positive=positive, nonnegative=nonnegative)
-    except ReactionBoomError as exc:
-        raise TuneOptionError(str(exc)) from None
+    return option_quantity(option, text, dimension, positive=positive, nonnegative=nonnegative)
 
 
 # --- tune -------------------------------------------------------------------------------------------
@@ -48,10 +56,12 @@ def register(sub) -> None:
     g.add_argument("--bandwidth-hz", metavar="HZ", default=None,
                    help="attitude bandwidth, -3 dB of theta/theta_c (Hz; default 2e-4)")
     g.add_argument("--settling-time", metavar="S", default=None,
-                   help="attitude 2%% settling time instead of a bandwidth (s, or '2 h')")
+                   help="instead of a bandwidth: the 2%% ENVELOPE settling time ln(50)/sigma of the attitude poles "
+                   "(s, or '2 h'), an estimate from the slowest attitude pole's decay rate sigma, not the simulated "
+                   "step (the report gives that too; check it with 'reactionboom step')")
     g.add_argument("--rigid-damping", metavar="Z", type=float, default=None,
                    help="least damping ratio of the attitude poles (default 0.7)")
-    g.add_argument("--delay", metavar="S", default=None, help="rate pick-off delay (s; default 0.1)")
+    g.add_argument("--delay", metavar="S", default=None, help="rate pick-off delay (s or '100 ms'; default 0.1 s)")
     g.add_argument("--gimbal-rolloff", choices=("place", "keep", "none"), default="place",
                    help="rate-path low-pass: place its corner (default), keep the --config file's, or none")
     w = p.add_argument_group("wheel-loop requirements")
@@ -65,7 +75,8 @@ def register(sub) -> None:
                    help="the disturbance of the wheel-speed limit: a constant torque on the boom or a thrust firing")
     w.add_argument("--disturbance-level", metavar="X", default=None,
                    help="its size: N*m for a torque (default 1e-4), N for a thrust (default 1e-3)")
-    w.add_argument("--firing", metavar="S", default=None, help="length of a thrust firing (s; default 600)")
+    w.add_argument("--firing", metavar="S", default=None,
+                   help="length of a thrust firing (s; default 600), with --disturbance thrust")
     b = p.add_argument_group("both loops")
     b.add_argument("--min-gain-margin", metavar="G", type=float, default=None,
                    help="least gain margin at every flexible resonance, a factor (default 2)")
@@ -75,7 +86,10 @@ def register(sub) -> None:
     add_model_options(p)
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
     p.add_argument("--write-config", metavar="FILE", default=None,
-                   help="write the satellite and the tuned loops as a TOML configuration file")
+                   help="write the design (the tuned loops, [model] and the satellite) as a TOML file; not when the "
+                   "requirements are not all met, nor over a different file, unless --force; with --loop gimbal or "
+                   "wheel, the file's other loop must be the one tuned against (give --config FILE)")
+    add_force_option(p)
     p.add_argument("--no-diagnose", action="store_true",
                    help="when infeasible, skip the search for the limiting bandwidth or damping")
     p.set_defaults(func=run_tune)
@@ -99,15 +113,16 @@ def register(sub) -> None:
                    help="the nonlinear closed loop (exact delay, quantum); its cost grows with the modes' "
                    "frequencies (--modes 4 runs hours of flight in seconds)")
     p.add_argument("--quantum", metavar="Q", default="0", help="rate quantum of the pick-off (rad/s), --nonlinear")
-    p.add_argument("--step", metavar="H", default=None, help="integrator step (s), --nonlinear")
-    from ._loops import add_gains_option
-
+    p.add_argument("--step", metavar="H", default=None,
+                   help="integrator step (s), --nonlinear; shortened to divide the pick-off delay (said on stderr)")
     add_gains_option(p)
-    p.add_argument("--delay", metavar="S", type=float, default=None, help="rate pick-off delay (s)")
+    add_delay_option(p)
     add_model_options(p)
     p.add_argument("-o", "--output", metavar="FILE", default=None, help="write the plot (.png, .svg or .pdf)")
     p.add_argument("--csv", metavar="FILE", default=None, help="write the signals as CSV")
-    p.add_argument("--json", action="store_true", help="print peaks and final values as JSON")
+    add_force_option(p)
+    p.add_argument("--json", action="store_true",
+                   help="print peaks and final values as JSON")
     p.set_defaults(func=run_step)
 
 
@@ -127,9 +142,7 @@ def _requirements(args, config_loops) -> tuple[dict, dict, dict]:
     if args.bandwidth_hz is not None and args.settling_time is not None:
         raise TuneOptionError("give --bandwidth-hz or --settling-time, not both")
     if args.bandwidth_hz is not None:
-        gimbal["bandwidth_hz"] = _quantity("--bandwidth-hz", args.bandwidth_hz, RATE, positive=True)
-        if not _is_number(args.bandwidth_hz):
-            gimbal["bandwidth_hz"] /= _TWO_PI  # a quantity string is in rad/s; the option is Hz
+        gimbal["bandwidth_hz"] = frequency_hz("--bandwidth-hz", args.bandwidth_hz, None)
     if args.settling_time is not None:
         gimbal["settling_time"] = _quantity("--settling-time", args.settling_time, TIME, positive=True)
     if args.rigid_damping is not None:
@@ -156,6 +169,8 @@ def _requirements(args, config_loops) -> tuple[dict, dict, dict]:
         dim = TORQUE if args.disturbance == "torque" else FORCE
         wheel["disturbance_level"] = _quantity("--disturbance-level", args.disturbance_level, dim)
     if args.firing is not None:
+        if args.disturbance != "thrust":
+            raise TuneOptionError("--firing is the length of a thrust firing: give --disturbance thrust with it")
         wheel["firing"] = _quantity("--firing", args.firing, TIME, positive=True)
     if args.min_gain_margin is not None:
         if not (math.isfinite(args.min_gain_margin) and args.min_gain_margin > 1):
@@ -166,14 +181,6 @@ def _requirements(args, config_loops) -> tuple[dict, dict, dict]:
     shared["lowpass_order"] = args.lowpass_order
     shared["diagnose"] = not args.no_diagnose
     return gimbal, wheel, shared
-
-
-def _is_number(text) -> bool:
-    try:
-        float(text)
-    except (TypeError, ValueError):
-        return False
-    return True
 
 
 def _check_unused(args, wheel, gimbal):
@@ -192,16 +199,15 @@ def _check_unused(args, wheel, gimbal):
 
 
 def run_tune(args) -> int:
-    from ..loops import load_loops
     from ..tuning import tune_gimbal_loop, tune_loops, tune_wheel_loop
 
-    if args.write_config is not None:
-        path = Path(args.write_config)
-        if path.suffix.lower() != ".toml":
-            raise TuneOptionError(f"--write-config must name a .toml file, got {args.write_config!r}")
-    config_loops = load_loops(args.config)
+    if args.write_config is not None and Path(args.write_config).suffix.lower() != ".toml":
+        raise TuneOptionError(f"--write-config must name a .toml file, got {args.write_config!r}")
+    check_outputs(("--write-config", args.write_config, "file"))
+    config_loops = design(args).loops
     gimbal, wheel, shared = _requirements(args, config_loops)
     _check_unused(args, wheel, gimbal)
+    _check_kept_loop(args, config_loops)
     model = build_model(args)
     if args.loop == "gimbal":
         shared.pop("lowpass_order")
@@ -210,30 +216,56 @@ def run_tune(args) -> int:
         result = tune_wheel_loop(model, gimbal=config_loops[0], **wheel, **shared)
     else:
         result = tune_loops(model, **gimbal, **wheel, **shared)
-    if args.write_config is not None:
-        _write_config(args, model, result)
+    written = _write_config(args, model, result)
     if args.json:
         out = result.as_dict()
-        out.update(basis=model.basis, n_modes=model.n_modes, written=args.write_config)
+        out.update(basis=model.basis, n_modes=model.n_modes, written=args.write_config if written else None)
         print_json(out)
     else:
         print(result.report())
-        if args.write_config is not None:
-            print(f"wrote {args.write_config} (read it with --config)")
+    if written:
+        print(f"wrote {args.write_config} (read it with --config)", file=sys.stderr if args.json else sys.stdout)
     return 0 if result.feasible else 1
 
 
-def _write_config(args, model, result) -> None:
-    from ..config import config_toml
-    from ..loops import loops_toml
+def _check_kept_loop(args, config_loops) -> None:
+    """With ``--loop gimbal`` or ``wheel`` and ``--write-config`` over an existing design file: the loop not
+    tuned must be the one the tune used, or the file would pair the new loop with one it was not tuned
+    against (refused without ``--force``).  Checked before tuning."""
+    path = args.write_config
+    if path is None or args.loop == "both" or args.force or not Path(path).exists():
+        return
+    from ..config.design import load_design
 
-    header = (f"reactionboom tune --loop {args.loop}: {model.n_modes} {model.basis} modes "
-              f"(give the same --modes/--basis to the other commands)\n") + result._config_comment()
-    text = loops_toml(result.gimbal, result.wheel, comment=header) + "\n" + config_toml(model_config(args))
     try:
-        Path(args.write_config).write_text(text)
-    except OSError as exc:
-        raise ReactionBoomError(f"cannot write --write-config {args.write_config!r}: {exc.strerror}") from None
+        there = load_design(path)
+    except ReactionBoomError:  # not a design file: the overwrite check decides
+        return
+    other = "wheel" if args.loop == "gimbal" else "gimbal"
+    used = config_loops[1] if args.loop == "gimbal" else config_loops[0]
+    if getattr(there, other) != used:
+        source = args.config or "the defaults"
+        raise TuneOptionError(
+            f"--write-config {path}: its [{other}_loop] differs from the {other} loop this tune works with "
+            f"({source}); tune against it with --config {path}, or give --force to replace the file")
+
+
+def _write_config(args, model, result) -> bool:
+    """Write the design; ``False`` (said on stderr) when it is infeasible and ``--force`` is not given."""
+    if args.write_config is None:
+        return False
+    if not result.feasible and not args.force:
+        print(f"reactionboom: {args.write_config} not written: the requirements are not all met "
+              "(give --force to write this design anyway)", file=sys.stderr)
+        return False
+    from ..config.design import design_toml
+
+    comment = [line[2:] for line in result.config_text().splitlines() if line.startswith("# ")]
+    header = "\n".join([f"reactionboom tune --loop {args.loop}: {model.n_modes} {model.basis} modes", *comment])
+    text = design_toml(model_config(args), result.gimbal, result.wheel, n_modes=model.n_modes, basis=model.basis,
+                       comment=header)
+    write_text(args.write_config, text, option="--write-config", force=args.force)
+    return True
 
 
 # --- step -------------------------------------------------------------------------------------------
@@ -242,12 +274,8 @@ _AMPLITUDE_DIMENSIONS = {"attitude": DIMENSIONLESS, "thrust": FORCE, "disturbanc
 
 def run_step(args) -> int:
     from ..response import AMPLITUDE_UNITS, SIGNAL_UNITS, SIGNALS, linear_response, nonlinear_response
-    from ._loops import loops_from_args
 
-    if args.output is not None:
-        from ..plots._common import check_figure_path
-
-        check_figure_path(args.output)
+    check_outputs(("-o", args.output, "figure"), ("--csv", args.csv, "file"))
     if args.points < 2:
         raise TuneOptionError(f"--points must be at least 2, got {args.points}")
     amplitude = None if args.amplitude is None else _quantity("--amplitude", args.amplitude,
@@ -261,6 +289,8 @@ def run_step(args) -> int:
     if not args.nonlinear and (quantum > 0 or step is not None):
         raise TuneOptionError("--quantum and --step need --nonlinear")
     gimbal, wheel = loops_from_args(args)
+    if step is not None:
+        _say_effective_step(step, gimbal.delay)
     model = build_model(args)
     options = dict(kind=args.kind, amplitude=amplitude, duration=duration, points=args.points, on_time=on_time)
     if args.nonlinear:
@@ -268,29 +298,41 @@ def run_step(args) -> int:
     else:
         resp = linear_response(model, gimbal, wheel, **options)
     if args.csv is not None:
-        resp.to_csv(args.csv)
+        with output_file(args.csv, option="--csv", force=args.force) as tmp:
+            resp.to_csv(tmp)
     if args.output is not None:
-        from ..plots.response import response_plot, save_figure
+        from ..plots.response import response_plot
 
         size = f"{resp.amplitude:g} {AMPLITUDE_UNITS[resp.kind]}"
         title = f"{resp.kind} response ({'nonlinear' if resp.nonlinear else 'linear'}), amplitude {size}"
-        try:
-            save_figure(response_plot(resp, title=title), args.output)
-        except OSError as exc:
-            raise ReactionBoomError(f"cannot write -o {args.output!r}: {exc.strerror}") from None
+        write_figure(response_plot(resp, title=title), args.output, force=args.force)
     summary = resp.summary()
     if args.json:
         print_json({**summary, "basis": model.basis, "n_modes": model.n_modes})
-        return 0
-    pulse = f", pulse of {resp.on_time:g} s" if resp.on_time else ""
-    size = f"{resp.amplitude:g} {AMPLITUDE_UNITS[resp.kind]}"
-    print(f"{resp.kind} step of {size}{pulse}, {resp.time[-1]:g} s, {len(resp.time)} samples; "
-          f"{model.n_modes} {model.basis} modes; {resp.method}")
-    print(f"{'signal':<9}{'unit':>8}{'peak':>14}{'final':>14}")
-    for n in SIGNALS:
-        print(f"{n:<9}{SIGNAL_UNITS[n]:>8}{resp.peak(n):>14.6g}{resp.final(n):>14.6g}")
-    ts = summary["theta_settling_time"]
-    if args.kind == "attitude":
-        print(f"attitude 2% settling time: {'not settled' if ts is None else f'{ts:.6g} s'}")
+    else:
+        pulse = f", pulse of {resp.on_time:g} s" if resp.on_time else ""
+        size = f"{resp.amplitude:g} {AMPLITUDE_UNITS[resp.kind]}"
+        print(f"{resp.kind} step of {size}{pulse}, {resp.time[-1]:g} s, {len(resp.time)} samples; "
+              f"{model.n_modes} {model.basis} modes; {resp.method}")
+        print(f"{'signal':<9}{'unit':>8}{'peak':>14}{'final':>14}")
+        for n in SIGNALS:
+            print(f"{n:<9}{SIGNAL_UNITS[n]:>8}{resp.peak(n):>14.6g}{resp.final(n):>14.6g}")
+        ts = summary["theta_settling_time"]
+        if args.kind == "attitude":
+            print(f"attitude 2% settling time: {'not settled' if ts is None else f'{ts:.6g} s'}")
+    for path in (args.csv, args.output):
+        if path is not None:
+            announce(path, to_stderr=args.json)
     return 0
 
+
+def _say_effective_step(step: float, delay: float) -> None:
+    """The nonlinear integrator steps at ``delay / m`` (an integer ``m >= 1``, nearest ``delay / step``): say so
+    on stderr when that is not the ``--step`` asked for."""
+    if delay <= 0:
+        return
+    m = max(1, round(delay / step))
+    h = delay / m
+    if abs(h - step) > 1e-9 * step:
+        print(f"reactionboom: note: --step {step:g} s runs at {h:g} s, the pick-off delay {delay:g} s divided by {m} "
+              "(the integrator's step divides the delay)", file=sys.stderr)

@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..loops import DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP, GimbalLoop, WheelLoop
-from ..model import check_basis
+from ..model import DEFAULT_BASIS, DEFAULT_N_MODES, check_basis
 from ..params import Config
 from .document import DesignFile, ModelOptions, model_toml, read_design_file
 from .loops import loops_from_values, loops_toml
@@ -50,6 +50,15 @@ class Design:
     @property
     def loops(self) -> tuple[GimbalLoop, WheelLoop]:
         return self.gimbal, self.wheel
+
+    def boom_model(self, *, n_modes: int | None = None, basis: str | None = None):
+        """The :class:`~reactionboom.statespace.BoomModel` the design was made on: ``n_modes`` and ``basis``
+        as given here, else the file's ``[model]``, else the defaults."""
+        from ..statespace import BoomModel
+
+        n_modes = n_modes if n_modes is not None else self.model.n_modes or DEFAULT_N_MODES
+        basis = basis if basis is not None else self.model.basis or DEFAULT_BASIS
+        return BoomModel(self.config, n_modes=n_modes, basis=basis)
 
 
 def design_from_file(file: DesignFile, *, spec: Spec | None = None) -> Design:
