@@ -66,7 +66,7 @@ def test_module_discovery():
 def test_import_resolution_of_relative_forms():
     main = PACKAGE / "__main__.py"
     assert "reactionboom.cli" in imported_modules(main)  # "from .cli import main"
-    assert "reactionboom.config.document" in imported_modules(PACKAGE / "cli" / "_design.py")  # "from ..config.document"
+    assert "reactionboom.config.document" in imported_modules(PACKAGE / "cli" / "_design.py")  # relative
 
 
 @pytest.mark.parametrize("module", LOW_LAYERS)
