@@ -453,3 +453,85 @@ def test_config_toml_reads_back_exactly(nom):
     yawed = dataclasses.replace(nom.vehicle, yaw_inertia=3.3e3, gimbal_offset=(0.1, -2.5))
     for config in (nom, dataclasses.replace(nom, boom=direct), dataclasses.replace(nom, vehicle=yawed)):
         assert config_from_dict(tomllib.loads(config_toml(config))) == config
+
+
+# --- the whole design file: [model], load_design, one reader for every table ------------------------------
+def test_copies_kept_for_the_light_layers_agree_with_their_sources():
+    """Names the bottom layer and the CLI keep to stay free of python-control agree with the model's."""
+    from reactionboom import loops, model
+    from reactionboom.cli import _bode, _design
+    from reactionboom.config.document import BASIS_NAMES
+    from reactionboom.config.loop_tables import MAX_PADE_ORDER
+
+    assert BASIS_NAMES == tuple(model.BASES)
+    assert MAX_PADE_ORDER == loops.MAX_PADE_ORDER
+    assert (_design.DEFAULT_N_MODES, _design.DEFAULT_BASIS) == (model.DEFAULT_N_MODES, model.DEFAULT_BASIS)
+    assert (_bode.INPUTS, _bode.OUTPUTS) == (model.INPUTS, model.OUTPUTS)
+
+
+def test_loop_table_keys_are_the_declared_law_parameters():
+    from reactionboom.config.loop_tables import LOOP_SCHEMA
+    from reactionboom.law import law_parameters
+
+    for loop in ("gimbal", "wheel"):
+        assert list(LOOP_SCHEMA[f"{loop}_loop"]) == [p.name for p in law_parameters(loop)]
+
+
+def test_design_toml_reads_back_exactly(nom):
+    from reactionboom.config import design_toml, load_design
+    from reactionboom.loops import DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP, Notch, RollOff
+
+    gimbal = dataclasses.replace(DEFAULT_GIMBAL_LOOP, K_B=2.1852414786521e-3, delay=0.25,
+                                 roll_off=RollOff(lowpass_frequency=0.0123, notches=(Notch(0.0856, 0.01, 0.5),)))
+    text = design_toml(nom, gimbal, DEFAULT_WHEEL_LOOP, n_modes=6, basis="pin-free", comment="a\nb")
+    assert text.startswith("# a\n# b\n[gimbal_loop]")
+    import tomllib
+
+    from reactionboom.config.design import design_from_file
+    from reactionboom.config.document import design_file_from_dict
+
+    design = design_from_file(design_file_from_dict(tomllib.loads(text), source="d.toml"))
+    assert (design.gimbal, design.wheel, design.config) == (gimbal, DEFAULT_WHEEL_LOOP, nom)
+    assert (design.model.n_modes, design.model.basis) == (6, "pin-free")
+    assert load_design(None).loops == (DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP)
+
+
+def test_load_design_reads_the_file_once(write, monkeypatch):
+    from reactionboom.config import load_design, reading
+
+    calls = []
+    original = reading.Path.read_bytes
+    monkeypatch.setattr(reading.Path, "read_bytes", lambda self: calls.append(self) or original(self))
+    path = write("[gimbal_loop]\nK_B = 1e-3\n[model]\nn_modes = 3\n[tip]\nmass = 1\n")
+    design = load_design(path)
+    assert len(calls) == 1 and design.gimbal.K_B == 1e-3 and design.model.n_modes == 3
+    assert design.config.tip.mass == 1.0 and design.boom_model().n_modes == 3
+
+
+@pytest.mark.parametrize("text, message", [
+    ("[gimbal_loop]\nK_X = 1\n", "unknown key 'K_X' in [gimbal_loop]"),
+    ("[wheel_loop]\nlowpass_order = 3\n", "lowpass_order = 3: roll-off lowpass_order must be 1 or 2"),
+    ("[wheel_loop]\nnotch_frequency = '-1 Hz'\n", "notch frequency must be positive"),
+    ("[gimbal_loop]\nK_B = inf\n", "K_B = inf: must be finite"),
+    ("[model]\nn_modes = true\n", "n_modes = True: expected a positive integer"),
+])
+def test_the_whole_file_is_validated_without_python_control(write, text, message):
+    from reactionboom.config import read_design_file
+
+    with pytest.raises(ConfigError) as info:
+        read_design_file(write(text))
+    assert message in str(info.value) and "\n" not in str(info.value)
+
+
+def test_non_utf8_file_is_one_config_error(tmp_path):
+    path = tmp_path / "x.toml"
+    path.write_bytes(b"[tip]\nmass = 1 # \xff\n")
+    with pytest.raises(ConfigError, match=r"not a UTF-8 text file \(byte 17"):
+        load_config(path)
+
+
+def test_one_error_remapper_quotes_the_value_as_written(write):
+    message = error_of(write, '[tip]\nmass = "-2 kg"\n')
+    assert "[tip] mass = '-2 kg': tip.mass must be zero or positive" in message
+    message = error_of(write, '[vehicle]\ngimbal_offset = ["1 ft", "nan ft"]\n')
+    assert "gimbal_offset[1] = 'nan ft'" in message

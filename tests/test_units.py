@@ -14,6 +14,7 @@ References
 from __future__ import annotations
 
 import math
+import re
 from fractions import Fraction
 
 import pytest
@@ -244,3 +245,28 @@ def test_round_trip(value, unit):
     si = parse_quantity(f"{value!r} {unit}", units.dimension_of(unit))
     back = to_unit(si, unit)
     assert back == pytest.approx(value, rel=1e-13, abs=1e-300)
+
+
+@pytest.mark.parametrize("text, dimension, value", [
+    ("100 ms", units.TIME, 0.1),
+    ("250 us", units.TIME, 2.5e-4),
+    ("250 µs", units.TIME, 2.5e-4),
+    ("1 mHz", units.RATE, 2e-3 * math.pi),
+    ("3.7 N*m*s", units.TORQUE_TIME, 3.7),
+])
+def test_small_units(text, dimension, value):
+    assert units.parse_quantity(text, dimension) == pytest.approx(value, rel=1e-15)
+
+
+@pytest.mark.parametrize("text, kwargs, message", [
+    ("1e308 km", {}, "must be finite"),
+    ("1 ft^-999999", {}, "out of range"),
+    ("-1 s", {"nonnegative": True}, "must be zero or positive"),
+    ("0 s", {"positive": True}, "must be positive"),
+    ("1 kg", {}, "is a mass (kg), expected a time (s)"),
+    ("fast", {}, "cannot read a number"),
+])
+def test_one_quantity_reader_refuses_in_one_line(text, kwargs, message):
+    dimension = units.LENGTH if "ft^" in text or "km" in text else units.TIME
+    with pytest.raises(UnitError, match=re.escape(message)):
+        units.quantity(text, dimension, **kwargs)
