@@ -53,9 +53,9 @@ def main(argv=None) -> int:
     except ReactionBoomError as exc:
         print(f"reactionboom: error: {exc}".replace("\n", " "), file=sys.stderr)
         return 2
-    except OverflowError as exc:  # e.g. length = "1e300 m": finite, but its powers are not
-        print(f"reactionboom: error: a computation overflowed ({exc.args[-1] if exc.args else exc}): an input is "
-              "out of any physical range",
+    except ArithmeticError as exc:  # e.g. length = "1e300 m" (finite, its powers not), a bandwidth of 1e-300 Hz
+        reason = exc.args[-1] if exc.args else type(exc).__name__
+        print(f"reactionboom: error: a computation failed ({reason}): an input is outside any physical range",
               file=sys.stderr)
         return 2
     except BrokenPipeError:  # output piped into `head` and the like
