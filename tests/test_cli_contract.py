@@ -269,3 +269,15 @@ def test_defect7_step_peak_is_the_signed_extreme(capsys):
     rows = {line.split()[0]: line.split() for line in text.splitlines()[2:]}
     for n in negative:
         assert float(rows[n][2]) < 0 and float(rows[n][2]) == pytest.approx(data[f"{n}_peak"], rel=1e-5)
+
+
+def test_defect4_out_of_memory_is_one_line(capsys, monkeypatch):
+    import reactionboom.statespace
+
+    def huge(*args, **kwargs):
+        raise MemoryError((304773, 4787440), "float64")
+
+    monkeypatch.setattr(reactionboom.statespace.BoomModel, "__init__", huge)
+    status, _, err = run(capsys, "modes", "--modes", "304773")
+    assert status == 2 and "out of memory" in err
+    assert_one_line_error(err)

@@ -58,6 +58,10 @@ def main(argv=None) -> int:
         print(f"reactionboom: error: a computation failed ({reason}): an input is outside any physical range",
               file=sys.stderr)
         return 2
+    except MemoryError:  # e.g. --modes 300000
+        print("reactionboom: error: out of memory: the problem asked for is too large (--modes, --points?)",
+              file=sys.stderr)
+        return 2
     except BrokenPipeError:  # output piped into `head` and the like
         sys.stdout = open(os.devnull, "w")  # silence the flush at exit
         return 0
