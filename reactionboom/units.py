@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 import re
 
-from .errors import UnitError
+from .errors import ParameterError, UnitError, check_finite
 
 # --- exact conversion factors (SI per English unit) ---------------------------------------------
 FOOT = 0.3048  # m
@@ -209,13 +209,10 @@ def quantity(text, dimension: tuple[int, int, int], *, dimension_name: str | Non
         elif dimension not in DIMENSION_NAMES:
             message = f"{message.split(', expected')[0]}, expected {article(accepted)}"
         raise UnitError(message) from None
-    if not math.isfinite(value):
-        raise UnitError(f"must be finite, got {value!r}")
-    if positive and not value > 0:
-        raise UnitError(f"must be positive, got {value!r}")
-    if nonnegative and not value >= 0:
-        raise UnitError(f"must be zero or positive, got {value!r}")
-    return value
+    try:
+        return check_finite("the value", value, positive=positive, nonnegative=nonnegative)
+    except ParameterError as exc:
+        raise UnitError(str(exc).removeprefix("the value ")) from None
 
 
 def dimension_of(unit: str) -> tuple[int, int, int]:
