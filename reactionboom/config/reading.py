@@ -8,7 +8,6 @@ table, the key and the value as written, and what is accepted, on one line.
 from __future__ import annotations
 
 import re
-import tomllib
 from pathlib import Path
 
 from .. import units
@@ -21,6 +20,8 @@ _NAMED_KEY = re.compile(r"(?P<table>\w+)\.(?P<key>\w+)(?:\[(?P<item>\d+)\])?")
 
 def read_toml(path) -> dict:
     """Parse a TOML file, turning I/O, encoding and syntax errors into one-line :class:`ConfigError`."""
+    import tomllib  # here, not at import: it costs the start-up of every command (--help included)
+
     path = Path(path)
     try:
         data = path.read_bytes()
