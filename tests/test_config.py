@@ -467,6 +467,10 @@ def test_copies_kept_for_the_light_layers_agree_with_their_sources():
     assert MAX_PADE_ORDER == loops.MAX_PADE_ORDER
     assert (_design.DEFAULT_N_MODES, _design.DEFAULT_BASIS) == (model.DEFAULT_N_MODES, model.DEFAULT_BASIS)
     assert (_bode.INPUTS, _bode.OUTPUTS) == (model.INPUTS, model.OUTPUTS)
+    from reactionboom import poles
+    from reactionboom.config import spec
+
+    assert (spec.GROUP_NAMES, spec.LABEL_WORDS) == (tuple(poles.GROUPS), tuple(poles.LABEL_KINDS))
 
 
 def test_loop_table_keys_are_the_declared_law_parameters():

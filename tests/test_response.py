@@ -69,7 +69,7 @@ def test_exact_delay_and_pade_agree(model4):
 # --- the nonlinear integrator -------------------------------------------------------------------------
 def test_integrator_without_remainder_is_loops_simulate(model4):
     t = np.linspace(0, 200, 201)
-    sim = loops.simulate(model4, t, G, W, inputs={"theta_c": 1e-4}, outputs=list(response.SIGNALS),
+    sim = response.simulate(model4, t, G, W, inputs={"theta_c": 1e-4}, outputs=list(response.SIGNALS),
                          steps_per_delay=1)
     loop = response._NonlinearLoop(model4, G, W, quantum=0.0, step=0.1)
     n = 2000
@@ -89,8 +89,8 @@ def test_nonlinear_loop_against_solve_ivp_on_the_equations_of_motion():
     d = model.dynamics
     x0, u0 = model.equilibrium()
     nx = len(x0)
-    Af, Bf, Cf, Df, _ = loops._series(g.roll_off.blocks())
-    Aw, Bw, Cw, Dw, _ = loops._series(W.roll_off.blocks())
+    Af, Bf, Cf, Df, _ = g.roll_off.state_space()
+    Aw, Bw, Cw, Dw, _ = W.roll_off.state_space()
     y0 = d.outputs(x0)
     phi0 = y0[0] + y0[2]
 
@@ -224,3 +224,23 @@ def test_cli_step_nonlinear_json(capsys):
 def test_cli_step_bad_input_is_status_2(capsys, argv, message):
     assert main(argv) == 2
     assert message in capsys.readouterr().err
+
+
+# --- reports --------------------------------------------------------------------------------------------
+def test_report_is_the_step_command_text(capsys, model4):
+    assert main(["step", "--modes", "4", "--duration", "2000", "--points", "101"]) == 0
+    r = linear_response(model4, G, W, duration=2000, points=101)
+    assert capsys.readouterr().out == r.report(model4) + "\n"
+    lines = r.report().splitlines()
+    assert len(lines) == 3 + len(response.SIGNALS) and "modes;" not in lines[0]
+    assert lines[-1].startswith("attitude 2% settling time: ")
+    d = linear_response(model4, G, W, kind="disturbance", duration=2000, points=11)
+    assert len(d.report().splitlines()) == 2 + len(response.SIGNALS)  # no settling time but for an attitude step
+
+
+def test_response_repr_is_one_short_line(model4):
+    r = linear_response(model4, G, W, duration=2000, points=101)
+    text = repr(r)
+    assert "\n" not in text and len(text) < 140, text
+    assert text.startswith("<Response attitude step of 0.001 rad, linear, 101 samples to 2000 s: theta peak ")
+    assert f"{r.peak('theta'):.3g} rad" in text

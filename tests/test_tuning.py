@@ -242,6 +242,14 @@ def test_result_is_frozen_and_serialisable(gimbal4):
     assert "OK" in text and "all requirements met" in text
 
 
+def test_result_repr_is_short(gimbal4):
+    text = repr(gimbal4)
+    assert text == (f"<TuningResult gimbal feasible: K_B={gimbal4.gimbal.K_B:.4g} D_B={gimbal4.gimbal.D_B:.4g}>")
+    assert "\n" not in text
+    assert gimbal4.config_comment() == gimbal4._config_comment()
+    assert gimbal4.config_comment().splitlines()[1:] == [r.line() for r in gimbal4.requirements]
+
+
 def test_groups_follow_mode_shapes_not_labels(nominal4):
     """With the wheel loop open the continuation labels of the two librations swap, the groups do not: the
     undamped libration (vehicle held, boom swinging) is in the wheel-loop group either way."""
@@ -257,7 +265,7 @@ def test_groups_follow_mode_shapes_not_labels(nominal4):
 def test_track_subset_agrees_with_the_full_continuation(nominal4):
     from reactionboom.locus import track
 
-    fam = tuning._Family(nominal4, DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP)
+    fam = tuning.ClosedLoopFamily(nominal4, DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP)
     p = fam.params(DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP)
     A0 = fam.A(fam.without(p, (0, 1)))
     dA = fam.A(p) - A0
@@ -269,7 +277,7 @@ def test_track_subset_agrees_with_the_full_continuation(nominal4):
 
 
 def test_family_is_the_closed_loop(nominal4):
-    fam = tuning._Family(nominal4, DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP)
+    fam = tuning.ClosedLoopFamily(nominal4, DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP)
     g = dataclasses.replace(DEFAULT_GIMBAL_LOOP, K_B=1e-3, D_B=2.0,
                             roll_off=RollOff(lowpass_frequency=HZ * 2e-3, lowpass_order=2))
     w = dataclasses.replace(DEFAULT_WHEEL_LOOP, K_W=3e-3, D_W=0.05)

@@ -20,9 +20,10 @@ from .reading import read_toml, table_quantity
 _HZ = 2.0 * math.pi
 #: Names every selection understands besides labels.
 SPECIAL_SELECTIONS = ("all", "slow")
-#: Groups of :mod:`reactionboom.tuning` (for tuning results and spec checks).
+#: Groups of :mod:`reactionboom.tuning` (for tuning results and spec checks): as
+#: :data:`reactionboom.poles.GROUPS`, which this bottom layer cannot import (tests/test_config.py checks).
 GROUP_NAMES = ("attitude", "wheel-loop", "flexible", "delay")
-#: First words of the labels of :func:`reactionboom.locus.closed_loop_poles`.
+#: Kinds of the labels of :func:`reactionboom.locus.closed_loop_poles` (as :data:`reactionboom.poles.LABEL_KINDS`).
 LABEL_WORDS = ("rigid", "wheel", "libration", "flexible", "filter", "delay")
 #: Bounds, with the physical dimension of their value.
 BOUNDS = {"min_damping": units.DIMENSIONLESS, "max_real_part": units.RATE, "max_frequency": units.RATE}
