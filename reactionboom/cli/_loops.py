@@ -14,7 +14,6 @@ from ._common import (
     check_outputs,
     finite_or_none,
     print_json,
-    print_poles,
     write_figure,
 )
 from ._design import add_delay_option, add_gains_option, add_model_options, build_model, loops_from_args
@@ -107,52 +106,6 @@ def _rate_limit_dict(limit) -> dict:
             "truncation_limited": limit.truncation_limited, "note": limit.note}
 
 
-def _gm(g: float) -> str:
-    db = f"{20 * math.log10(g):+9.2f}" if 0 < g < math.inf else f"{'-':>9}"
-    return f"{g:>13.6g} {db}"
-
-
-def print_margins(result, limit=None) -> None:
-    """The text report of ``reactionboom margins``."""
-    from ..margins import damp_table
-
-    hz = 1.0 / _TWO_PI
-    port = "T_B" if result.loop == "gimbal" else "T_W"
-    print(f"{result.loop} loop broken at {port} (L = -torque returned / torque injected, closed loop 1 + L); "
-          f"frequencies in Hz")
-    print(result.note)
-    print(f"phase crossings (arg L = -180 deg): {len(result.phase_crossings)}")
-    print(f"{'frequency':>14} {'gain margin':>13} {'dB':>9}  direction")
-    for c in result.phase_crossings:
-        print(f"{c.frequency_hz:>14.6g} {_gm(c.gain_margin)}  {c.direction}")
-    print(f"gain crossings (|L| = 1): {len(result.gain_crossings)}")
-    print(f"{'frequency':>14} {'phase margin (deg)':>19} {'delay margin (s)':>17}")
-    for c in result.gain_crossings:
-        print(f"{c.frequency_hz:>14.6g} {c.phase_margin:>19.4f} {c.delay_margin:>17.6g}")
-    print("gain margin at each flexible resonance (phase crossing of largest |L| in the mode's band)")
-    print(f"{'mode':<13}{'f_n':>12} {'crossing':>12} {'gain margin':>13} {'dB':>9}")
-    for m in result.modes:
-        crossing = f"{m.frequency_hz:>12.6g}" if math.isfinite(m.frequency) else f"{'none':>12}"
-        print(f"{m.label:<13}{m.natural_frequency_hz:>12.6g} {crossing} {_gm(m.gain_margin)}")
-    lo, hi = result.lower_gain_margin, result.gain_margin
-    print(f"static gain k in the loop stable for {lo:.6g} < k < {hi:.6g}")
-    if math.isfinite(result.delay_margin):
-        print(f"delay margin {result.delay_margin:.6g} s at {result.delay_margin_frequency * hz:.6g} Hz; "
-              f"phase margin {result.phase_margin:.4f} deg")
-    else:
-        print("delay margin: none (|L| never crosses 1)")
-    d = result.disk
-    print(f"disk margin (symmetric): alpha = {d.alpha:.6g} (max |S - T| = {d.peak:.6g} at {d.frequency_hz:.6g} Hz); "
-          f"gain {d.gain_margin[0]:.4g} to {d.gain_margin[1]:.4g} ({d.gain_margin_db[0]:+.2f} / "
-          f"{d.gain_margin_db[1]:+.2f} dB), phase +-{d.phase_margin:.2f} deg")
-    if limit is not None:
-        value = "none up to the search bound" if not math.isfinite(limit.value) else f"D_B < {limit.value:.6g} N m s"
-        flag = "  [truncation-limited]" if limit.truncation_limited else ""
-        print(f"delay study (rate gain alone, K_B held, delay {limit.fixed:g} s): {value}; {limit.note}{flag}")
-    print("closed-loop poles (damp)")
-    print_poles(damp_table(result.poles))
-
-
 def run_margins(args) -> int:
     from ..margins import margins
 
@@ -175,7 +128,7 @@ def run_margins(args) -> int:
             out["rate_gain_limit"] = _rate_limit_dict(limit)
         print_json(out)
     else:
-        print_margins(result, limit)
+        print(result.report(limit))
     if args.output:
         announce(args.output, to_stderr=args.json)
     return 0
