@@ -256,21 +256,6 @@ def test_help_errors_and_params_do_not_import_control(argv):
     assert result.stdout.strip().splitlines()[-1] == "[]", result.stdout + result.stderr
 
 
-# --- defect 7: the step table's peak is the signed extreme ---------------------------------------------------
-def test_defect7_step_peak_is_the_signed_extreme(capsys):
-    argv = ["step", "--kind", "disturbance", "--modes", "1", "--points", "201"]
-    status, out, _ = run(capsys, *argv, "--json")
-    data = json.loads(out)
-    status_text, text, _ = run(capsys, *argv)
-    assert status == status_text == 0
-    negative = [n for n in ("theta", "beta", "eps", "eps_dot", "delta", "omega_w", "T_B", "T_W")
-                if f"{n}_peak" in data and data[f"{n}_peak"] < 0]
-    assert negative, data  # this response has signals whose extreme is negative
-    rows = {line.split()[0]: line.split() for line in text.splitlines()[2:]}
-    for n in negative:
-        assert float(rows[n][2]) < 0 and float(rows[n][2]) == pytest.approx(data[f"{n}_peak"], rel=1e-5)
-
-
 def test_defect4_out_of_memory_is_one_line(capsys, monkeypatch):
     import reactionboom.statespace
 

@@ -122,7 +122,7 @@ def register(sub) -> None:
     p.add_argument("--csv", metavar="FILE", default=None, help="write the signals as CSV")
     add_force_option(p)
     p.add_argument("--json", action="store_true",
-                   help="print peaks (each signal's signed extreme) and final values as JSON")
+                   help="print peaks and final values as JSON")
     p.set_defaults(func=run_step)
 
 
@@ -273,7 +273,7 @@ _AMPLITUDE_DIMENSIONS = {"attitude": DIMENSIONLESS, "thrust": FORCE, "disturbanc
 
 
 def run_step(args) -> int:
-    from ..response import AMPLITUDE_UNITS, SIGNAL_UNITS, SIGNALS, linear_response, nonlinear_response
+    from ..response import AMPLITUDE_UNITS, linear_response, nonlinear_response
 
     check_outputs(("-o", args.output, "figure"), ("--csv", args.csv, "file"))
     if args.points < 2:
@@ -307,32 +307,14 @@ def run_step(args) -> int:
         title = f"{resp.kind} response ({'nonlinear' if resp.nonlinear else 'linear'}), amplitude {size}"
         write_figure(response_plot(resp, title=title), args.output, force=args.force)
     summary = resp.summary()
-    summary.update({f"{n}_peak": signed_peak(resp[n]) for n in SIGNALS})  # the signed extreme, beside "final"
     if args.json:
         print_json({**summary, "basis": model.basis, "n_modes": model.n_modes})
     else:
-        pulse = f", pulse of {resp.on_time:g} s" if resp.on_time else ""
-        size = f"{resp.amplitude:g} {AMPLITUDE_UNITS[resp.kind]}"
-        print(f"{resp.kind} step of {size}{pulse}, {resp.time[-1]:g} s, {len(resp.time)} samples; "
-              f"{model.n_modes} {model.basis} modes; {resp.method}")
-        print(f"{'signal':<9}{'unit':>8}{'peak':>14}{'final':>14}   (peak: the signed extreme)")
-        for n in SIGNALS:
-            print(f"{n:<9}{SIGNAL_UNITS[n]:>8}{summary[f'{n}_peak']:>14.6g}{resp.final(n):>14.6g}")
-        ts = summary["theta_settling_time"]
-        if args.kind == "attitude":
-            print(f"attitude 2% settling time: {'not settled' if ts is None else f'{ts:.6g} s'}")
+        print(resp.report(model))
     for path in (args.csv, args.output):
         if path is not None:
             announce(path, to_stderr=args.json)
     return 0
-
-
-def signed_peak(values) -> float:
-    """The signed extreme of a signal: its sample of largest magnitude, with its sign (the first if tied)."""
-    import numpy as np
-
-    values = np.asarray(values, dtype=float)
-    return float(values[int(np.argmax(np.abs(values)))])
 
 
 def _say_effective_step(step: float, delay: float) -> None:
