@@ -53,6 +53,15 @@ def main(argv=None) -> int:
     except ReactionBoomError as exc:
         print(f"reactionboom: error: {exc}".replace("\n", " "), file=sys.stderr)
         return 2
+    except ArithmeticError as exc:  # e.g. length = "1e300 m" (finite, its powers not), a bandwidth of 1e-300 Hz
+        reason = exc.args[-1] if exc.args else type(exc).__name__
+        print(f"reactionboom: error: a computation failed ({reason}): an input is outside any physical range",
+              file=sys.stderr)
+        return 2
+    except MemoryError:  # e.g. --modes 300000
+        print("reactionboom: error: out of memory: the problem asked for is too large (--modes, --points?)",
+              file=sys.stderr)
+        return 2
     except BrokenPipeError:  # output piped into `head` and the like
         sys.stdout = open(os.devnull, "w")  # silence the flush at exit
         return 0
