@@ -14,7 +14,8 @@ named in brackets, which stays importable directly.
 Parameters and configuration files (``params``, ``config``, ``units``)
     :func:`nominal`, :class:`Config`, :class:`Boom`, :class:`TipMass`, :class:`Vehicle`,
     :class:`Wheel`, :class:`Orbit`, :class:`Damping`, :func:`load_config`, :func:`config_toml`,
-    :func:`parse_quantity`
+    :func:`load_design` -> :class:`Design` (satellite, loops, model options, spec: a design file read
+    once), :func:`load_loops`, :func:`loops_toml`, :func:`parse_quantity`
 Model (``statespace``)
     :class:`BoomModel` (``linearize()``, ``nonlinear()``, ``resonances()``, ``antiresonances()``,
     ``poles()``), :class:`Pole`, :data:`DEFAULT_BASIS`, :data:`DEFAULT_N_MODES`
@@ -23,13 +24,13 @@ Frequency response (``frequency``)
 Control laws and the closed loop (``loops``)
     :class:`GimbalLoop`, :class:`WheelLoop`, :class:`RollOff`, :class:`Notch`,
     :data:`DEFAULT_GIMBAL_LOOP`, :data:`DEFAULT_WHEEL_LOOP`, :func:`closed_loop`,
-    :func:`loop_transfer`, :func:`rigid_body_gimbal_gains`, :func:`rigid_body_wheel_gains`,
-    :func:`load_loops`, :func:`loops_toml`
+    :func:`loop_transfer`, :func:`rigid_body_gimbal_gains`, :func:`rigid_body_wheel_gains`;
+    :func:`rigid_body` -> :class:`RigidBodySynthesis` (``rigid``); :data:`LAW_PARAMETERS` (``law``)
 Poles and root loci (``locus``)
     :func:`closed_loop_poles`, :func:`root_locus` -> :class:`RootLocus`, :func:`max_rate_gain`,
     :func:`max_delay`
-Margins (``margins``)
-    :func:`margins` -> :class:`Margins`, :func:`damp_table`
+Margins and Nyquist (``margins``, ``nyquist``)
+    :func:`margins` -> :class:`Margins`, :func:`damp_table`; :func:`nyquist` -> :class:`NyquistData`
 Tuning (``tuning``)
     :func:`tune_gimbal_loop`, :func:`tune_wheel_loop`, :func:`tune_loops` -> :class:`TuningResult`,
     :func:`pole_groups`
@@ -43,7 +44,7 @@ Modal-basis studies (``convergence``)
     :func:`convergence_table` -> :class:`ConvergenceTable`, :func:`inertia_sweep` ->
     :class:`InertiaSweep`
 Plots (``plots``; each takes the data and ``ax=``, returns a :class:`control.ControlPlot`)
-    :func:`bode_plot`, :func:`margins_plot`, :func:`root_locus_plot`, :func:`response_plot`,
+    :func:`bode_plot`, :func:`margins_plot`, :func:`nyquist_plot`, :func:`root_locus_plot`, :func:`response_plot`,
     :func:`convergence_plot`, :func:`inertia_sweep_plot`, :func:`save_figure`; coaxial:
     :func:`spin_axis_path_plot`, :func:`graphical_method_plot`, :func:`spin_axis_cases_plot`,
     :func:`linear_nonlinear_plot`, :func:`linearisation_error_plot`, :func:`reaction_torque_plot`
@@ -57,8 +58,8 @@ Errors (``errors``)
     :class:`ReactionBoomError`, :class:`ParameterError`, :class:`ConfigError`, :class:`UnitError`
 
 ``rb.margins`` is both the module :mod:`reactionboom.margins` and, called, its function
-:func:`~reactionboom.margins.margins`: the module is made callable, so that ``rb.margins(model)``
-works whether or not something imported the module first.
+:func:`~reactionboom.margins.margins` (likewise ``rb.nyquist``): the module is made callable, so that
+``rb.margins(model)`` works whether or not something imported the module first.
 """
 
 from __future__ import annotations
@@ -71,14 +72,16 @@ __version__ = "0.1.0"
 
 _MODULES = {
     "reactionboom.params": ["nominal", "Config", "Boom", "TipMass", "Vehicle", "Wheel", "Orbit", "Damping"],
-    "reactionboom.config": ["load_config", "config_toml"],
+    "reactionboom.config": ["load_config", "config_toml", "load_design", "Design", "load_loops", "loops_toml"],
     "reactionboom.units": ["parse_quantity"],
     "reactionboom.errors": ["ReactionBoomError", "ParameterError", "ConfigError", "UnitError"],
     "reactionboom.statespace": ["BoomModel", "Pole", "DEFAULT_BASIS", "DEFAULT_N_MODES"],
     "reactionboom.frequency": ["freqresp", "frequency_grid", "bode_data", "BodeData"],
     "reactionboom.loops": ["GimbalLoop", "WheelLoop", "RollOff", "Notch", "DEFAULT_GIMBAL_LOOP", "DEFAULT_WHEEL_LOOP",
-                           "closed_loop", "loop_transfer", "rigid_body_gimbal_gains", "rigid_body_wheel_gains",
-                           "load_loops", "loops_toml"],
+                           "closed_loop", "loop_transfer", "rigid_body_gimbal_gains", "rigid_body_wheel_gains"],
+    "reactionboom.rigid": ["rigid_body", "RigidBodySynthesis"],
+    "reactionboom.law": ["LAW_PARAMETERS"],
+    "reactionboom.nyquist": ["NyquistData"],
     "reactionboom.locus": ["closed_loop_poles", "root_locus", "RootLocus", "max_rate_gain", "max_delay"],
     "reactionboom.margins": ["Margins", "damp_table"],
     "reactionboom.tuning": ["tune_gimbal_loop", "tune_wheel_loop", "tune_loops", "TuningResult", "pole_groups"],
@@ -88,6 +91,7 @@ _MODULES = {
     "reactionboom.plots.figures": ["save_figure"],
     "reactionboom.plots.bode": ["bode_plot"],
     "reactionboom.plots.margins": ["margins_plot"],
+    "reactionboom.plots.nyquist": ["nyquist_plot"],
     "reactionboom.plots.locus": ["root_locus_plot"],
     "reactionboom.plots.response": ["response_plot"],
     "reactionboom.plots.convergence": ["convergence_plot", "inertia_sweep_plot"],
@@ -102,10 +106,10 @@ _MODULES = {
 _EXPORTS = {name: module for module, names in _MODULES.items() for name in names}
 
 #: Subpackages reached as attributes (``rb.coaxial``, ``rb.plots``) and the callable module ``rb.margins``.
-_SUBMODULES = ("coaxial", "plots", "margins")
+_SUBMODULES = ("coaxial", "plots", "margins", "nyquist")
 
 #: Submodules named after their main function: called, they call it.
-_CALLABLE_MODULES = ("margins",)
+_CALLABLE_MODULES = ("margins", "nyquist")
 
 __all__ = sorted([*_EXPORTS, *_SUBMODULES])
 

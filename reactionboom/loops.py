@@ -504,18 +504,3 @@ def open_loop_poles(model: BoomModel, gimbal=None, wheel=None) -> list[Pole]:
 def zero_gains(gimbal: GimbalLoop, wheel: WheelLoop) -> tuple[GimbalLoop, WheelLoop]:
     """The same loops (delays, filters) with every gain zero: the loops open, their states kept."""
     return dataclasses.replace(gimbal, K_B=0.0, D_B=0.0), dataclasses.replace(wheel, K_W=0.0)
-
-
-# --- configuration files ------------------------------------------------------------------------------
-#: Names of the loop tables' reader and writer, which live in :mod:`reactionboom.config.loops`; kept
-#: importable from here (lazily: config.loops imports this module) for notebook 05, the README's older
-#: form and existing scripts.
-_MOVED_TO_CONFIG = ("load_loops", "loops_from_dict", "loops_toml", "loop_table")
-
-
-def __getattr__(name):
-    if name in _MOVED_TO_CONFIG:
-        import importlib
-
-        return getattr(importlib.import_module("reactionboom.config"), name)
-    raise AttributeError(f"module 'reactionboom.loops' has no attribute {name!r}")

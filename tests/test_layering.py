@@ -113,7 +113,8 @@ def test_nothing_imports_cli(path):
     assert not offenders, f"{name} imports {offenders}"
 
 
-BELOW_STATESPACE = ("errors", "units", "params", "config", "beam", "fem", "model", "convergence", "poles")
+BELOW_STATESPACE = ("errors", "units", "params", "law", "config/reading", "config/satellite", "config/loop_tables",
+                    "config/spec", "config/document", "beam", "fem", "model", "convergence", "poles")
 
 
 @pytest.mark.parametrize("stem", BELOW_STATESPACE)

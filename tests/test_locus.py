@@ -385,7 +385,7 @@ def test_cli_poles_closed_loop_gains_and_config(capsys, tmp_path):
 
 
 def test_stability_limit_report_is_the_line_margins_prints(model4, capsys):
-    from reactionboom.loops import load_loops
+    from reactionboom.config import load_loops
 
     assert main(["margins", "--modes", "4"]) == 0
     printed = capsys.readouterr().out.splitlines()

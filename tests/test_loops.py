@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 import reactionboom as rb
 from reactionboom import loops, response
-from reactionboom.config import load_config
+from reactionboom.config import load_config, load_loops, loops_from_dict, loops_toml
 from reactionboom.errors import ConfigError, ParameterError
 from reactionboom.locus import closed_loop_poles, is_rigid
 from reactionboom.loops import (
@@ -25,9 +25,7 @@ from reactionboom.loops import (
     RollOff,
     WheelLoop,
     closed_loop,
-    load_loops,
     loop_transfer,
-    loops_toml,
     pade_delay,
     rigid_body_gimbal_gains,
     rigid_body_wheel_gains,
@@ -399,7 +397,7 @@ def write(tmp_path, text, name="loops.toml"):
 
 def test_loop_tables_load(tmp_path):
     path = write(tmp_path, CONFIG.replace('"200 ms"', '"0.2 s"'))
-    gimbal, wheel = loops.load_loops(path)
+    gimbal, wheel = load_loops(path)
     assert gimbal.K_B == 5e-3 and gimbal.D_B == 4.0 and gimbal.delay == pytest.approx(0.2)
     assert gimbal.pade_order == 6
     assert gimbal.roll_off.lowpass_frequency == pytest.approx(HZ * 2e-3)
@@ -413,8 +411,8 @@ def test_loop_tables_load(tmp_path):
 
 
 def test_missing_tables_give_the_defaults(tmp_path):
-    assert loops.load_loops(write(tmp_path, "[tip]\nmass = 6.0\n")) == (DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP)
-    assert loops.load_loops(None) == (DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP)
+    assert load_loops(write(tmp_path, "[tip]\nmass = 6.0\n")) == (DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP)
+    assert load_loops(None) == (DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP)
 
 
 @pytest.mark.parametrize(
@@ -438,13 +436,13 @@ def test_missing_tables_give_the_defaults(tmp_path):
 def test_bad_loop_tables_name_file_key_and_value(tmp_path, table, line, message):
     path = write(tmp_path, f"[{table}]\n{line}\n")
     with pytest.raises(ConfigError, match=message) as info:
-        loops.load_loops(path)
+        load_loops(path)
     assert str(path) in str(info.value)
 
 
 def test_loop_table_must_be_a_table(tmp_path):
     with pytest.raises(ConfigError, match=r"\[gimbal_loop\] must be a table"):
-        loops.loops_from_dict({"gimbal_loop": 3}, source="x.toml")
+        loops_from_dict({"gimbal_loop": 3}, source="x.toml")
 
 
 @pytest.mark.parametrize("roll_off", [

@@ -275,11 +275,11 @@ def test_save_figure_takes_a_figure_or_a_control_plot(tmp_path, locus):
     assert not (tmp_path / "c.png").exists() and not (tmp_path / "d.jpg").exists()
 
 
-def test_figure_helpers_are_public_and_the_old_path_still_works():
-    from reactionboom.plots import _common, figures
+def test_figure_helpers_are_public():
+    from reactionboom.plots import figures
 
-    assert plots.save_figure is figures.save_figure is _common.save_figure is rb.save_figure
-    assert plots.check_figure_path is figures.check_figure_path is _common.check_figure_path
+    assert plots.save_figure is figures.save_figure is rb.save_figure
+    assert plots.check_figure_path is figures.check_figure_path
     assert plots.check_figure_path("x.PDF").suffix == ".PDF"
     for name in plots.__all__:
         assert getattr(plots, name) is not None

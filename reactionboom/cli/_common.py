@@ -128,7 +128,7 @@ def write_text(path, text: str, *, option: str, force: bool = False) -> None:
 
 def write_figure(fig, path, *, option: str = "-o", force: bool = False) -> None:
     """Write a matplotlib figure to ``path`` (PNG, SVG or PDF by suffix; :func:`output_file`)."""
-    from ..plots._common import save_figure  # TODO(lead): reactionboom.plots.save_figure once public
+    from ..plots import save_figure
 
     with output_file(path, option=option, force=force) as tmp:
         save_figure(fig, tmp)

@@ -3,14 +3,8 @@ distance to -1 (:func:`reactionboom.nyquist.nyquist`)."""
 
 from __future__ import annotations
 
-import contextlib
-import os
-import sys
-from pathlib import Path
-
-from ..errors import ParameterError, ReactionBoomError
-from ._common import add_model_options, build_model, print_json
-from ._loops import add_gains_option, loops_from_args
+from ._common import add_force_option, announce, check_outputs, print_json, write_figure
+from ._design import add_gains_option, add_model_options, build_model, loops_from_args
 
 
 def register(sub) -> None:
@@ -31,59 +25,23 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("-o", "--output", dest="figure", metavar="FILE", default=None,
                    help="write the Nyquist plot (.png, .svg or .pdf; radius compressed beyond |L| = 2)")
-    p.add_argument("--force", action="store_true",
-                   help="overwrite an existing figure file that differs from the new one")
+    add_force_option(p)
     p.set_defaults(func=run)
-
-
-def check_figure_output(path) -> Path:
-    """Refuse, before any computing, a figure path with a wrong suffix, naming a directory, or in a
-    directory that does not exist."""
-    from ..plots._common import check_figure_path
-
-    p = check_figure_path(path)
-    if p.is_dir():
-        raise ParameterError(f"-o {path}: is a directory; give a file name")
-    parent = p.parent if str(p.parent) else Path(".")
-    if not parent.is_dir():
-        raise ParameterError(f"-o {path}: no such directory {str(parent)!r}")
-    return p
-
-
-def write_figure(fig, path: Path, *, force: bool) -> None:
-    """Write ``fig`` to a temporary file beside ``path`` and move it over ``path`` (atomic); an existing file
-    that differs is kept unless ``force``."""
-    from ..plots._common import save_figure
-
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.partial{path.suffix}")
-    try:
-        save_figure(fig, tmp)
-        if path.exists() and not force:
-            if path.is_file() and path.read_bytes() == tmp.read_bytes():
-                return
-            raise ParameterError(f"-o {str(path)!r} exists and differs from the new figure; give --force to "
-                                 "overwrite it (nothing was written)")
-        os.replace(tmp, path)
-    except OSError as exc:
-        raise ReactionBoomError(f"cannot write -o {str(path)!r}: {exc.strerror or exc}") from None
-    finally:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
 
 
 def run(args) -> int:
     from ..nyquist import nyquist
 
-    figure = None if args.figure is None else check_figure_output(args.figure)
+    check_outputs(("-o", args.figure, "figure"))
     gimbal, wheel = loops_from_args(args)
     model = build_model(args)
     data = nyquist(model, args.loop, gimbal=gimbal, wheel=wheel)
-    if figure is not None:
+    if args.figure is not None:
         from ..plots.nyquist import close
 
         plot = data.plot()
         try:
-            write_figure(plot.figure, figure, force=args.force)
+            write_figure(plot, args.figure, force=args.force)
         finally:
             close(plot)
     if args.json:
@@ -92,6 +50,6 @@ def run(args) -> int:
         print_json(out)
     else:
         print(data.report())
-    if figure is not None:
-        print(f"wrote {args.figure}", file=sys.stderr if args.json else sys.stdout)
+    if args.figure is not None:
+        announce(args.figure, to_stderr=args.json)
     return 0

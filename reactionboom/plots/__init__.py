@@ -11,6 +11,7 @@ Plot functions (imported on first use, with matplotlib)
     :func:`root_locus_plot` (:class:`~reactionboom.locus.RootLocus`),
     :func:`response_plot` (:class:`~reactionboom.response.Response`),
     :func:`convergence_plot`, :func:`inertia_sweep_plot` (:mod:`reactionboom.convergence`),
+    :func:`nyquist_plot` (:class:`~reactionboom.nyquist.NyquistData`),
     :func:`spin_axis_path_plot`, :func:`graphical_method_plot`, :func:`spin_axis_cases_plot`,
     :func:`linear_nonlinear_plot`, :func:`linearisation_error_plot`, :func:`reaction_torque_plot`
     (:mod:`reactionboom.coaxial`)
@@ -41,6 +42,7 @@ _PLOTS = {
     "linear_nonlinear_plot": "reactionboom.plots.coaxial",
     "linearisation_error_plot": "reactionboom.plots.coaxial",
     "reaction_torque_plot": "reactionboom.plots.coaxial",
+    "nyquist_plot": "reactionboom.plots.nyquist",
 }
 
 __all__ = ["FIGURE_SUFFIXES", "check_figure_path", "save_figure", *sorted(_PLOTS)]

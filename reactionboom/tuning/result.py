@@ -7,8 +7,9 @@ from dataclasses import dataclass, field
 
 import control
 
+from ..config.loops import loop_table, loops_toml
 from ..errors import ParameterError
-from ..loops import GimbalLoop, RollOff, WheelLoop, loop_table, loops_toml
+from ..loops import GimbalLoop, RollOff, WheelLoop
 from ..statespace import BoomModel, Pole
 from .defaults import GROUPS
 from .defaults import RAD_PER_HZ as _HZ
