@@ -118,9 +118,14 @@ BELOW_STATESPACE = ("errors", "units", "params", "config", "beam", "fem", "model
 @pytest.mark.parametrize("stem", BELOW_STATESPACE)
 def test_layers_below_statespace_do_not_import_control_statically(stem):
     path = PACKAGE / f"{stem}.py"
-    if not path.exists():
+    package = PACKAGE / stem
+    if package.is_dir():  # a module that became a package: every module in it
+        paths = sorted(package.rglob("*.py"))
+    elif path.exists():
+        paths = [path]
+    else:
         pytest.skip(f"{path.name} not present")
-    imported = imported_modules(path)
+    imported = set().union(*(imported_modules(p) for p in paths))
     assert not any(_is(m, "control") for m in imported)
     assert not any(_is(m, "reactionboom.statespace") or _is(m, "reactionboom.plots") for m in imported)
 
