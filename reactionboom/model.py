@@ -368,26 +368,41 @@ class BoomDynamics:
         return np.concatenate([N_theta[..., None], N_beta[..., None], N_W, np.zeros_like(Om)[..., None]], axis=-1)
 
     def foreshortening_forces(self, q, nu) -> np.ndarray:
-        """Geometric stiffening of the spinning boom by its centrifugal tension, on ``W`` (..., N + 3).
+        """Forces of the boom's foreshortening in the kinetic energy, shape (..., N + 3).
 
         The bent boom shortens by ``u(l) = int_0^l w'^2 / 2``, lowering the first and second moments
-        of its mass about the joint by ``W^T G1 W / 2`` and ``W^T G2 W``; in the kinetic energy at
-        the current rates that is ``T_fs = Omega_b^2 / 2 (-W^T G2 W + S_1 W^T G1 W / M_s)
-        - Omega Omega_b kappa h_w W^T G1 W / 2``, and its ``W``-gradient is the force returned (the
-        motion-induced stiffness of Kane, Ryan and Banerjee, J. Guid. Control 10 (1987) 139).  It is
-        applied as a force rather than through the mass matrix, which keeps the mass matrix the
-        exact Gram matrix (positive definite even when the cantilever shapes make ``beta`` and
-        ``W`` nearly redundant); the linearisation is unchanged, the nonlinear model loses only
-        terms of fourth order in the deflection.
+        of its mass about the joint by ``W^T G1 W / 2`` and ``W^T G2 W``; in the kinetic energy that
+        is ``T_fs = Omega_b^2 / 2 (-W^T G2 W + S_1 W^T G1 W / M_s) - Omega Omega_b kappa h_w W^T G1
+        W / 2`` (the motion-induced stiffness of Kane, Ryan and Banerjee, J. Guid. Control 10
+        (1987) 139), and the axial velocity ``-u_dot e_l`` against the joint's ``Omega h_l`` adds
+        ``T_a = -kappa Omega h_l W_dot^T G1 W``.  Returned: ``dT/dq - d/dt dT/dnu`` of both with the
+        ``nu_dot`` terms left out -- ``T_a``'s is in :meth:`inertia_matrix`, ``T_fs``'s are
+        ``O(W^2) nu_dot`` (:meth:`foreshortening_inertia` carries them in the linearisation).  All
+        of it vanishes about a straight boom; about the pre-deflected orbit equilibrium of an
+        offset gimbal (``g1 != 0``) the ``beta``-gradient, the velocity terms and ``T_a`` are what
+        keep the linearisation conservative and independent of the basis.
         """
-        md, n = self.modes, self.n_modes
+        md, n, k = self.modes, self.n_modes, self.kappa
         W = q[..., 2:]
         geo = self._geometry(q)
-        Om, Ob = nu[..., 0], nu[..., 0] + nu[..., 1]
+        Om, bd, Wd = nu[..., 0], nu[..., 1], nu[..., 2 : n + 2]
+        Ob = Om + bd
         G1W, G2W = W @ self.G1, W @ self.G2
-        force = (Ob**2)[..., None] * (md.S1 / self.M_s * G1W - G2W) - (Om * Ob * self.kappa * geo.h_w)[..., None] * G1W
+        A_W = 2 * (md.S1 / self.M_s * G1W - G2W)  # dA/dW, A = -W^T G2 W + S_1 W^T G1 W / M_s
+        U1 = 0.5 * np.sum(W * G1W, axis=-1)  # int u dm
+        G1W_Wd = np.sum(G1W * Wd, axis=-1)
+        A_dot = np.sum(A_W * Wd, axis=-1)
+        B_dot = k * (geo.h_l * bd * U1 - geo.h_w * G1W_Wd)  # B = -kappa h_w U1, dh_w/dbeta = -h_l
         out = np.zeros((*np.broadcast_shapes(q.shape[:-1], nu.shape[:-1]), n + 3), dtype=np.result_type(q, nu, float))
-        out[..., 2 : n + 2] = force
+        # T_fs = Omega_b^2 A / 2 + Omega Omega_b B: dT/dq - d/dt dT/dnu (the nu_dot terms, O(W^2),
+        # dropped); T_a = -kappa Omega h_l W_dot^T G1 W (its nu_dot term: inertia_matrix)
+        Wd_G1_Wd = np.sum(Wd * (Wd @ self.G1), axis=-1)
+        out[..., 0] = -(Ob * A_dot + (Ob + Om) * B_dot) + k * (geo.h_w * bd * G1W_Wd + geo.h_l * Wd_G1_Wd)
+        out[..., 1] = Om * Ob * k * geo.h_l * U1 - (Ob * A_dot + Om * B_dot) - k * geo.h_w * Om * G1W_Wd
+        out[..., 2 : n + 2] = (
+            (Ob**2)[..., None] * 0.5 * A_W - (Om * Ob * k * geo.h_w)[..., None] * G1W
+            + (k * Om * geo.h_w * bd)[..., None] * G1W
+        )
         return out
 
     def _second_moment(self, q):
@@ -503,7 +518,7 @@ class BoomDynamics:
         q, qd = x[:nq], x[nq : 2 * nq]
         nu = np.concatenate([qd, x[2 * nq :]])
         nu[0] += self.omega0
-        nu_dot = np.linalg.solve(self.mass_matrix(q), self.forces(q, nu, u))
+        nu_dot = np.linalg.solve(self.inertia_matrix(q), self.forces(q, nu, u))
         return np.concatenate([qd, nu_dot])
 
     def outputs(self, x) -> np.ndarray:
@@ -553,7 +568,7 @@ class BoomDynamics:
     def _equilibrium(self) -> tuple[OperatingPoint, np.ndarray]:
         """Operating point and the Jacobian of :meth:`forces` there (complex step).
 
-        The boom is held at ``beta0``; attitude ``theta0``, static deflection ``W0`` and holding
+        The gimbal angle is held at ``eps = beta0``; attitude, boom angle, deflection ``W0`` and holding
         torque ``T_B0`` solve ``F(q0, nu0, u0) = 0`` by Newton's method, each iterate's Jacobian
         coming from the same batched complex-step evaluation that gives the residual (its real
         part).  With the orbit off every attitude is an equilibrium and ``theta0 = 0``.
@@ -561,16 +576,22 @@ class BoomDynamics:
         nq, n = self.n_q, self.n_modes
         x = np.zeros(2 * nq + 1 + len(INPUTS))  # (q, nu, u)
         x[1], x[nq], x[2 * nq] = self.beta0, self.omega0, self.omega_w0
-        unknowns = np.r_[0, 2 : nq, 2 * nq + 1]  # theta, W, T_B
+        unknowns = np.r_[0, 1 : nq, 2 * nq + 1]  # theta, beta, W, T_B
 
         def F(z):
             return self.forces(z[..., :nq], z[..., nq : 2 * nq + 1], z[..., 2 * nq + 1 :])
 
+        # the gimbal holds its angle eps = beta + f'(0) . W at beta0 (a physical, basis-free
+        # constraint; with the pinned-free shapes beta alone is the basis's chord, not the joint)
+        hold = np.zeros(len(unknowns))
+        hold[1 : n + 2] = np.r_[1.0, self.modes.root_slope]
         for _ in range(30):
             residual, jac = _complex_step(F, x)
             if self.omega0 == 0.0:
                 break
-            step = np.linalg.solve(jac[: n + 2, unknowns], -residual[: n + 2])
+            eps = x[1] + x[2 : nq] @ self.modes.root_slope
+            system = np.vstack([jac[: n + 2, unknowns], hold])
+            step = np.linalg.solve(system, -np.r_[residual[: n + 2], eps - self.beta0])
             x[unknowns] += step
             if np.max(np.abs(step) / (1.0 + np.abs(x[unknowns]))) < 1e-13:
                 break
@@ -586,12 +607,101 @@ class BoomDynamics:
 
     @functools.cached_property
     def linear_mechanics(self) -> LinearMechanics:
-        """Exact linearisation at the operating point (complex-step derivatives of :meth:`forces`)."""
+        """Exact linearisation at the operating point (complex-step derivatives of :meth:`forces`).
+
+        The mass matrix is the Gram matrix of the boom's actual (foreshortened) velocity field at
+        the operating point: :meth:`mass_matrix` plus :meth:`foreshortening_inertia`.
+        """
         op, jac = self._equilibrium
         nq = self.n_q
         K = np.zeros((nq + 1, nq + 1))
         K[:, :nq] = -jac[:, :nq]
-        return LinearMechanics(M=self.mass_matrix(op.q), G=-jac[:, nq : 2 * nq + 1], K=K, B=jac[:, 2 * nq + 1 :])
+        M = self.inertia_matrix(op.q)
+        return LinearMechanics(M=M, G=-jac[:, nq : 2 * nq + 1], K=K, B=jac[:, 2 * nq + 1 :])
+
+    def foreshortening_inertia(self, q) -> np.ndarray:
+        """Second-order inertia of the foreshortening that :meth:`mass_matrix` leaves out, (N+3, N+3).
+
+        The bent boom's point ``l`` sits at ``g + (l - u) e_l + w e_w`` with ``u = int_0^l w'^2 / 2``,
+        so its velocity fields are ``a_Omega = J p``, ``a_beta = (l - u) e_w - w e_l`` and
+        ``a_Wj = f_j e_w - (int_0^l f_j' w') e_l``.  Their Gram matrix about the composite mass
+        centre (by Gauss quadrature of the mode shapes), less the same with ``u = 0`` (which is
+        :meth:`mass_matrix`), is returned: the first-order ``theta``-``W`` coupling ``-kappa h_l
+        G1 W`` (the kinetic term ``-kappa Omega h_l W_dot^T G1 W``) and ``O(W^2)`` entries (about
+        1e-10 of ``M`` at the nominal orbit equilibrium).  The latter matter because the
+        clamped-free bases make ``beta`` and ``W`` nearly redundant in inertia (``M``'s smallest
+        eigenvalue ~1e-9 of its largest): leaving them out moves the orbit-on frequencies with the
+        gimbal free by up to 6e-7, a basis-dependent error.  Zero for a straight boom and with
+        ``foreshortening=False``.
+        """
+        q = np.asarray(q, dtype=float)
+        n = self.n_modes
+        out = np.zeros((n + 3, n + 3))
+        W = q[2:]
+        if not self.foreshortening or not np.any(W):
+            return out
+        points, weights, f, partial = self._quadrature
+        # int_0^l f_j' w' and int_0^l w'^2 at the quadrature points and the tip
+        fw_elem = np.einsum("eka,ek,k->ea", partial["slope_whole"], partial["slope_whole"] @ W, partial["whole_w"])
+        fw_cum = np.vstack([np.zeros(n), np.cumsum(fw_elem, axis=0)])
+        e_of = partial["element"]
+        fw = fw_cum[e_of] + np.einsum("pka,pk,pk->pa", partial["slope_sub"], partial["slope_sub"] @ W, partial["sub_w"])
+        u = 0.5 * (fw @ W)  # int_0^l w'^2 / 2
+        fw_tip, u_tip = fw_cum[-1], 0.5 * fw_cum[-1] @ W
+        m, MT, L = self.config.boom.mass_per_length, self.config.tip.mass, self.config.boom.length
+        beta = q[1]
+        e_l, e_w = np.array([math.sin(beta), math.cos(beta)]), np.array([math.cos(beta), -math.sin(beta)])
+
+        def fields(ls, wv, fv, uv, fwv, fore):
+            """Velocity fields (..., N + 2, 2) on (Omega, beta, W) at arc lengths ``ls``."""
+            ax = ls - (uv if fore else 0.0)
+            p = self.g + ax[..., None] * e_l + wv[..., None] * e_w
+            a_om = np.stack([p[..., 1], -p[..., 0]], axis=-1)
+            a_be = ax[..., None] * e_w - wv[..., None] * e_l
+            a_w = fv[..., :, None] * e_w - (fwv[..., :, None] * e_l if fore else 0.0)
+            return np.concatenate([a_om[..., None, :], a_be[..., None, :], a_w], axis=-2)
+
+        def gram(fore):
+            a = fields(points, f @ W, f, u, fw, fore)
+            a_tip = fields(np.array(L), np.array(W.sum()), np.ones(n), np.array(u_tip), fw_tip, fore)
+            dm = m * weights
+            G = np.einsum("p,pic,pjc->ij", dm, a, a) + MT * a_tip @ a_tip.T
+            A = np.einsum("p,pic->ic", dm, a) + MT * a_tip
+            return G - A @ A.T / self.M_s
+
+        delta = gram(True) - gram(False)
+        out[: n + 2, : n + 2] = 0.5 * (delta + delta.T)
+        return out
+
+    def inertia_matrix(self, q) -> np.ndarray:
+        """The mass matrix of the equations of motion, ``mass_matrix(q) + foreshortening_inertia(q)``:
+        the Gram matrix of the foreshortened boom's velocity fields (positive definite), for one
+        configuration ``q`` (shape ``(N + 2,)``)."""
+        return self.mass_matrix(q) + self.foreshortening_inertia(q)
+
+    @functools.cached_property
+    def _quadrature(self):
+        """Gauss points on the boom, mode shapes and slopes there, and the pieces of the nested
+        rule for ``int_0^l f_j' w'`` (:meth:`foreshortening_inertia`)."""
+        bc, with_tip = BASES[self.basis]
+        modes = beam.mode_set(bc, self.n_modes, self.config.tip_mass_ratio if with_tip else 0.0)
+        L = self.config.boom.length
+        n_el, k = 2 * self.n_modes + 16, 10
+        x, w = np.polynomial.legendre.leggauss(k)
+        x, w = (x + 1) / 2, w / 2
+        h = L / n_el
+        starts = np.arange(n_el) * h
+        points = (starts[:, None] + x[None, :] * h).ravel()
+        weights = np.tile(w * h, n_el)
+        f = modes.shapes(points / L).T
+        slope_whole = (modes.shapes(points / L, 1).T / L).reshape(n_el, k, -1)
+        element = np.repeat(np.arange(n_el), k)
+        sub_points = starts[element][:, None] + (points - starts[element])[:, None] * x[None, :]
+        sub_w = (points - starts[element])[:, None] * w[None, :]
+        slope_sub = (modes.shapes(sub_points.ravel() / L, 1).T / L).reshape(len(points), k, -1)
+        partial = {"slope_whole": slope_whole, "whole_w": w * h, "element": element,
+                   "slope_sub": slope_sub, "sub_w": sub_w}
+        return points, weights, f, partial
 
     @functools.cached_property
     def state_matrices(self) -> tuple[np.ndarray, np.ndarray]:

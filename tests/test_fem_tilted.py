@@ -1,0 +1,194 @@
+"""The Hill-frame referee about the tilted, pre-deflected orbit equilibrium (reactionboom.fem.tilted)
+and the assumed-modes model against it with the gimbal offset across the boom (g1 != 0).
+
+Issue 16: with g1 = 3 ft the orbit-induced shifts of the model depended on the modal basis.  The
+referee is an exact elastica (section angle field, no foreshortening or tension term modelled:
+both follow from the exact kinematics), independent of the model and of the radial referee.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from scipy import linalg
+
+import reactionboom
+from reactionboom import fem
+from reactionboom.errors import ParameterError
+from reactionboom.fem import tilted
+from reactionboom.model import BoomDynamics, modal_frequencies
+from reactionboom.params import Orbit
+
+NOMINAL = reactionboom.nominal()
+FT = 0.3048
+#: The referee's mesh for the model comparisons.  Its error cancels in the orbit-induced part
+#: (same mesh orbit on and off); measured against 160 elements (test_mesh_error_of_the_orbit_shift):
+#: <= 3e-11 on the first three flexible frequencies' orbit-on/orbit-off ratio, librations ~1e-15.
+N_REF = 80
+#: Converged mode counts (orbit-off truncation error of the first three resonances and
+#: antiresonances, measured against the FE referee at 80 elements, in brackets).
+COUNTS = {"pin-free": 60, "pin-free-tip": 60, "cantilever": 40, "cantilever-tip": 16}
+
+
+def with_g1(config, g1, rate=None):
+    v = config.vehicle
+    config = dataclasses.replace(config, vehicle=dataclasses.replace(v, gimbal_offset=(g1, v.gimbal_offset[1])))
+    return config if rate is None else dataclasses.replace(config, orbit=Orbit(rate))
+
+
+# --- the referee itself -------------------------------------------------------------------------
+def test_reduces_to_the_radial_referee_at_g1_zero():
+    """g1 = 0: the tilted referee is the radial one (fem.orbit) on the same mesh; both exact to
+    round-off there, so the bound is the radial solver's Rayleigh-refined round-off (~1e-12
+    relative on every frequency; measured <= 1.7e-12)."""
+    config = with_g1(NOMINAL, 0.0)
+    ours = tilted.tilted_frequencies(config, n_elements=40, n_modes=6)
+    ref = fem.orbit_frequencies(config, n_elements=40, n_modes=6)
+    assert ours.equilibrium.tilt == pytest.approx(0.0, abs=1e-14)
+    assert abs(ours.equilibrium.tip_deflection) < 1e-15
+    np.testing.assert_allclose(ours.librations_free, ref.librations_free, rtol=1e-11)
+    np.testing.assert_allclose(ours.librations_locked, ref.librations_locked, rtol=1e-11)
+    np.testing.assert_allclose(ours.free, ref.free, rtol=1e-11)
+    np.testing.assert_allclose(ours.locked, ref.locked, rtol=1e-11)
+
+
+@pytest.mark.parametrize("gimbal", ["free", "locked"])
+def test_reduces_to_the_free_space_referee_with_the_orbit_off(gimbal):
+    """w0 = 0: the same Hermite-equivalent space as fem.system_frequencies, so the same
+    frequencies; the bound is the stiffness-form eigh used here, eps (omega_max / omega)^2 ~1e-9
+    at 40 elements (measured <= 1.9e-9)."""
+    config = with_g1(NOMINAL, NOMINAL.vehicle.gimbal_offset[0], 0.0)
+    mats = tilted.tilted_matrices(config, n_elements=40, gimbal=gimbal)
+    omega = np.sqrt(np.abs(linalg.eigh(mats.stiffness, mats.mass, eigvals_only=True)))
+    n_rigid = 2 if gimbal == "free" else 1
+    ref = getattr(fem.system_frequencies(config, n_elements=40, n_modes=4), gimbal)
+    np.testing.assert_allclose(omega[n_rigid : n_rigid + 4], ref, rtol=5e-9)
+    assert np.all(omega[:n_rigid] < 1e-6 * ref[0])
+
+
+def test_nominal_equilibrium():
+    """The values quoted in issue 16 (tilt -1.1296959 deg, holding torque -4.72788e-6 N m, tip
+    6.11e-4 m), and every modal basis's operating point holds the same gimbal angle (eps = 0)
+    with the same tilt and torque, to the basis's static truncation: clamped-free 4e-10 (tilt)
+    and 1.4e-11 (torque) at the counts used; pinned-free, whose shapes must build the clamped
+    root from the held eps, 1/N: tilt 1.3e-5, 6.6e-6, 3.3e-6 and torque 4.4e-7, 2.2e-7, 1.1e-7
+    at 30, 60, 120 modes (measured)."""
+    eq = tilted.tilted_equilibrium(NOMINAL, n_elements=N_REF)
+    assert math.degrees(eq.tilt) == pytest.approx(-1.1296959, abs=5e-8)
+    assert eq.holding_torque == pytest.approx(-4.72788e-6, rel=1e-5)
+    assert eq.tip_deflection == pytest.approx(6.11e-4, rel=1e-3)
+    for basis, n in COUNTS.items():
+        dyn = BoomDynamics(NOMINAL, n_modes=n, basis=basis)
+        op = dyn.operating_point
+        pinned = basis.startswith("pin-free")
+        assert op.q[1] + op.q[2:] @ dyn.modes.root_slope == pytest.approx(0.0, abs=1e-15)
+        assert op.q[0] == pytest.approx(eq.tilt, rel=1e-5 if pinned else 1e-9), basis
+        assert op.T_B == pytest.approx(eq.holding_torque, rel=3e-7 if pinned else 1e-10), basis
+
+
+def test_equilibrium_is_odd_in_g1():
+    """Mirror symmetry: -g1 mirrors the equilibrium (tilt, torque and deflection change sign)."""
+    a = tilted.tilted_equilibrium(with_g1(NOMINAL, 3 * FT), n_elements=20)
+    b = tilted.tilted_equilibrium(with_g1(NOMINAL, -3 * FT), n_elements=20)
+    assert b.tilt == pytest.approx(-a.tilt, rel=1e-12)
+    assert b.holding_torque == pytest.approx(-a.holding_torque, rel=1e-10)
+    assert b.tip_deflection == pytest.approx(-a.tip_deflection, rel=1e-10)
+
+
+@pytest.mark.slow
+def test_mesh_error_of_the_orbit_shift():
+    """The bound behind N_REF: the orbit-on/orbit-off ratio of the first three flexible frequencies
+    at 80 elements against 160 (h^4: the absolute frequencies differ by up to 1.3e-7 at mode 3)."""
+    ratios = {}
+    for n in (N_REF, 2 * N_REF):
+        on = tilted.tilted_frequencies(NOMINAL, n_elements=n, n_modes=3)
+        off = fem.system_frequencies(with_g1(NOMINAL, NOMINAL.vehicle.gimbal_offset[0], 0.0), n_elements=n,
+                                     n_modes=3)
+        ratios[n] = np.r_[on.free / off.free, on.locked / off.locked, on.librations_free, on.librations_locked]
+    np.testing.assert_allclose(ratios[N_REF], ratios[2 * N_REF], rtol=1e-10)
+
+
+# --- the model against it ----------------------------------------------------------------------
+def _referee(config):
+    off = with_g1(config, config.vehicle.gimbal_offset[0], 0.0)
+    return (tilted.tilted_frequencies(config, n_elements=N_REF, n_modes=6),
+            fem.system_frequencies(off, n_elements=N_REF, n_modes=6))
+
+
+@pytest.fixture(scope="module", params=[0.0, 1 * FT, 3 * FT], ids=["g1=0", "g1=1ft", "g1=3ft"])
+def case(request):
+    config = with_g1(NOMINAL, request.param)
+    return config, _referee(config)
+
+
+def _model(config, basis, gimbal):
+    n = COUNTS[basis]
+    on = modal_frequencies(BoomDynamics(config, n_modes=n, basis=basis), gimbal)
+    off = modal_frequencies(BoomDynamics(with_g1(config, config.vehicle.gimbal_offset[0], 0.0), n_modes=n,
+                                         basis=basis), gimbal)
+    return on, off
+
+
+@pytest.mark.parametrize("gimbal", ["free", "locked"])
+@pytest.mark.parametrize("basis", list(COUNTS))
+def test_every_basis_agrees_with_the_referee_orbit_on(case, basis, gimbal):
+    """Issue 16's criterion, orbit on (geosynchronous), g1 = 0, 1 and 3 ft:
+
+    * librations to 3e-7 relative (bound: the bases' truncation, measured <= 1.1e-7 for the
+      pin-free bases at 60 modes, ~1e-11 for the clamped-free ones; the referee's mesh error is
+      ~1e-15 on them);
+    * the first three resonances and antiresonances: the orbit adds at most 3e-7 to the basis's
+      own error measured orbit off (its truncation), |on / ref_on - off / ref_off| <= 3e-7 (the
+      referee's mesh error cancels in that difference to 3e-11).  Before the fix this was 1.8e-6
+      (locked mode 1) and 5.7e-7 (free mode 3) with the clamped-free bases at g1 = 3 ft.
+      Exception: the pin-free bases' antiresonances, whose truncation error orbit off is ~1e-2 at
+      60 modes and whose orbit-induced part converges as 1/N (5.2e-7 at 60 modes, 3.1e-7 at 100):
+      checked by the shift test below instead.
+    """
+    config, (ref_on, ref_off) = case
+    on, off = _model(config, basis, gimbal)
+    ref_lib = ref_on.librations_free if gimbal == "free" else ref_on.librations_locked
+    np.testing.assert_allclose(on.librations, ref_lib, rtol=3e-7)
+    if gimbal == "locked" and basis.startswith("pin-free"):
+        return
+    ref_flex_on, ref_flex_off = getattr(ref_on, gimbal)[:3], getattr(ref_off, gimbal)[:3]
+    orbit_part = on.flexible[:3] / ref_flex_on - off.flexible[:3] / ref_flex_off
+    assert np.max(np.abs(orbit_part)) <= 3e-7, orbit_part
+
+
+@pytest.mark.parametrize("gimbal", ["free", "locked"])
+@pytest.mark.parametrize("basis", list(COUNTS))
+def test_orbit_induced_shifts_agree_to_one_percent(case, basis, gimbal):
+    """The orbit-induced shift (on / off - 1) of the first six resonances and antiresonances,
+    within 1 % of the referee's (2.9 to 104 ppm).  Bound: the referee's mesh error of the shift
+    (3e-11 absolute, i.e. < 0.01 % of the smallest shift) and the basis's truncation of the shift
+    (measured: <= 0.01 % for the clamped-free bases, 0.7 % for the pin-free bases' antiresonances
+    at 60 modes).  Before the fix: free mode 6 at g1 = 3 ft 2.41 against 2.88 ppm (-16 %)."""
+    config, (ref_on, ref_off) = case
+    on, off = _model(config, basis, gimbal)
+    ref_shift = getattr(ref_on, gimbal) / getattr(ref_off, gimbal) - 1
+    shift = on.flexible[:6] / off.flexible[:6] - 1
+    np.testing.assert_allclose(shift, ref_shift, rtol=0.01)
+
+
+def test_negative_offset_gives_the_same_frequencies():
+    """Mirror symmetry: -g1 gives the same frequencies, to the round-off of the Newton solve and
+    the gyroscopic eigensolver (eps times a condition number ~1e4: measured 2.5e-12)."""
+    a = modal_frequencies(BoomDynamics(with_g1(NOMINAL, 3 * FT), n_modes=16, basis="cantilever-tip"), "free")
+    b = modal_frequencies(BoomDynamics(with_g1(NOMINAL, -3 * FT), n_modes=16, basis="cantilever-tip"), "free")
+    np.testing.assert_allclose(a.librations, b.librations, rtol=1e-10)
+    np.testing.assert_allclose(a.flexible[:6], b.flexible[:6], rtol=1e-11)
+
+
+def test_refuses_the_orbit_off_and_bad_input():
+    with pytest.raises(ParameterError, match="orbit on"):
+        tilted.tilted_frequencies(with_g1(NOMINAL, 0.3, 0.0), n_elements=10)
+    with pytest.raises(ParameterError, match="config must be"):
+        tilted.tilted_equilibrium({"boom": 1}, n_elements=10)
+    with pytest.raises(ParameterError, match="n_elements"):
+        tilted.tilted_matrices(NOMINAL, n_elements=0, gimbal="free")
+    with pytest.raises(ParameterError, match="gimbal"):
+        tilted.tilted_matrices(NOMINAL, n_elements=10, gimbal="pinned")
