@@ -192,3 +192,72 @@ def test_refuses_the_orbit_off_and_bad_input():
         tilted.tilted_matrices(NOMINAL, n_elements=0, gimbal="free")
     with pytest.raises(ParameterError, match="gimbal"):
         tilted.tilted_matrices(NOMINAL, n_elements=10, gimbal="pinned")
+
+
+# --- closed loop with the orbit on --------------------------------------------------------------
+def _referee_closed_loop_poles(config, gimbal, wheel, n_elements=40):
+    """Poles (1/s) of the referee (gimbal free, tilted equilibrium) with the reaction wheel and both
+    laws closed, no delay, no filters: ``T_B = K_B theta - D_B eps_dot``, ``T_W = K_W (theta + eps)
+    - K_W D_W omega_w`` (reactionboom.loops), the wheel (inertia I_w, spinning with the vehicle)
+    driven by ``T_W`` relative to it.  States ``(u, u_dot, omega_w)``; the eigenvalues ``1 / s`` of
+    ``A^-1 E`` (``E x_dot = A x``) are computed, so the slow poles (librations, wheel) come out to
+    ~eps relative to themselves despite the mesh's ~1e3 rad/s modes."""
+    mats = tilted.tilted_matrices(config, n_elements=n_elements, gimbal="free")
+    M, G, K = mats.mass, mats.gyroscopic, mats.stiffness
+    size = M.shape[0]
+    e_theta, e_eps = np.eye(size)[0], mats.gimbal_torque
+    I_w = config.wheel.inertia
+    stiffness = K - gimbal.K_B * np.outer(e_eps, e_theta)
+    damping = G + gimbal.D_B * np.outer(e_eps, e_eps)
+    E = np.zeros((2 * size + 1, 2 * size + 1))
+    E[:size, :size] = np.eye(size)
+    E[size : 2 * size, size : 2 * size] = M + I_w * np.outer(e_theta, e_theta)
+    E[size : 2 * size, 2 * size] = E[2 * size, size : 2 * size] = I_w * e_theta
+    E[2 * size, 2 * size] = I_w
+    A = np.zeros_like(E)
+    A[:size, size : 2 * size] = np.eye(size)
+    A[size : 2 * size, :size] = -stiffness
+    A[size : 2 * size, size : 2 * size] = -damping
+    A[2 * size, :size] = wheel.K_W * (e_theta + e_eps)
+    A[2 * size, 2 * size] = -wheel.K_W * wheel.D_W
+    mu = linalg.eigvals(linalg.solve(A, E))
+    return 1.0 / mu[np.abs(mu) > 0]
+
+
+def _loops(which):
+    from reactionboom.loops import DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP, GimbalLoop, WheelLoop, load_loops
+
+    if which == "default":
+        g, w = DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP
+    else:
+        import pathlib
+
+        g, w = load_loops(pathlib.Path(__file__).resolve().parents[1] / "examples" / "design.toml")
+    return GimbalLoop(g.K_B, g.D_B, delay=0.0, roll_off=None), WheelLoop(w.K_W, w.D_W, roll_off=None)
+
+
+@pytest.mark.parametrize("which", ["default", "design"])
+@pytest.mark.parametrize("g1", [0.0, 3 * FT], ids=["g1=0", "g1=3ft"])
+def test_closed_loop_librations_agree_with_the_referee(which, g1):
+    """Both loops closed, orbit on (geosynchronous), no delay, no filters, no structural damping
+    (the referee has none): every closed-loop pole below 0.05 rad/s (the librations the wheel
+    loop damps, the wheel, the attitude pair) and the first flexible pair of the default model
+    (16 cantilever-tip modes) against the referee, |s - s_ref| / |s_ref| <= 3e-7 (bound: as the
+    open loop above -- the basis truncation, ~1e-10 on these for this basis, and the referee's
+    mesh error, ~1e-9 on flexible 1 at 40 elements and ~1e-15 on the librations; eigenvalue
+    conditioning of the well-damped slow poles ~1).  Measured: <= 3.2e-8 on the slow poles (the
+    real wheel-loop pole the largest), 4.3e-8 on flexible 1."""
+    from reactionboom.loops import closed_loop
+    from reactionboom.statespace import BoomModel
+
+    config = dataclasses.replace(with_g1(NOMINAL, g1), damping=dataclasses.replace(NOMINAL.damping, ratio=0.0))
+    gimbal, wheel = _loops(which)
+    ours = np.linalg.eigvals(closed_loop(BoomModel(config, n_modes=16, basis="cantilever-tip"), gimbal, wheel).A)
+    ref = _referee_closed_loop_poles(config, gimbal, wheel)
+    slow = np.sort_complex(ours[np.abs(ours) < 0.05])
+    assert len(slow) >= 4  # wheel, two librations (a pair or two real poles), the attitude poles
+    ref_slow = ref[np.abs(ref) < 0.05]
+    assert len(ref_slow) == len(slow)
+    for s in np.r_[slow, ours[np.argsort(np.abs(ours - 0.0856j))[:1]]]:
+        nearest = ref[np.argmin(np.abs(ref - s))]
+        assert abs(s - nearest) <= 3e-7 * abs(nearest), (s, nearest)
