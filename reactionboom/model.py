@@ -595,8 +595,11 @@ class BoomDynamics:
             x[unknowns] += step
             if np.max(np.abs(step) / (1.0 + np.abs(x[unknowns]))) < 1e-13:
                 break
-        else:  # pragma: no cover
-            raise RuntimeError("the operating point did not converge")
+        else:
+            raise ParameterError(
+                f"no orbit equilibrium found for this satellite at orbit.rate = {self.omega0:.6g} rad/s "
+                f"(Newton's method did not converge; largest modal deflection {np.max(np.abs(x[2:nq])):.3g} m): "
+                "the static deflection under the tidal load is beyond the small-deflection model")
         op = OperatingPoint(q=x[:nq].copy(), omega_w=self.omega_w0, T_B=float(x[2 * nq + 1]))
         return op, jac
 
@@ -802,6 +805,59 @@ class ModalFrequencies:
     flexible: np.ndarray
     librations: np.ndarray
     n_rigid: int
+    #: Growth rate (1/s, >= 0) of each libration: 0 for a stable one; positive for a statically
+    #: unstable (real pair) or flutter-unstable one.  Default: all stable.
+    libration_growth_rates: np.ndarray | None = None
+    #: Per libration, ``"stable"``, ``"neutral"`` (zero stiffness: a double zero eigenvalue) or
+    #: ``"unstable"``.  Default: all stable.
+    libration_status: tuple[str, ...] | None = None
+
+    @property
+    def stable(self) -> bool:
+        """True when every libration is stable (oscillates without growth)."""
+        return self.libration_status is None or all(s == "stable" for s in self.libration_status)
+
+
+def gyroscopic_modes(M: np.ndarray, G: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
+    """Modes of ``M q_dd + G q_d + K q = 0`` (``G`` skew) for any symmetric ``K``, ascending ``|s|``.
+
+    With ``M = L L^T`` and ``p = L^T q`` the first-order matrix ``[[0, I], [-L^-1 K L^-T,
+    -L^-1 G L^-T]]`` is Hamiltonian: its eigenvalues come as ``+-s`` (and conjugates).  From each
+    pair the one with ``Im s > 0`` (``Re s > 0`` for a real pair) is kept.  ``K`` need not be
+    positive definite (a statically unstable or neutral equilibrium).  Accuracy: each ``s`` to
+    ``eps |A|`` absolute; a defective double zero (zero stiffness) spreads to ``sqrt(eps |A|)``,
+    so a mode with ``|s| <= 10 sqrt(eps |A|)`` is reported neutral (frequency 0).
+
+    Returns
+    -------
+    frequencies : ndarray
+        ``|Im s|`` (rad/s), one per mode.
+    growth : ndarray
+        ``|Re s|`` beyond the round-off bound ``10 eps |A|`` (1/s), else 0.
+    status : tuple of str
+        ``"stable"``, ``"neutral"`` or ``"unstable"`` per mode.
+    """
+    L = scipy.linalg.cholesky(0.5 * (M + M.T), lower=True)
+
+    def congruent(a):
+        return scipy.linalg.solve_triangular(L, scipy.linalg.solve_triangular(L, a, lower=True).T, lower=True).T
+
+    n = M.shape[0]
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-congruent(0.5 * (K + K.T)), -congruent(0.5 * (G - G.T))]])
+    s = scipy.linalg.eigvals(A)
+    s = s[np.argsort(np.abs(s), kind="stable")]
+    size = np.linalg.norm(A, 2)
+    neutral_bound = 10 * math.sqrt(np.finfo(float).eps * size)
+    growth_bound = 10 * np.finfo(float).eps * size
+    picked = []
+    for a, b in zip(s[0::2], s[1::2], strict=True):
+        picked.append(max((a, b), key=lambda z: (z.imag > 0, z.imag, z.real)))
+    picked = np.array(picked)
+    status = tuple("neutral" if abs(z) <= neutral_bound else "unstable" if abs(z.real) > growth_bound
+                   and abs(z.real) > 1e-6 * abs(z) else "stable" for z in picked)
+    freq = np.where([st == "neutral" for st in status], 0.0, np.abs(picked.imag))
+    growth = np.where([st == "unstable" for st in status], np.abs(picked.real), 0.0)
+    return freq, growth, status
 
 
 def check_gimbal(gimbal) -> str:
@@ -851,5 +907,11 @@ def modal_frequencies(dyn: BoomDynamics, gimbal: str) -> ModalFrequencies:
     if dyn.omega0 == 0.0:
         omega, _, _ = flexible_modes(M, K[n_rigid:, n_rigid:], n_rigid=n_rigid)
         return ModalFrequencies(flexible=omega, librations=np.zeros(0), n_rigid=n_rigid)
-    freq = undamped_gyroscopic_frequencies(M, G, K)
+    try:
+        freq = undamped_gyroscopic_frequencies(M, G, K)
+    except np.linalg.LinAlgError:  # K not positive definite: a statically unstable or neutral vehicle
+        freq, growth, status = gyroscopic_modes(M, G, K)
+        order = np.r_[np.arange(n_rigid), n_rigid + np.argsort(freq[n_rigid:], kind="stable")]
+        return ModalFrequencies(flexible=freq[order][n_rigid:], librations=freq[:n_rigid], n_rigid=n_rigid,
+                                libration_growth_rates=growth[:n_rigid], libration_status=status[:n_rigid])
     return ModalFrequencies(flexible=freq[n_rigid:], librations=freq[:n_rigid], n_rigid=n_rigid)

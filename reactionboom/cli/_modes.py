@@ -60,7 +60,34 @@ def modes_table(model) -> dict:
         "cantilever_hz": list(classical["clamped-free"] * HZ),
         "librations_free_hz": list(res.librations * HZ),
         "librations_locked_hz": list(anti.librations * HZ),
-    }
+    } | _libration_status(res, anti)
+
+
+def _libration_status(res, anti) -> dict:
+    """Status and growth rate (1/s) of the librations, only when one is not stable."""
+    if res.stable and anti.stable:
+        return {}
+    out = {}
+    for name, freqs in (("free", res), ("locked", anti)):
+        status = freqs.libration_status or ("stable",) * len(freqs.librations)
+        growth = freqs.libration_growth_rates if freqs.libration_growth_rates is not None else 0 * freqs.librations
+        out[f"librations_{name}_status"] = list(status)
+        out[f"librations_{name}_growth_rate"] = [float(g) for g in growth]
+    return out
+
+
+def _libration_text(table, name) -> str:
+    status = table.get(f"librations_{name}_status")
+    parts = []
+    for k, x in enumerate(table[f"librations_{name}_hz"]):
+        if status is None or status[k] == "stable":
+            parts.append(f"{x:.4g}")
+        elif status[k] == "neutral":
+            parts.append("0 (neutral: no restoring stiffness)")
+        else:
+            rate = table[f"librations_{name}_growth_rate"][k]
+            parts.append(f"{x:.4g} (unstable: grows at {rate:.4g} 1/s)")
+    return ", ".join(parts)
 
 
 def run_modes(args) -> int:
@@ -79,9 +106,8 @@ def run_modes(args) -> int:
     for k, (r, pf, a, cf) in enumerate(rows, 1):
         print(f"{k:>4}  {r:>12.6g} {pf:>12.6g} {r / pf - 1:>+10.3e}   {a:>13.6g} {cf:>12.6g} {a / cf - 1:>+10.3e}")
     if table["librations_free_hz"]:
-        print("gravity-gradient librations (Hz): gimbal free "
-              + ", ".join(f"{x:.4g}" for x in table["librations_free_hz"])
-              + "; gimbal locked " + ", ".join(f"{x:.4g}" for x in table["librations_locked_hz"]))
+        print("gravity-gradient librations (Hz): gimbal free " + _libration_text(table, "free")
+              + "; gimbal locked " + _libration_text(table, "locked"))
     return 0
 
 

@@ -1,0 +1,74 @@
+"""Issue 13, defect 2: ``modes`` on satellites whose orbit equilibrium is statically unstable or
+neutral (no positive-definite stiffness), and on orbits too fast for the small-deflection model."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+import reactionboom
+from reactionboom.cli import main
+from reactionboom.model import BoomDynamics, modal_frequencies
+from reactionboom.params import Damping
+
+FT = 0.3048
+
+
+def _config(g1, g2):
+    c = reactionboom.nominal()
+    v = dataclasses.replace(c.vehicle, gimbal_offset=(g1, g2))
+    return dataclasses.replace(c, vehicle=v, damping=Damping(0.0))
+
+
+def _write(tmp_path, g1_ft, g2_ft):
+    path = tmp_path / "sat.toml"
+    path.write_text(f'[vehicle]\ngimbal_offset = ["{g1_ft} ft", "{g2_ft} ft"]\n', encoding="utf-8")
+    return str(path)
+
+
+@pytest.mark.parametrize(("g1", "g2", "status"), [
+    (0, 0, ["neutral", "stable"]),     # joint at the vehicle's centre: no restoring torque on it
+    (3, 0, ["neutral", "stable"]),
+    (0, -5, ["unstable", "stable"]),   # joint behind the centre: the tension tips the vehicle over
+])
+def test_modes_reports_neutral_and_unstable_librations(tmp_path, capsys, g1, g2, status):
+    assert main(["modes", "--config", _write(tmp_path, g1, g2), "--json"]) == 0
+    table = json.loads(capsys.readouterr().out)
+    assert table["librations_free_status"] == status
+    assert table["librations_locked_status"] == ["stable"]
+    assert all(np.isfinite(table["resonances_hz"])) and all(np.isfinite(table["antiresonances_hz"]))
+    assert main(["modes", "--config", _write(tmp_path, g1, g2)]) == 0
+    text = capsys.readouterr().out
+    assert ("unstable: grows at" in text) == ("unstable" in status)
+    assert ("neutral" in text) == ("neutral" in status)
+
+
+@pytest.mark.parametrize(("g1", "g2"), [(0.0, 0.0), (0.0, -5 * FT), (3 * FT, -1 * FT)])
+def test_frequencies_are_the_eigenvalues_of_the_state_space_model(g1, g2):
+    """Physics check: with no structural damping the modes are the eigenvalues of the linearised
+    first-order model A (gimbal and wheel free: its extra eigenvalue is the wheel's 0).  Bound:
+    eig's eps |A| / |s| ~ 1e-16 * 1.4e3 / 2e-5 ~ 1e-8 relative on the slowest; 1e-7 allowed (the
+    neutral pair's sqrt(eps |A|) spread excepted: it is checked to lie below that bound)."""
+    dyn = BoomDynamics(_config(g1, g2), n_modes=8, basis="cantilever-tip")
+    res = modal_frequencies(dyn, "free")
+    A = dyn.state_matrices[0]
+    s = np.linalg.eigvals(A)
+    spread = 10 * np.sqrt(np.finfo(float).eps * np.linalg.norm(A, 2))
+    oscillating = np.sort(s.imag[s.imag > spread])
+    expected = np.r_[res.librations[res.librations > 0], res.flexible]
+    np.testing.assert_allclose(oscillating, np.sort(expected), rtol=1e-7)
+    for status, rate in zip(res.libration_status or (), res.libration_growth_rates, strict=True):
+        if status == "unstable":
+            assert np.min(np.abs(s - rate)) <= 1e-7 * rate  # the real positive eigenvalue
+        elif status == "neutral":
+            assert np.sum(np.abs(s) <= spread) >= 3  # the neutral pair and the wheel
+
+
+@pytest.mark.parametrize("args", [["--orbit-rate", "1000 rev/day"], ["--orbit-rate", "1 rev/s"]])
+def test_fast_orbits_are_one_line_errors(capsys, args):
+    assert main(["modes", *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no orbit equilibrium" in err[0]
