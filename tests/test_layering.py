@@ -29,6 +29,7 @@ LOW_LAYERS = [
     "reactionboom.config",
     "reactionboom.beam",
     "reactionboom.fem",
+    "reactionboom.gyroscopic",
     "reactionboom.model",
 ]
 
@@ -112,7 +113,7 @@ def test_nothing_imports_cli(path):
     assert not offenders, f"{name} imports {offenders}"
 
 
-BELOW_STATESPACE = ("errors", "units", "params", "config", "beam", "fem", "model", "convergence")
+BELOW_STATESPACE = ("errors", "units", "params", "config", "beam", "fem", "gyroscopic", "model", "convergence")
 
 
 @pytest.mark.parametrize("stem", BELOW_STATESPACE)

@@ -66,7 +66,9 @@ Modules
 * :mod:`~reactionboom.fem.elements`: Hermite element matrices and input checks.
 * :mod:`~reactionboom.fem.assembly`: DOF maps, strain coordinates, mass and stiffness assembly.
 * :mod:`~reactionboom.fem.free_space`: free-space (gimbal free / locked) and fixed-base frequencies.
-* :mod:`~reactionboom.fem.orbit`: the Hill-frame referee (circular orbit).
+* :mod:`~reactionboom.fem.orbit`: the Hill-frame referee (circular orbit), radial equilibrium.
+* :mod:`~reactionboom.fem.tilted`: the Hill-frame referee about the tilted, pre-deflected
+  equilibrium of an offset gimbal (exact elastica; any ``g1``, ``beta0``).
 """
 
 from __future__ import annotations
@@ -105,11 +107,21 @@ from .orbit import (
     orbit_equilibrium,
     orbit_frequencies,
 )
+from .tilted import (
+    DEFAULT_TILTED_ELEMENTS,
+    TiltedEquilibrium,
+    TiltedFrequencies,
+    TiltedMatrices,
+    tilted_equilibrium,
+    tilted_frequencies,
+    tilted_matrices,
+)
 
 __all__ = [
     "CONDITIONS",
     "DEFAULT_ELEMENTS",
     "DEFAULT_ORBIT_ELEMENTS",
+    "DEFAULT_TILTED_ELEMENTS",
     "FIXED_BASE_CONDITIONS",
     "GIMBAL_CONDITIONS",
     "FEFrequencies",
@@ -119,6 +131,9 @@ __all__ = [
     "OrbitModel",
     "StrainBasis",
     "StrainCoordinates",
+    "TiltedEquilibrium",
+    "TiltedFrequencies",
+    "TiltedMatrices",
     "assemble",
     "assemble_fixed_base",
     "assemble_orbit",
@@ -138,4 +153,7 @@ __all__ = [
     "orbit_frequencies",
     "strain_coordinates",
     "system_frequencies",
+    "tilted_equilibrium",
+    "tilted_frequencies",
+    "tilted_matrices",
 ]

@@ -200,7 +200,8 @@ def _check_orbit(config, beta0) -> float:
                 f"vehicle.gimbal_offset[0] (g1) must be 0 with the orbit on (orbit.rate > 0), got "
                 f"{g1!r} m: with the joint off the boom line through the vehicle's mass centre "
                 "the boom's tension exerts a torque on the vehicle, so the equilibrium is not "
-                "radial; a tilted equilibrium is not supported by the finite-element referee"
+                "radial; a tilted equilibrium is not supported by the finite-element referee (use "
+                "reactionboom.fem.tilted for it)"
             )
         if beta0 != 0:
             raise ParameterError(
