@@ -29,6 +29,7 @@ LOW_LAYERS = [
     "reactionboom.config",
     "reactionboom.beam",
     "reactionboom.fem",
+    "reactionboom.gyroscopic",
     "reactionboom.model",
     "reactionboom.poles",
 ]
@@ -114,15 +115,20 @@ def test_nothing_imports_cli(path):
 
 
 BELOW_STATESPACE = ("errors", "units", "params", "law", "config/reading", "config/satellite", "config/loop_tables",
-                    "config/spec", "config/document", "beam", "fem", "model", "convergence", "poles")
+                    "config/spec", "config/document", "beam", "fem", "gyroscopic", "model", "convergence", "poles")
 
 
 @pytest.mark.parametrize("stem", BELOW_STATESPACE)
 def test_layers_below_statespace_do_not_import_control_statically(stem):
     path = PACKAGE / f"{stem}.py"
-    if not path.exists():
-        pytest.skip(f"{path.name} not present")
-    imported = imported_modules(path)
+    package = PACKAGE / stem
+    if package.is_dir():  # a module that became a package: every module in it
+        paths = sorted(package.rglob("*.py"))
+    elif path.exists():
+        paths = [path]
+    else:
+        raise AssertionError(f"reactionboom/{stem}: no such module or package (update BELOW_STATESPACE)")
+    imported = set().union(*(imported_modules(p) for p in paths))
     assert not any(_is(m, "control") for m in imported)
     assert not any(_is(m, "reactionboom.statespace") or _is(m, "reactionboom.plots") for m in imported)
 
