@@ -225,7 +225,8 @@ def _referee_closed_loop_poles(config, gimbal, wheel, n_elements=40):
 
 
 def _loops(which):
-    from reactionboom.loops import DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP, GimbalLoop, WheelLoop, load_loops
+    from reactionboom.config import load_loops
+    from reactionboom.loops import DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP, GimbalLoop, WheelLoop
 
     if which == "default":
         g, w = DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP
