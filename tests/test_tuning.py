@@ -353,7 +353,9 @@ def test_the_example_design_is_what_tune_writes(tmp_path, capsys):
     assert rb.load_config(out) == rb.load_config(example)
     for a, b, gains in zip(load_loops(out), load_loops(example), (("K_B", "D_B"), ("K_W", "D_W")), strict=True):
         for name in gains:
-            assert getattr(a, name) == pytest.approx(getattr(b, name), rel=1e-9)
+            # 10 x the tuner's stopping tolerance (its Brent searches stop at xtol = 1e-5 of the
+            # bracket): another CPU's rounding may end a search elsewhere inside that tolerance
+            assert getattr(a, name) == pytest.approx(getattr(b, name), rel=1e-4)
         assert a == dataclasses.replace(b, **{name: getattr(a, name) for name in gains})  # filters, delay
 
 
