@@ -3,8 +3,8 @@
 Pure numpy.  :class:`BoomDynamics` assembles, for any number of modes in any of four modal bases,
 the nonlinear Lagrangian equations and their exact linearisation at an operating point.
 
-Coordinates and speeds (DESIGN.md section 1)
---------------------------------------------
+Coordinates and speeds (docs/model.md, 'Coordinates and signals' and 'Sign conventions')
+------------------------------------------------------------------------------------------
 ``q = (theta, beta, W_1 .. W_N)`` and the wheel speed ``omega_w``; the kinetic energy is a quadratic
 form in the *inertial* speeds ``nu = (theta_dot + omega_0, beta_dot, W_dot, omega_w)``.  The boom
 point at distance ``l`` from the gimbal joint is, in vehicle axes ``(x across, z along the boom)``::

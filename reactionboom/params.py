@@ -1,11 +1,12 @@
 """Physical parameters of the reaction-boom satellite: frozen, validated, SI.
 
-The classes mirror the members of the paper's Table 1 (first paper in ``shared/seeds``): a uniform
+The classes mirror the members of the paper's Table 1 (*Analysis of a Wheel-Damped Reaction Boom Control System*;
+docs/model.md, 'Geometry and parameters'): a uniform
 boom (a STEM tube, or a section given by its mass per length and bending stiffness), a point tip
 mass, the rigid main vehicle with the gimbal offset, the reaction wheel, the orbit and the boom's
 structural damping.  :func:`nominal` is Table 1's satellite.
 
-Conventions (DESIGN.md section 1):
+Conventions (docs/model.md, 'Sign conventions' and 'Geometry and parameters'):
 
 * The gimbal joint sits at ``gimbal_offset = (g1, g2)`` from the vehicle's mass centre: ``g1`` across
   the boom, ``g2`` along the boom's nominal direction, positive toward the boom.
@@ -17,7 +18,8 @@ Conventions (DESIGN.md section 1):
   gravity-gradient torque of its own), a documented choice.
 
 Choices the paper does not make, and their defaults: wheel inertia 0.05 kg m^2 (a small inertia
-wheel), boom structural damping ratio 0.005 (lightly damped, DESIGN.md: 0.1-1 %), geosynchronous
+wheel), boom structural damping ratio 0.005 (lightly damped booms are 0.1-1 %:
+docs/model.md, 'Choices not in the paper, and why'), geosynchronous
 orbit (the nominal craft resembles ATS-F/G), rate ``2 pi / sidereal day``.
 """
 

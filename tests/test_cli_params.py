@@ -2,8 +2,8 @@
 
 References
 ----------
-[Paper]  Table 1 (first paper, shared/seeds): the English values the table's "paper units" column
-         must give back.
+[Paper]  Table 1 (*Analysis of a Wheel-Damped Reaction Boom Control System*): the English values the
+         table's "paper units" column must give back.
 [cli]    reactionboom.cli docstring: bad input prints one line on stderr and exits with status 2.
 """
 

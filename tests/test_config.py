@@ -2,8 +2,9 @@
 
 References
 ----------
-[Paper]   Table 1 of the first paper (shared/seeds), the values of the nominal satellite.
-[DESIGN]  /work/shared/DESIGN.md section 1 (parameters) and section 3 (params is the bottom layer).
+[Paper]   Table 1 of *Analysis of a Wheel-Damped Reaction Boom Control System*, the values of the nominal satellite.
+[DESIGN]  docs/model.md, 'Geometry and parameters', and docs/architecture.md, 'Layers' (params is the
+          bottom layer).
 [config]  The module docstring of reactionboom.config: every key optional, tube keys or both
           mass_per_length and bending_stiffness, errors name the file, key, value and what is accepted.
 [TOML]    TOML v1.0.0: ``nan`` and ``inf`` are floats, ``true``/``false`` booleans.

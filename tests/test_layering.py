@@ -1,4 +1,4 @@
-"""Layering (DESIGN.md section 3): layers import downward only.
+"""Layering (docs/architecture.md, 'Layers'): layers import downward only.
 
 ``params -> beam -> fem -> model -> statespace -> analysis/loops/tuning -> plots -> cli``:
 no layer below ``statespace`` imports python-control, only ``reactionboom/plots/`` imports
@@ -134,7 +134,7 @@ def test_layers_below_statespace_do_not_import_control_statically(stem):
 
 
 def test_params_is_the_bottom_layer():
-    # params/units/errors import nothing of reactionboom above them (DESIGN.md section 3)
+    # params/units/errors import nothing of reactionboom above them (docs/architecture.md, 'Layers')
     allowed = {"reactionboom", "reactionboom.errors", "reactionboom.units", "reactionboom.params"}
     known = {module_name(p) for p in MODULES}
     for stem in ("errors", "units", "params"):

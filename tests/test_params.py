@@ -2,12 +2,13 @@
 
 References
 ----------
-[Paper]   First paper of shared/seeds/000_8277115f54663e41.txt, Table 1 (the nominal satellite, in
+[Paper]   *Analysis of a Wheel-Damped Reaction Boom Control System*, Table 1 (the nominal satellite, in
           English units): density 0.9225e-2 slug/in^3, modulus 1.9e7 lb/in^2, STEM diameter 0.5 in,
           wall 0.002 in, length 150 ft, tip mass 0.465 slug, vehicle mass 42.88 slug, gimbal offset
           g1 = 3 ft, g2 = 5 ft, roll inertia 2820 slug ft^2, pitch inertia 1930 slug ft^2.
-[DESIGN]  /work/shared/DESIGN.md section 1: STEM tube area pi d t, second moment pi d^3 t / 8,
-          mass per length rho * area; tip mass a point mass; damping 0.1-1 %; geosynchronous orbit.
+[DESIGN]  docs/model.md, 'Geometry and parameters' and 'Choices not in the paper, and why': STEM tube
+          area pi d t, second moment pi d^3 t / 8, mass per length rho * area; tip mass a point mass;
+          damping 0.1-1 %; geosynchronous orbit.
 """
 
 from __future__ import annotations

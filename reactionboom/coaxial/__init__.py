@@ -1,7 +1,7 @@
 """Coaxial, differentially spinning bodies: precession and nutation of an n-body cluster.
 
-The second paper of ``shared/seeds`` (only its abstract and nomenclature survive; DESIGN.md
-section 2).  n axially symmetric bodies share one axis, each spinning at its own constant rate,
+The source's second paper (only its abstract and nomenclature survive; docs/model.md, 'Coaxial
+spinning bodies').  n axially symmetric bodies share one axis, each spinning at its own constant rate,
 moving together transversely; a torque about the ``x`` axis of one of them (the *torqued* body)
 acts for a duration ``dt``.  Linearised, the spin axis traces an epicycloid (or hypocycloid):
 nutation at ``H / A`` combined with the motion forced by the torque, which turns with the torqued

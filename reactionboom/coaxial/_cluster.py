@@ -1,7 +1,7 @@
 """The n-body coaxial cluster: validated bodies, derived inertias, momenta and nutation rates.
 
-Conventions (second paper's nomenclature, DESIGN.md section 2)
---------------------------------------------------------------
+Conventions (second paper's nomenclature; docs/model.md, 'Coaxial spinning bodies')
+----------------------------------------------------------------------------------
 * The bodies share one axis ``z``; bearings let each spin freely about it; transversely they move as
   one rigid body.  Each body is axially symmetric, so its inertia about the cluster's mass centre is
   ``diag(A_k, A_k, C_k)`` in any frame whose third axis is the common axis.
