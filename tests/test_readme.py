@@ -4,14 +4,13 @@
 Matching of console output: line by line; a line ``...`` stands for any number of lines, ``...`` inside a
 line for any text; trailing blanks are ignored.  The blocks run in a scratch directory holding
 ``design.toml`` (a copy of ``examples/design.toml``, the file the README's workflow writes), so the
-README's relative paths work.  The slow ``tune`` example runs only with ``REACTIONBOOM_README_SLOW=1``.
+README's relative paths work.  Every block runs, the ``tune`` example too (about 8 s).
 """
 
 from __future__ import annotations
 
 import contextlib
 import io
-import os
 import re
 import shlex
 import shutil
@@ -31,7 +30,6 @@ for _lang, _body in ((lang, body) for lang, body in BLOCKS if lang == "console")
         if _chunk.startswith("$ "):
             _command, _, _output = _chunk.partition("\n")
             CONSOLE.append((_command[2:].strip(), _output))
-SLOW = ("tune",)
 
 
 @pytest.fixture
@@ -71,8 +69,6 @@ def test_the_matcher():
 def test_console_block_prints_what_the_readme_shows(scratch, command, expected):
     argv = shlex.split(command)
     assert argv[0] == "reactionboom"
-    if argv[1] in SLOW and not os.environ.get("REACTIONBOOM_README_SLOW"):
-        pytest.skip("slow example (REACTIONBOOM_README_SLOW=1 runs it)")
     out = io.StringIO()
     with contextlib.redirect_stdout(out):
         status = main(argv[1:])
