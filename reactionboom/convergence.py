@@ -17,6 +17,7 @@ import numpy as np
 from . import beam, fem
 from .model import BASES, BoomDynamics, check_n_modes, modal_frequencies
 from .params import Config, Orbit
+from .units import HZ
 
 DEFAULT_MODE_COUNTS = (1, 2, 4, 8, 12, 16)
 
@@ -117,7 +118,7 @@ def convergence_table(config: Config, *, bases=None, mode_counts=DEFAULT_MODE_CO
             rows_r.append(_padded(modal_frequencies(dyn, "free").flexible, k) / ref.free - 1)
             rows_a.append(_padded(modal_frequencies(dyn, "locked").flexible, k) / ref.locked - 1)
         res[basis], anti[basis] = np.array(rows_r), np.array(rows_a)
-    hz = 1 / (2 * np.pi)
+    hz = 1 / HZ
     return ConvergenceTable(mode_counts, k, res, anti, ref.free * hz, ref.locked * hz)
 
 
@@ -186,6 +187,6 @@ def inertia_sweep(config: Config, factors, *, n_modes: int, basis: str, k: int =
                                      tip_mass=free_space.tip.mass)
         for bc in ("pinned-free", "clamped-free")
     }
-    hz = 1 / (2 * np.pi)
+    hz = 1 / HZ
     return InertiaSweep(factors, np.array(res) * hz, np.array(anti) * hz, classical["pinned-free"] * hz,
                         classical["clamped-free"] * hz)

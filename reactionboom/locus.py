@@ -64,6 +64,7 @@ from .loops import (
 from .params import TipMass
 from .poles import RIGID_KINDS, STABILITY_TOLERANCE, Pole, PoleLabel, by_frequency, label_by_continuation, track
 from .statespace import BoomModel
+from .units import HZ
 
 #: Loop gains: parameter -> loop (the control law's declaration, :data:`reactionboom.law.LOOP_GAINS`).
 GAINS = LOOP_GAINS
@@ -512,7 +513,7 @@ def _verdict(model: BoomModel, mode: str | None, frequency: float) -> tuple[bool
         return False, "no limit up to the search bound"
     n = model.n_modes
     top = (f"flexible {n - 1}", f"flexible {n}") if n > 1 else ("flexible 1",)
-    where = f"{mode} at {frequency / (2.0 * math.pi):.4g} Hz"
+    where = f"{mode} at {frequency / HZ:.4g} Hz"
     if mode in top:
         return True, (f"set by the highest modelled modes ({where}): not converged in n_modes = {n}; add modes or "
                       "use basis pin-free-tip, or roll off")

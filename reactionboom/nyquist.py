@@ -56,6 +56,7 @@ from .locus import STABILITY_TOLERANCE
 from .loops import DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP, GimbalLoop, WheelLoop, check_loops, loop_transfer
 from .margins import DEFAULT_POINTS, LOOPS
 from .statespace import BoomModel
+from .units import HZ
 
 __all__ = ["INDENT_FRACTION", "INDENT_POINTS", "NyquistData", "nyquist"]
 
@@ -64,7 +65,6 @@ __all__ = ["INDENT_FRACTION", "INDENT_POINTS", "NyquistData", "nyquist"]
 INDENT_FRACTION = 0.1
 #: Points on ``[0, w_min]`` and across each undamped pole of ``L`` (python-control's ``indent_points``).
 INDENT_POINTS = 200
-_HZ = 1.0 / (2.0 * math.pi)
 
 
 @dataclass(frozen=True, repr=False)
@@ -136,11 +136,11 @@ class NyquistData:
 
     @property
     def frequency_hz(self) -> np.ndarray:
-        return self.omega * _HZ
+        return self.omega * (1 / HZ)
 
     @property
     def min_distance_frequency_hz(self) -> float:
-        return self.min_distance_frequency * _HZ
+        return self.min_distance_frequency * (1 / HZ)
 
     def __repr__(self) -> str:
         return (f"NyquistData(loop={self.loop!r}, N={self.encirclements}, P={self.open_loop_unstable}, "

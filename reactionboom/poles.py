@@ -31,6 +31,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from .errors import ParameterError
+from .units import HZ
 
 #: Relative real part above which a pole is unstable (exact zeros come out at ~1e-14).
 STABILITY_TOLERANCE = 1e-10
@@ -394,7 +395,6 @@ def track_subset(matrix, values, start, *, rtol: float = 0.05, max_depth: int = 
 
 
 # --- text -----------------------------------------------------------------------------------------------
-_PER_HZ = 1.0 / (2.0 * math.pi)
 
 
 def poles_table(poles) -> str:
@@ -404,7 +404,7 @@ def poles_table(poles) -> str:
     for p in poles:
         zeta = p.damping_ratio
         z = "-" if not np.isfinite(zeta) else f"{zeta:.4g}"
-        lines.append(f"{p.label:<14}{p.value.real:>14.6g}{p.value.imag:>14.6g}{p.natural_frequency * _PER_HZ:>13.6g}"
+        lines.append(f"{p.label:<14}{p.value.real:>14.6g}{p.value.imag:>14.6g}{p.natural_frequency * (1 / HZ):>13.6g}"
                      f"{z:>11}")
     return "\n".join(lines)
 

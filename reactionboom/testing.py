@@ -87,8 +87,7 @@ from .poles import (
     label_by_frequency,
     label_by_nearest,
 )
-
-_HZ = 2.0 * math.pi
+from .units import HZ
 
 
 class PoleCheckError(AssertionError):
@@ -178,7 +177,7 @@ def describe(pole: LabelledPole) -> str:
     zeta = pole.pole.damping_ratio
     z = "-" if math.isnan(zeta) else f"{zeta:.4g}"
     group = f" [{pole.group}]" if pole.group else ""
-    return (f"{pole.label}{group}: {s.real:.6g} {s.imag:+.6g}j 1/s, f_n {abs(s) / _HZ:.6g} Hz, zeta {z}")
+    return (f"{pole.label}{group}: {s.real:.6g} {s.imag:+.6g}j 1/s, f_n {abs(s) / HZ:.6g} Hz, zeta {z}")
 
 
 @dataclass(frozen=True)
@@ -195,7 +194,7 @@ class Violation:
         unit = {"min_damping": "", "max_real_part": " 1/s", "max_frequency": " rad/s"}[self.bound]
         what = {"min_damping": "damping", "max_real_part": "real part",
                 "max_frequency": "natural frequency"}[self.bound]
-        extra = f" ({self.limit / _HZ:.6g} Hz)" if self.bound == "max_frequency" else ""
+        extra = f" ({self.limit / HZ:.6g} Hz)" if self.bound == "max_frequency" else ""
         return (f"  {describe(self.pole)} -- {what} {self.actual:.6g}{unit} {rel} {self.bound} "
                 f"{self.limit:.6g}{unit}{extra}")
 
@@ -311,7 +310,7 @@ def assert_poles_near(sys, expected, *, rtol: float, atol: float = 0.0, model=No
             name = f"{label}: " if label else ""
             rel = cost[r, c] / abs(e[r]) if abs(e[r]) > 0 else math.inf
             bad.append(f"  expected {name}{value.real:.6g} {value.imag:+.6g}j 1/s "
-                       f"(f_n {abs(value) / _HZ:.6g} Hz); nearest {describe(have[c])}; distance {cost[r, c]:.3g} 1/s "
+                       f"(f_n {abs(value) / HZ:.6g} Hz); nearest {describe(have[c])}; distance {cost[r, c]:.3g} 1/s "
                        f"= {rel:.3g} relative > rtol {rtol:g}" + (f" + atol {atol:g}" if atol else ""))
     if bad:
         raise PoleCheckError(f"{len(bad)} of {len(want)} expected poles not found:\n" + "\n".join(bad))
@@ -397,7 +396,7 @@ def check_spec(spec: Spec, sys, *, model=None) -> SpecReport:
                 "max_frequency": "highest natural frequency"}[b.bound]
         unit = {"min_damping": "", "max_real_part": " 1/s", "max_frequency": " rad/s"}[b.bound]
         text = (f"{'OK  ' if not bad else 'FAIL'}  {head}: {word} {value:.6g}{unit} ({worst.label} at "
-                f"{abs(worst.value) / _HZ:.4g} Hz), {len(chosen)} poles")
+                f"{abs(worst.value) / HZ:.4g} Hz), {len(chosen)} poles")
         if bad:
             text += f", {len(bad)} outside:\n" + "\n".join(v.line() for v in bad)
         lines.append(SpecLine(b, not bad, text))

@@ -18,8 +18,9 @@ import pytest
 import reactionboom as rb
 from reactionboom import locus, poles, testing, tuning
 from reactionboom.cli import main
+from reactionboom.config import load_loops
 from reactionboom.errors import ParameterError
-from reactionboom.loops import DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP, load_loops
+from reactionboom.loops import DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP
 from reactionboom.poles import (
     GROUPS,
     STABILITY_TOLERANCE,

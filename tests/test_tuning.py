@@ -17,6 +17,7 @@ import pytest
 import reactionboom as rb
 from reactionboom import tuning
 from reactionboom.cli import main
+from reactionboom.config import load_loops
 from reactionboom.errors import ParameterError
 from reactionboom.frequency import freqresp
 from reactionboom.loops import (
@@ -25,7 +26,6 @@ from reactionboom.loops import (
     GimbalLoop,
     RollOff,
     closed_loop,
-    load_loops,
     loop_transfer,
 )
 from reactionboom.margins import margins

@@ -19,12 +19,12 @@ frequency in rad/s).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from .. import units
 from ..errors import ConfigError, ParameterError, check_finite
 from ..law import LAW_PARAMETERS, LawParameter, law_parameters
+from ..units import HZ
 from .reading import check_keys, table_quantity
 
 #: Highest Pade order accepted (as :data:`reactionboom.loops.MAX_PADE_ORDER`; tests/test_config.py checks).
@@ -131,7 +131,7 @@ def loop_tables(source: str, data: dict) -> dict[str, dict]:
 # --- writing --------------------------------------------------------------------------------------------
 def hz_text(w: float) -> str:
     """``w`` (rad/s) in Hz with the fewest digits that read back to the same ``w``."""
-    hz = 2.0 * math.pi
+    hz = HZ
     for digits in range(1, 18):
         text = f"{w / hz:.{digits}g}"
         if float(text) * hz == w:

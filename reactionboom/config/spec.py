@@ -9,15 +9,14 @@ Bottom layer: the selections a spec may name are listed here as names, and a spe
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from .. import units
 from ..errors import ConfigError
+from ..units import HZ
 from .loop_tables import LOOP_TABLES, loop_tables
 from .reading import read_toml, table_quantity
 
-_HZ = 2.0 * math.pi
 #: Names every selection understands besides labels.
 SPECIAL_SELECTIONS = ("all", "slow")
 #: Groups of :mod:`reactionboom.tuning` (for tuning results and spec checks): as
@@ -40,7 +39,7 @@ class SpecBound:
 
     def describe(self) -> str:
         unit = {"min_damping": "", "max_real_part": " 1/s", "max_frequency": " rad/s"}[self.bound]
-        extra = f" ({self.limit / _HZ:.6g} Hz)" if self.bound == "max_frequency" else ""
+        extra = f" ({self.limit / HZ:.6g} Hz)" if self.bound == "max_frequency" else ""
         return f"[{self.selection}] {self.bound} {self.limit:.6g}{unit}{extra}"
 
 

@@ -2,13 +2,8 @@
 
 from __future__ import annotations
 
-import math
-
 from ..poles import GROUPS as GROUPS
 from ..poles import STABILITY_TOLERANCE as STABILITY_TOLERANCE
-
-#: Radians per second in one hertz.
-RAD_PER_HZ = 2.0 * math.pi
 
 # --- defaults -------------------------------------------------------------------------------------
 #: Default attitude bandwidth (Hz): a decade below the nominal craft's first antiresonance.

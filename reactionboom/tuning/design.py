@@ -14,7 +14,7 @@ from ..loops import GimbalLoop, WheelLoop, check_model, closed_loop
 from ..poles import Pole, is_unstable, pole_group, track_subset
 from ..response import settling_time
 from ..statespace import BoomModel
-from .defaults import RAD_PER_HZ as _HZ
+from ..units import HZ
 from .family import (
     ClosedLoopFamily,
     attitude_bandwidth,
@@ -195,7 +195,7 @@ def pole_text(poles, labels, k) -> str:
     if k is None:
         return ""
     s = complex(poles[k])
-    return f"{labels[k]} at {abs(s) / _HZ:.4g} Hz"
+    return f"{labels[k]} at {abs(s) / HZ:.4g} Hz"
 
 
 def check_order(order):

@@ -15,8 +15,8 @@ from ..margins import ModeMargin
 from ..poles import FILTER, FLEXIBLE, PoleLabel, damping_ratio, is_unstable, label_by_continuation, track_subset
 from ..response import propagate
 from ..statespace import BoomModel
+from ..units import HZ
 from .defaults import MAX_GAIN_FACTOR
-from .defaults import RAD_PER_HZ as _HZ
 
 # --- the closed loop as an affine function of the loop parameters -------------------------------------
 #: The coordinates of :class:`ClosedLoopFamily` and the control law's parameter (the declaration,
@@ -270,8 +270,8 @@ def flexible_margins(family: ClosedLoopFamily, p, poles, labels, loop: str, *, p
         if now_unstable:  # the factor that stabilises, as its inverse (below 1)
             increase, reduction = 1.0 / k_up if math.isfinite(k_up) else 0.0, k_dn
         nearest = f_up if increase <= reduction else f_dn
-        out.append(ModeMargin(label, abs(s) / _HZ, min(increase, reduction),
-                              nearest / _HZ if math.isfinite(nearest) else math.nan, loop,
+        out.append(ModeMargin(label, abs(s) / HZ, min(increase, reduction),
+                              nearest / HZ if math.isfinite(nearest) else math.nan, loop,
                               damping=damping_ratio(complex(s)), increase=increase, reduction=reduction,
                               method="eigenvalue"))
     return out

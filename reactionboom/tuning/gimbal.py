@@ -20,6 +20,7 @@ from ..loops import (
 )
 from ..rigid import rigid_body
 from ..statespace import BoomModel
+from ..units import HZ
 from .defaults import (
     CORNER_SEPARATION,
     DEFAULT_BANDWIDTH_HZ,
@@ -30,7 +31,6 @@ from .defaults import (
     DESIGN_MARGIN,
     EQUALITY_RTOL,
 )
-from .defaults import RAD_PER_HZ as _HZ
 from .design import (
     Designer,
     Evaluation,
@@ -81,7 +81,7 @@ class _GimbalDesign:
         else:
             roll = roll_off
         self.rigid = rigid_body(model)  # the rigid-body synthesis: gains for a (frequency, damping) target
-        K_B, D_B = self.rigid.gimbal_gains(w_bw / _HZ, rigid_damping)
+        K_B, D_B = self.rigid.gimbal_gains(w_bw / HZ, rigid_damping)
         self.gimbal0 = GimbalLoop(K_B=K_B, D_B=D_B, delay=delay, pade_order=pade_order, roll_off=roll)
         self.wheel_open = wheel is None
         self.wheel = WheelLoop(K_W=0.0, D_W=0.0) if wheel is None else wheel
@@ -104,7 +104,7 @@ class _GimbalDesign:
             self.evaluations += 1
             return self.designer.bandwidth(self.point(f, z_d, w_c), w_target)
 
-        f_lo, f_hi = w_target / _HZ / 20.0, 20.0 * w_target / _HZ  # the rigid-body map is off by far less
+        f_lo, f_hi = w_target / HZ / 20.0, 20.0 * w_target / HZ  # the rigid-body map is off by far less
 
         def clip(f):
             return min(max(f, f_lo), f_hi)
@@ -133,7 +133,7 @@ class _GimbalDesign:
         """The least design damping ``zeta_d`` (and its ``f_d``) that meets the rigid damping at the
         bandwidth ``w_target`` with the corner ``w_c``."""
         cache = {}
-        guess = [w_target / _HZ]
+        guess = [w_target / HZ]
         self.designer.anchor = None  # label afresh from the open loop at each corner
 
         def rigid_at(z_d):
@@ -313,7 +313,7 @@ def tune_gimbal_loop(model: BoomModel, *, bandwidth_hz: float | None = None, set
         w_bw = _second_order_settling(zeta) / settling_time * _bandwidth_ratio(zeta)
     else:
         f = DEFAULT_BANDWIDTH_HZ if bandwidth_hz is None else check_finite("bandwidth_hz", bandwidth_hz, positive=True)
-        w_bw = _HZ * f
+        w_bw = HZ * f
     design = _GimbalDesign(model, w_bw=w_bw, rigid_damping=rigid_damping, delay=delay, pade_order=pade_order,
                            roll_off=roll_off, lowpass_order=lowpass_order, wheel=wheel,
                            min_gain_margin=min_gain_margin, min_flexible_damping=min_flexible_damping)
@@ -380,9 +380,9 @@ def _correct_settling(design: _GimbalDesign, fit: _Fit, w_bw: float, target: flo
 def gimbal_requirements(ev: Evaluation, w_bw, settling_time, rigid_damping, delay, gm, zeta_f, gimbal):
     reqs = []
     if w_bw is not None:
-        ach = ev.bandwidth / _HZ
-        reqs.append(Requirement("bandwidth_hz", "attitude bandwidth (-3 dB of theta/theta_c)", "==", w_bw / _HZ, ach,
-                                "Hz", bool(np.isfinite(ach) and abs(ach / (w_bw / _HZ) - 1) <= EQUALITY_RTOL)))
+        ach = ev.bandwidth / HZ
+        reqs.append(Requirement("bandwidth_hz", "attitude bandwidth (-3 dB of theta/theta_c)", "==", w_bw / HZ, ach,
+                                "Hz", bool(np.isfinite(ach) and abs(ach / (w_bw / HZ) - 1) <= EQUALITY_RTOL)))
     if settling_time is not None:
         reqs.append(Requirement("settling_time", "2 % envelope settling time of the attitude poles", "<=",
                                 settling_time, ev.settling, "s",
@@ -399,16 +399,16 @@ def gimbal_requirements(ev: Evaluation, w_bw, settling_time, rigid_damping, dela
 
 def _gimbal_reason(design: _GimbalDesign, ev: Evaluation, reqs, w_bw, delay, diagnose, settling_time=None) -> str:
     model = design.model
-    f_anti = float(model.antiresonances().flexible[0]) / _HZ
-    f_res = design.w_flex / _HZ
+    f_anti = float(model.antiresonances().flexible[0]) / HZ
+    f_res = design.w_flex / HZ
     failed = [r for r in reqs if not r.met]
-    asked = (f"bandwidth {w_bw / _HZ:.4g} Hz" if settling_time is None else
-             f"settling time {settling_time:.4g} s (bandwidth {w_bw / _HZ:.4g} Hz)")
+    asked = (f"bandwidth {w_bw / HZ:.4g} Hz" if settling_time is None else
+             f"settling time {settling_time:.4g} s (bandwidth {w_bw / HZ:.4g} Hz)")
     head = f"{asked} requested with a {delay:g} s rate pick-off delay: not feasible"
     if diagnose:
         limit = _feasible_bandwidths(design, w_bw)
         if limit is None:
-            head += (f". No attitude bandwidth from {w_bw / _HZ / 256:.3g} to {256 * w_bw / _HZ:.3g} Hz meets the "
+            head += (f". No attitude bandwidth from {w_bw / HZ / 256:.3g} to {256 * w_bw / HZ:.3g} Hz meets the "
                      "other requirements")
         else:
             lo, hi = limit
@@ -419,7 +419,7 @@ def _gimbal_reason(design: _GimbalDesign, ev: Evaluation, reqs, w_bw, delay, dia
             edge, beyond = (lo, hi) if down else (hi, lo)
             limit = _limiting(design, beyond)
             head += (f". The {which} attitude bandwidth meeting the other requirements ({other}) is "
-                     f"{edge / _HZ:.4g} Hz" + (f", limited by {limit}" if limit else ""))
+                     f"{edge / HZ:.4g} Hz" + (f", limited by {limit}" if limit else ""))
     head += (f" (first flexible antiresonance {f_anti:.4g} Hz, first flexible resonance {f_res:.4g} Hz)")
     parts = []
     for r in failed:
@@ -442,14 +442,14 @@ def _limiting(design: _GimbalDesign, w: float) -> str:
     """Which requirement fails first just beyond the feasible edge, at bandwidth ``w``."""
     fit = design.design(w)
     if not fit.ok:
-        return f"the rigid damping ({format_number(fit.rigid)} at {w / _HZ:.4g} Hz)"
+        return f"the rigid damping ({format_number(fit.rigid)} at {w / HZ:.4g} Hz)"
     ev = design.designer.measure(fit.p, margins=("gimbal",), coarse=True)
     worst = min(ev.margins, key=lambda m: m.margin, default=None)
     slacks = {"gm": _slack(worst.margin if worst else math.inf, design.gm),
               "zf": _slack(ev.flexible, design.zeta_f)}
     if slacks["gm"] <= slacks["zf"] and worst is not None:
         return (f"the gain margin at {worst.label} ({worst.natural_frequency_hz:.4g} Hz): "
-                f"{format_number(worst.margin)} at {w / _HZ:.4g} Hz")
+                f"{format_number(worst.margin)} at {w / HZ:.4g} Hz")
     return f"the flexible damping ({pole_text(ev.poles, ev.labels, ev.flexible_at)}): {format_number(ev.flexible)}"
 
 
@@ -457,7 +457,7 @@ def _feasible_bandwidths(design: _GimbalDesign, w_bw: float):
     """``(lo, hi)`` (rad/s) bracketing the edge of the feasible bandwidths nearest ``w_bw`` (infeasible),
     bisected geometrically to 3 %; ``None`` when no bandwidth within a factor 256 is feasible.  The scan
     goes toward the default bandwidth and tries it first when it lies on the way."""
-    w_def = _HZ * DEFAULT_BANDWIDTH_HZ
+    w_def = HZ * DEFAULT_BANDWIDTH_HZ
     down = w_bw > w_def
     step = 0.5 if down else 2.0
     candidates = [w_bw * step**k for k in range(1, 9)]

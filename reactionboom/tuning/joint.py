@@ -7,6 +7,7 @@ import time
 from ..errors import ParameterError
 from ..loops import RollOff, WheelLoop, check_model, rigid_body_wheel_gains
 from ..statespace import BoomModel
+from ..units import HZ
 from .defaults import (
     DEFAULT_DELAY,
     DEFAULT_DISTURBANCE,
@@ -19,7 +20,6 @@ from .defaults import (
     DEFAULT_WHEEL_SPEED_LIMIT,
     MAX_SWEEPS,
 )
-from .defaults import RAD_PER_HZ as _HZ
 from .design import Designer, make_result, margin_requirements
 from .gimbal import gimbal_requirements, tune_gimbal_loop
 from .result import TuningError, TuningResult, format_number
@@ -53,7 +53,7 @@ def tune_loops(model: BoomModel, **requirements) -> TuningResult:
     w_req = {k: v for k, v in requirements.items() if k in _WHEEL_KEYS + _SHARED_KEYS}
     factor = w_req.get("rolloff_factor", DEFAULT_ROLLOFF_FACTOR)
     order = w_req.get("lowpass_order", 2)
-    K_W, D_W = rigid_body_wheel_gains(model, 3.0 * model.config.orbit.rate / _HZ, 0.7)
+    K_W, D_W = rigid_body_wheel_gains(model, 3.0 * model.config.orbit.rate / HZ, 0.7)
     wheel = WheelLoop(K_W=K_W, D_W=D_W, roll_off=None if factor is None else
                       RollOff(lowpass_frequency=factor * model.config.orbit.rate, lowpass_order=order))
     g_res = w_res = None
@@ -74,15 +74,15 @@ def tune_loops(model: BoomModel, **requirements) -> TuningResult:
     p = designer.family.params(gimbal, wheel)
     w_att = designer.bandwidth(p, attitude_hint(model, gimbal))
     target = g_res.requirement("bandwidth_hz").required if any(r.name == "bandwidth_hz" for r in g_res.requirements) \
-        else w_att / _HZ
+        else w_att / HZ
     dist = check_disturbance(w_req.get("disturbance", DEFAULT_DISTURBANCE), w_req.get("disturbance_level"),
                               w_req.get("firing", DEFAULT_FIRING))
     settle = "settling_time" in g_req and g_req["settling_time"] is not None
-    ev = designer.measure(p, w_hint=_HZ * target, canonical=True, margins=("gimbal", "wheel"),
+    ev = designer.measure(p, w_hint=HZ * target, canonical=True, margins=("gimbal", "wheel"),
                           settling=settle, disturbance=dist)
     gm = requirements.get("min_gain_margin", DEFAULT_MIN_GAIN_MARGIN)
     zf = requirements.get("min_flexible_damping", DEFAULT_MIN_FLEXIBLE_DAMPING)
-    reqs = gimbal_requirements(ev, None if settle else _HZ * target, g_req.get("settling_time"),
+    reqs = gimbal_requirements(ev, None if settle else HZ * target, g_req.get("settling_time"),
                                 g_req.get("rigid_damping", DEFAULT_RIGID_DAMPING), g_req.get("delay", DEFAULT_DELAY),
                                 gm, zf, gimbal)
     reqs = [r for r in reqs if not r.name.startswith("min_gain_margin") and r.name not in

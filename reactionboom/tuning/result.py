@@ -11,8 +11,8 @@ from ..config.loops import loop_table, loops_toml
 from ..errors import ParameterError
 from ..loops import GimbalLoop, RollOff, WheelLoop
 from ..statespace import BoomModel, Pole
+from ..units import HZ
 from .defaults import GROUPS
-from .defaults import RAD_PER_HZ as _HZ
 
 
 class TuningError(ParameterError):
@@ -163,7 +163,7 @@ class TuningResult:
         for name in ("wheel-loop", "attitude"):
             ps = [p for p in self.group(name) if p.value.imag >= 0]
             lines.append(f"{name} poles: " + "; ".join(
-                f"{p.label} {p.natural_frequency / _HZ:.3g} Hz zeta {format_number(p.damping_ratio)}" for p in ps))
+                f"{p.label} {p.natural_frequency / HZ:.3g} Hz zeta {format_number(p.damping_ratio)}" for p in ps))
         lines.append("all requirements met" if self.feasible else f"NOT FEASIBLE: {self.reason}")
         return "\n".join(lines)
 
@@ -181,7 +181,7 @@ class TuningResult:
             "margins": [m.as_dict() for m in self.margins],
             "poles": [
                 {"label": p.label, "group": g, "real": p.value.real, "imag": p.value.imag,
-                 "natural_frequency_hz": p.natural_frequency / _HZ, "damping_ratio": json_float(p.damping_ratio)}
+                 "natural_frequency_hz": p.natural_frequency / HZ, "damping_ratio": json_float(p.damping_ratio)}
                 for p, g in zip(self.closed_loop_poles, self.groups, strict=True)
             ],
         }
@@ -229,7 +229,7 @@ def _describe_roll_off(f: RollOff | None) -> str:
         return "no roll-off"
     parts = []
     if f.lowpass_frequency is not None:
-        parts.append(f"order-{f.lowpass_order} low-pass at {f.lowpass_frequency / _HZ:.6g} Hz")
-    parts += [f"notch at {n.frequency / _HZ:.6g} Hz" for n in f.notches]
+        parts.append(f"order-{f.lowpass_order} low-pass at {f.lowpass_frequency / HZ:.6g} Hz")
+    parts += [f"notch at {n.frequency / HZ:.6g} Hz" for n in f.notches]
     return "roll-off " + " and ".join(parts)
 

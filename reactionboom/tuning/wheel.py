@@ -12,6 +12,7 @@ from ..errors import ParameterError, check_finite
 from ..loops import DEFAULT_GIMBAL_LOOP, GimbalLoop, RollOff, WheelLoop, check_model
 from ..rigid import rigid_body
 from ..statespace import BoomModel
+from ..units import HZ
 from .defaults import (
     DEFAULT_DISTURBANCE,
     DEFAULT_DISTURBANCE_LEVEL,
@@ -25,7 +26,6 @@ from .defaults import (
     DISTURBANCES,
     EQUALITY_RTOL,
 )
-from .defaults import RAD_PER_HZ as _HZ
 from .design import Designer, at_least, check_damping, check_order, make_result, margin_requirements, pole_text
 from .family import min_damping
 from .result import Requirement, TuningError, TuningResult, format_number
@@ -47,7 +47,7 @@ class _WheelDesign:
         self.disturbance = disturbance
         roll = None if rolloff_factor is None else RollOff(lowpass_frequency=rolloff_factor * self.omega0,
                                                            lowpass_order=lowpass_order)
-        K_W, D_W = self.rigid.wheel_gains(3.0 * self.omega0 / _HZ, 0.7)
+        K_W, D_W = self.rigid.wheel_gains(3.0 * self.omega0 / HZ, 0.7)
         self.wheel0 = WheelLoop(K_W=K_W, D_W=D_W, roll_off=roll)
         self.gimbal = gimbal
         self.designer = Designer(model, gimbal, self.wheel0, wheel_open=False)
@@ -113,16 +113,16 @@ class _WheelDesign:
         """The fit at the rigid-body default frequency (three times the orbital rate) if it keeps within
         the wheel-speed limit; otherwise, over design frequencies, the fit with the least peak wheel speed.
         Returns ``(ok, p, speed)``."""
-        f_default = 3.0 * self.omega0 / _HZ
-        if f_default > 1.05 * self.w_l / _HZ:
+        f_default = 3.0 * self.omega0 / HZ
+        if f_default > 1.05 * self.w_l / HZ:
             ok, _, p, _ = self.fit(f_default, zeta_target)
             if ok:
                 v = self.speed(p)
                 if v <= self.limit:
                     return ok, p, v
-        lo = math.log(1.02 * self.w_l / _HZ)  # the least speed lies near w_l: a fast speed loop, all damping
+        lo = math.log(1.02 * self.w_l / HZ)  # the least speed lies near w_l: a fast speed loop, all damping
         top = min(self.w_att / 2.0, 12.0 * self.w_l) if np.isfinite(self.w_att) else 12.0 * self.w_l
-        hi = math.log(max(top, 1.3 * self.w_l) / _HZ)
+        hi = math.log(max(top, 1.3 * self.w_l) / HZ)
         results = {}
 
         def objective(x):
