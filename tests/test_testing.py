@@ -47,8 +47,11 @@ def test_within_passes_and_fails_with_a_readable_message(default_poles):
     line = text.splitlines()[1]
     # label, value (real, imaginary), natural frequency in Hz, damping, the bound broken
     assert line.strip().startswith("flexible 1:")
-    assert "-0.000303889" in line and "0.0856367j 1/s" in line
-    assert "f_n 0.0136296 Hz" in line and "zeta 0.003549" in line and "< min_damping 0.004" in line
+    # the numbers are the pole's own (the message formats them; it must not recompute them differently)
+    s = next(p.value for p in default_poles if p.label == "flexible 1")
+    zeta = -s.real / abs(s)
+    assert f"{s.real:.6g}" in line and f"{abs(s.imag):.6g}j 1/s" in line
+    assert f"f_n {abs(s) / (2 * np.pi):.6g} Hz" in line and f"zeta {zeta:.4g}" in line and "< min_damping 0.004" in line
 
 
 def test_within_bounds_on_real_part_and_frequency(default_poles):
@@ -167,7 +170,9 @@ def test_check_spec_report_lines(model4, default_poles):
     report = check_spec(spec, pole_groups(model4, DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP))
     assert report.ok, report.text()
     assert [line.text.split()[0] for line in report.lines] == ["OK"] * 4
-    assert "least damping 0.00354" in report.lines[0].text
+    flexible = [p.value for p in default_poles if p.label.startswith("flexible")]
+    least = min(-v.real / abs(v) for v in flexible)
+    assert f"least damping {least:.6g}" in report.lines[0].text
     spec = spec_from_dict({"rigid": {"min_damping": 0.5}}, source="s.toml")
     report = check_spec(spec, default_poles)
     assert not report.ok and "no pole matches [rigid]" in report.text()
