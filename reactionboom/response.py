@@ -172,8 +172,14 @@ class Response:
         return float(self[name][-1])
 
     def peak(self, name: str) -> float:
-        """Largest magnitude of a signal over the response."""
+        """Largest magnitude of a signal over the response (``abs`` of :meth:`extreme`)."""
         return float(np.max(np.abs(self[name])))
+
+    def extreme(self, name: str) -> float:
+        """The signed value of largest magnitude of a signal (its sign next to :meth:`final`'s tells an
+        overshoot from an undershoot); the first such sample when two have the same magnitude."""
+        values = self[name]
+        return float(values[int(np.argmax(np.abs(values)))])
 
     def settling_time(self, name: str = "theta", tolerance: float = 0.02, *, final: float | None = None) -> float:
         """Time (s) after which ``name`` stays within ``tolerance`` (relative) of its final value (the
@@ -212,8 +218,9 @@ class Response:
         return head + ">"
 
     def report(self, model=None) -> str:
-        """The text report of ``reactionboom step``: what was computed, then each signal's peak and final
-        value (deviations from the operating point) and, for an attitude step, the 2 % settling time.
+        """The text report of ``reactionboom step``: what was computed, then each signal's signed extreme
+        (:meth:`extreme`, the column ``peak``) and final value (deviations from the operating point) and, for
+        an attitude step, the 2 % settling time.
 
         Parameters
         ----------
@@ -226,19 +233,20 @@ class Response:
         lines = [f"{self.kind} step of {size}{pulse}, {self.time[-1]:g} s, {len(self.time)} samples; "
                  f"{modes}{self.method}",
                  f"{'signal':<9}{'unit':>8}{'peak':>14}{'final':>14}"]
-        lines += [f"{n:<9}{SIGNAL_UNITS[n]:>8}{self.peak(n):>14.6g}{self.final(n):>14.6g}" for n in SIGNALS]
+        lines += [f"{n:<9}{SIGNAL_UNITS[n]:>8}{self.extreme(n):>14.6g}{self.final(n):>14.6g}" for n in SIGNALS]
         if self.kind == "attitude":
             ts = self.summary()["theta_settling_time"]
             lines.append(f"attitude 2% settling time: {'not settled' if ts is None else f'{ts:.6g} s'}")
         return "\n".join(lines)
 
     def summary(self) -> dict:
-        """Peaks and final values of every signal, and the attitude's settling time (JSON-ready)."""
+        """Signed extremes (``<signal>_peak``: :meth:`extreme`) and final values of every signal, and the
+        attitude's settling time (JSON-ready)."""
         out = {"kind": self.kind, "amplitude": self.amplitude, "on_time": self.on_time, "method": self.method,
                "nonlinear": self.nonlinear, "quantum": self.quantum, "duration": float(self.time[-1]),
                "samples": len(self.time)}
         for n in SIGNALS:
-            out[f"{n}_peak"] = self.peak(n)
+            out[f"{n}_peak"] = self.extreme(n)
             out[f"{n}_final"] = self.final(n)
         ts = self.settling_time("theta") if self.kind == "attitude" else math.nan
         out["theta_settling_time"] = None if not math.isfinite(ts) else ts

@@ -244,3 +244,22 @@ def test_response_repr_is_one_short_line(model4):
     assert "\n" not in text and len(text) < 140, text
     assert text.startswith("<Response attitude step of 0.001 rad, linear, 101 samples to 2000 s: theta peak ")
     assert f"{r.peak('theta'):.3g} rad" in text
+
+
+def test_step_table_and_summary_report_the_signed_extreme(model4):
+    """Issue 13, defect 7: the table's and the JSON's "peak" is the signed extreme, so that it reads
+    with the signed "final" (an attitude step drives beta and omega_w negative)."""
+    r = linear_response(model4, G, W, duration=2000, points=101)
+    summary = r.summary()
+    negative = []
+    for n in response.SIGNALS:
+        values = r[n]
+        k = int(np.argmax(np.abs(values)))
+        assert r.extreme(n) == values[k] and abs(r.extreme(n)) == r.peak(n)
+        assert summary[f"{n}_peak"] == r.extreme(n)
+        if values[k] < 0:
+            negative.append(n)
+    assert {"beta", "omega_w"} <= set(negative)
+    rows = {line.split()[0]: line.split() for line in r.report().splitlines()[2:2 + len(response.SIGNALS)]}
+    assert float(rows["beta"][2]) < 0  # printed to 6 significant digits:
+    assert float(rows["beta"][2]) == pytest.approx(r.extreme("beta"), rel=1e-5)

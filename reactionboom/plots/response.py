@@ -73,6 +73,17 @@ def response_panels(responses, *, panels=DEFAULT_PANELS, labels=None) -> list[di
     return out
 
 
+def _mark_extreme(ax, line: dict, colour) -> None:
+    """Mark a curve's signed extreme (:meth:`reactionboom.response.Response.extreme`) with its value."""
+    values = line["values"]
+    if not len(values) or not np.any(values):
+        return
+    k = int(np.argmax(np.abs(values)))
+    ax.plot(line["time"][k], values[k], "o", ms=4, mfc="none", mec=colour, zorder=3)
+    ax.annotate(f"{values[k]:.4g}", (line["time"][k], values[k]), textcoords="offset points",
+                xytext=(4, -10 if values[k] < 0 else 3), fontsize=7, color=colour)
+
+
 def response_plot(responses, *, ax=None, panels=DEFAULT_PANELS, labels=None, title: str | None = None):
     """Stacked panels of the responses against time (deviations from the operating point).
 
@@ -92,7 +103,8 @@ def response_plot(responses, *, ax=None, panels=DEFAULT_PANELS, labels=None, tit
     -------
     control.ControlPlot
         ``axes`` of shape (len(panels), 1); ``lines[i, 0]`` the curves of panel ``i`` in the order of
-        ``response_panels(...)[i]["lines"]``.
+        ``response_panels(...)[i]["lines"]``; each curve's signed extreme is marked with its value (the
+        markers are not listed).
     """
     data = response_panels(responses, panels=panels, labels=labels)
     new = ax is None
@@ -104,6 +116,7 @@ def response_plot(responses, *, ax=None, panels=DEFAULT_PANELS, labels=None, tit
         for k, line in enumerate(panel["lines"]):
             lines[a] += a.plot(line["time"], line["values"], styles[(k // max(len(panel["signals"]), 1)) % 4],
                                lw=1.1, label=line["label"])
+            _mark_extreme(a, line, lines[a][-1].get_color())
         a.set_ylabel(panel["ylabel"], fontsize=8)
         a.grid(True, color="0.9")
         if len(panel["lines"]) > 1:
