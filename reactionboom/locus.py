@@ -62,7 +62,16 @@ from .loops import (
     zero_gains,
 )
 from .params import TipMass
-from .poles import RIGID_KINDS, STABILITY_TOLERANCE, Pole, PoleLabel, by_frequency, label_by_continuation, track
+from .poles import (
+    RIGID_KINDS,
+    STABILITY_TOLERANCE,
+    Pole,
+    PoleLabel,
+    by_frequency,
+    label_by_continuation,
+    track,
+    track_subset,
+)
 from .statespace import BoomModel
 
 #: Loop gains: parameter -> loop (the control law's declaration, :data:`reactionboom.law.LOOP_GAINS`).
@@ -165,6 +174,44 @@ def closed_loop_poles(model: BoomModel, gimbal: GimbalLoop | None = None, wheel:
 
 
 # --- root locus -----------------------------------------------------------------------------------
+#: Relative width (of the parameter value) to which a crossing of the imaginary axis is bisected.
+CROSSING_RTOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Crossing:
+    """Where a locus crosses the stability boundary ``Re s = STABILITY_TOLERANCE |s|``.
+
+    Attributes
+    ----------
+    label : str
+        The locus (the open-loop mode it starts from); one of each conjugate pair (``Im s >= 0``).
+    value : float
+        The parameter value of the crossing (SI): bisected on the closed-loop eigenvalues until the
+        bracket is narrower than :data:`CROSSING_RTOL` times its end (or than ``1e-300``), then
+        interpolated linearly in ``Re s`` inside that bracket.
+    bracket : (float, float)
+        The values on either side (the pole stable at the first, unstable at the second for a crossing
+        into the right half-plane).
+    frequency : float
+        ``|Im s|`` at the crossing (rad/s).
+    into_rhp : bool
+        ``True`` into the right half-plane as the parameter moves along :attr:`RootLocus.values`,
+        ``False`` back out.
+    """
+
+    label: str
+    value: float
+    bracket: tuple[float, float]
+    frequency: float
+    into_rhp: bool
+
+    def as_dict(self) -> dict:
+        """JSON-ready: ``{label, value, frequency_rad_s, frequency_hz, into_rhp}``."""
+        return {"label": self.label, "value": self.value, "frequency_rad_s": self.frequency,
+                "frequency_hz": self.frequency / (2.0 * math.pi), "into_rhp": self.into_rhp}
+
+
 @dataclass(frozen=True, eq=False)
 class RootLocus:
     """Closed-loop poles against one parameter.
@@ -184,6 +231,9 @@ class RootLocus:
     zeros : ndarray complex
         For a gain: the finite zeros of the loop it closes (where the loci end as the gain grows);
         empty otherwise.
+    crossings : tuple of Crossing
+        Every crossing of the stability boundary by a locus, in and out, ordered along :attr:`values`
+        (computed by :func:`root_locus`; empty when constructed without them).
     """
 
     parameter: str
@@ -192,6 +242,7 @@ class RootLocus:
     loci: np.ndarray
     modes: tuple[PoleLabel, ...]
     zeros: np.ndarray
+    crossings: tuple[Crossing, ...] = ()
 
     @property
     def labels(self) -> tuple[str, ...]:
@@ -201,11 +252,12 @@ class RootLocus:
     def __repr__(self) -> str:
         v = self.values
         return (f"<RootLocus in {self.parameter} ({self.unit}) from {v[0]:.4g} to {v[-1]:.4g}: {len(v)} values, "
-                f"{self.loci.shape[1]} loci, {len(self.zeros)} zeros>")
+                f"{self.loci.shape[1]} loci, {len(self.zeros)} zeros, {len(self.crossings)} crossings>")
 
     def report(self, loop: str | None = None) -> str:
         """The text table ``reactionboom rlocus`` prints: per locus (one of each conjugate pair) its start,
-        end and largest real part (1/s).
+        end and largest real part (1/s), then each crossing of the imaginary axis (:attr:`crossings`: the
+        parameter value and the frequency) or a line saying there is none.
 
         Parameters
         ----------
@@ -225,6 +277,12 @@ class RootLocus:
                 continue  # the conjugate of a locus already shown
             lines.append(f"{label:<14}{z[0].real:>14.5g}{z[0].imag:>+13.5g}j{z[-1].real:>14.5g}"
                          f"{z[-1].imag:>+13.5g}j{z.real.max():>16.5g}")
+        if not self.crossings:
+            lines.append("no locus crosses the imaginary axis over this range")
+        for c in self.crossings:
+            way = "into the right half-plane" if c.into_rhp else "back into the left half-plane"
+            lines.append(f"crossing: {c.label} {way} at {self.parameter} = {c.value:.7g} {self.unit}, "
+                         f"{c.frequency:.6g} rad/s ({c.frequency / (2.0 * math.pi):.6g} Hz)")
         return "\n".join(lines)
 
     def pole_zero_data(self) -> control.PoleZeroData:
@@ -239,7 +297,8 @@ class RootLocus:
         return self.loci[:, keep].real.max(axis=1)
 
     def as_dict(self) -> dict:
-        """JSON-ready: ``{parameter, unit, values, loci: [{label, real, imag}], zeros: {real, imag}}``."""
+        """JSON-ready: ``{parameter, unit, values, loci: [{label, real, imag}], zeros: {real, imag},
+        crossings: [Crossing.as_dict()]}``."""
         return {
             "parameter": self.parameter,
             "unit": self.unit,
@@ -250,6 +309,7 @@ class RootLocus:
                 for j, label in enumerate(self.labels)
             ],
             "zeros": {"real": [float(z.real) for z in self.zeros], "imag": [float(z.imag) for z in self.zeros]},
+            "crossings": [c.as_dict() for c in self.crossings],
         }
 
     def plot(self, **kwargs):
@@ -309,6 +369,45 @@ def _loop_zeros(family: _Family) -> np.ndarray:
     return z[np.isfinite(z) & (np.abs(z) < 1e8 * scale)]
 
 
+def _unstable(z: complex) -> bool:
+    return z.real > STABILITY_TOLERANCE * abs(z)
+
+
+def _crossing(family: _Family, label: str, lo: float, hi: float, z_lo: complex, z_hi: complex) -> Crossing:
+    """Bisect one locus's crossing between ``lo`` (pole ``z_lo``) and ``hi`` (pole ``z_hi``)."""
+    into = not _unstable(z_lo)
+    while abs(hi - lo) > max(CROSSING_RTOL * max(abs(lo), abs(hi)), 1e-300):
+        mid = _midpoint(lo, hi)
+        if mid in (lo, hi):
+            break
+        _, path = track_subset(family.matrix, [lo, mid], [z_lo])
+        z_mid = complex(path[-1, 0])
+        if _unstable(z_mid) != into:
+            lo, z_lo = mid, z_mid
+        else:
+            hi, z_hi = mid, z_mid
+    r_lo, r_hi = z_lo.real - STABILITY_TOLERANCE * abs(z_lo), z_hi.real - STABILITY_TOLERANCE * abs(z_hi)
+    t = r_lo / (r_lo - r_hi) if r_lo != r_hi else 0.5
+    value = lo + t * (hi - lo)
+    frequency = abs(z_lo.imag + t * (z_hi.imag - z_lo.imag))
+    return Crossing(label, float(value), (float(lo), float(hi)), float(frequency), into)
+
+
+def find_crossings(family: _Family, values: np.ndarray, loci: np.ndarray, labels) -> tuple[Crossing, ...]:
+    """Every crossing of the stability boundary along the loci (one of each conjugate pair), bisected."""
+    found = []
+    for j, label in enumerate(labels):
+        z = loci[:, j]
+        flags = np.array([_unstable(complex(x)) for x in z])
+        for k in np.flatnonzero(flags[1:] != flags[:-1]):
+            if z[k].imag < 0 or (z[k].imag == 0 and z[k + 1].imag < 0):
+                continue  # the conjugate of a crossing kept
+            found.append(_crossing(family, str(label), float(values[k]), float(values[k + 1]), complex(z[k]),
+                                   complex(z[k + 1])))
+    order = 1.0 if values[-1] >= values[0] else -1.0
+    return tuple(sorted(found, key=lambda c: order * c.value))
+
+
 def root_locus(model: BoomModel, parameter: str = "D_B", values=None, *, gimbal: GimbalLoop | None = None,
                wheel: WheelLoop | None = None, span=None, points: int = 101, refine: bool = True,
                rtol: float = 0.05, max_points: int = 2000) -> RootLocus:
@@ -334,6 +433,8 @@ def root_locus(model: BoomModel, parameter: str = "D_B", values=None, *, gimbal:
     Returns
     -------
     RootLocus
+        With its :attr:`RootLocus.crossings` of the imaginary axis (:class:`Crossing`), each bisected on
+        the eigenvalues to :data:`CROSSING_RTOL`.
 
     Examples
     --------
@@ -359,7 +460,8 @@ def root_locus(model: BoomModel, parameter: str = "D_B", values=None, *, gimbal:
         family.check(v)
     start, labels = _continued(*family.setup(values[0]))
     v, loci = track(family.matrix, values, start, refine=refine, rtol=rtol, max_points=max_points)
-    return RootLocus(parameter, PARAMETERS[parameter], v, loci, tuple(labels), _loop_zeros(family))
+    crossings = find_crossings(family, v, loci, labels)
+    return RootLocus(parameter, PARAMETERS[parameter], v, loci, tuple(labels), _loop_zeros(family), crossings)
 
 
 def pole_grid(model: BoomModel, first: str, first_values, second: str, second_values, *,

@@ -7,6 +7,7 @@ import dataclasses
 import json
 import math
 import warnings
+from pathlib import Path
 
 import control
 import numpy as np
@@ -393,3 +394,57 @@ def test_stability_limit_report_is_the_line_margins_prints(model4, capsys):
     limit = max_rate_gain(model4, g.delay, roll_off=g.roll_off, K_B=g.K_B, pade_order=g.pade_order, wheel=w)
     assert limit.report() in printed
     assert repr(limit).startswith("<StabilityLimit D_B < ")
+
+
+# --- crossings of the imaginary axis (issue 13: reported in the text and the JSON, marked on the plot) ----
+def _nearest(A, s):
+    ev = np.linalg.eigvals(A)
+    return ev[np.argmin(np.abs(ev - s))]
+
+
+@pytest.mark.parametrize("loop, parameter, config", [("gimbal", "D_B", None), ("wheel", "K_W", "design")])
+def test_locus_crossings_are_eigenvalues_on_the_imaginary_axis(model4, loop, parameter, config):
+    """Each crossing is bisected to CROSSING_RTOL (1e-9) of the value: the pole's speed |ds/dp| p / |s| on
+    these loci is below 1e2, so the eigenvalue at the reported value lies within 1e-7 |s| of j*frequency;
+    1e-6 |s| is asserted.  Either side of the bracket the pole is on its stated side."""
+    gimbal, wheel = DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP
+    if config:
+        gimbal, wheel = rb.load_design(str(Path(__file__).resolve().parents[1] / "examples" / "design.toml")).loops
+    rl = root_locus(model4, parameter, gimbal=gimbal, wheel=wheel)
+    assert rl.crossings, "the default loci of both loops cross the imaginary axis"
+    assert any(c.into_rhp for c in rl.crossings)
+
+    def matrix(value):
+        if loop == "gimbal":
+            return closed_loop(model4, dataclasses.replace(gimbal, **{parameter: value}), wheel).A
+        return closed_loop(model4, gimbal, dataclasses.replace(wheel, **{parameter: value})).A
+
+    for c in rl.crossings:
+        lo, hi = c.bracket
+        assert lo <= c.value <= hi and hi - lo <= locus.CROSSING_RTOL * max(abs(lo), abs(hi))
+        s = _nearest(matrix(c.value), 1j * c.frequency)
+        assert abs(s - 1j * c.frequency) <= 1e-6 * c.frequency, (c, s)
+        s_lo, s_hi = _nearest(matrix(lo), s), _nearest(matrix(hi), s)
+        stable_lo = s_lo.real <= locus.STABILITY_TOLERANCE * abs(s_lo)
+        stable_hi = s_hi.real <= locus.STABILITY_TOLERANCE * abs(s_hi)
+        assert (stable_lo, stable_hi) == ((True, False) if c.into_rhp else (False, True))
+    text = rl.report(loop)
+    assert sum(line.startswith("crossing: ") for line in text.splitlines()) == len(rl.crossings)
+    assert rl.as_dict()["crossings"] == [c.as_dict() for c in rl.crossings]
+
+
+def test_locus_without_crossings_says_so(model4):
+    rl = root_locus(model4, "K_B", gimbal=DEFAULT_GIMBAL_LOOP, wheel=DEFAULT_WHEEL_LOOP, points=21)
+    assert rl.crossings == ()
+    assert rl.report().splitlines()[-1] == "no locus crosses the imaginary axis over this range"
+
+
+def test_rlocus_cli_prints_the_report_with_crossings(model4, capsys):
+    assert main(["rlocus", "--loop", "gimbal", "--modes", "4"]) == 0
+    out = capsys.readouterr().out
+    rl = root_locus(model4, "D_B", gimbal=DEFAULT_GIMBAL_LOOP, wheel=DEFAULT_WHEEL_LOOP)
+    assert out.rstrip("\n") == rl.report("gimbal")
+    assert "crossing: flexible 1 into the right half-plane at D_B = " in out
+    assert main(["rlocus", "--loop", "gimbal", "--modes", "4", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert [c["label"] for c in data["crossings"]] == [c.label for c in rl.crossings]

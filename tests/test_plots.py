@@ -283,3 +283,29 @@ def test_figure_helpers_are_public():
     assert plots.check_figure_path("x.PDF").suffix == ".PDF"
     for name in plots.__all__:
         assert getattr(plots, name) is not None
+
+
+def test_root_locus_plot_frames_the_moving_branches_and_marks_crossings(model4):
+    """Issue 13: the default frame holds the loci that move (the librations, the filter, flexible 1), not
+    the 4th flexible mode at 1.36 rad/s; gains are marked; each crossing is a diamond on the imaginary
+    axis; the legend sits outside the axes."""
+    from reactionboom.plots.locus import framed_loci, gain_marks, locus_window
+
+    rl = rb.root_locus(model4, "D_B", gimbal=rb.DEFAULT_GIMBAL_LOOP, wheel=rb.DEFAULT_WHEEL_LOOP)
+    framed = {rl.labels[j] for j in framed_loci(rl)}
+    assert {"libration 2", "flexible 1", "filter"} <= framed and "flexible 4" not in framed
+    xlim, ylim = locus_window(rl)
+    assert ylim[1] < 0.2 < abs(rl.loci[0, rl.labels.index("flexible 2")])  # flexible 2 (0.34 rad/s) left out
+    assert xlim[1] > rl.loci[:, rl.labels.index("flexible 1")].real.max() > 0  # the right half-plane is in view
+    cplt = rb.root_locus_plot(rl)
+    ax = cplt.axes[0, 0]
+    n = 3 * rl.loci.shape[1] + (1 if len(rl.zeros) else 0)
+    extra = cplt.lines[0, 0][n:]
+    crossings = extra[-1]
+    np.testing.assert_allclose(np.abs(crossings.get_ydata()), np.tile([c.frequency for c in rl.crossings], 2))
+    assert np.all(crossings.get_xdata() == 0)
+    marks = gain_marks(rl)
+    assert 3 <= len(marks) <= 8 and all(len(line.get_xdata()) == len(marks) for line in extra[:-1])
+    box = ax.get_legend().get_window_extent()
+    assert box.x0 >= ax.get_window_extent().x1  # the legend does not cover the data
+    assert any("flexible 1 into the RHP at D_B = " in t.get_text() for t in ax.texts)

@@ -166,16 +166,7 @@ def run(args) -> int:
         if args.output:
             announce(args.output, to_stderr=True)
         return 0
-    v = locus.values
-    print(f"root locus of the {args.loop} loop in {name} ({locus.unit}) from {v[0]:.6g} to {v[-1]:.6g}, "
-          f"{len(v)} values; poles in 1/s")
-    print(f"{'locus':<14}{'start':>28}{'end':>28}{'max real part':>16}")
-    for j, label in enumerate(locus.labels):
-        z = locus.loci[:, j]
-        if z[0].imag < 0:
-            continue  # the conjugate of a locus already shown
-        print(f"{label:<14}{z[0].real:>14.5g}{z[0].imag:>+13.5g}j{z[-1].real:>14.5g}{z[-1].imag:>+13.5g}j"
-              f"{z.real.max():>16.5g}")
+    print(locus.report(args.loop))
     if args.output:
         announce(args.output)
     return 0
