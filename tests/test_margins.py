@@ -396,3 +396,59 @@ def test_frequency_mode_margins_carry_their_method_and_loop(results):
             assert m.method == "frequency" and m.loop == r.loop and m.band is not None, name
             assert m.margin == m.gain_margin and math.isnan(m.increase) and math.isnan(m.damping)
             assert m.band[0] <= m.natural_frequency < m.band[1] * (1 + 1e-15)  # Hz -> rad/s round trip
+
+
+# --- margins --check, --fmin/--fmax (issue 13) ------------------------------------------------------------
+def _check_lines(out: str) -> list[str]:
+    return [line for line in out.splitlines() if line.startswith(("OK  ", "FAIL"))]
+
+
+def test_margins_check_passes_on_the_defaults_and_fails_below_a_floor(capsys):
+    """Exit 0 when every floor holds, 1 naming the failed floor, 2 on a bad floor or a floor without --check."""
+    assert main(["margins", "--modes", "4", "--check"]) == 0
+    lines = _check_lines(capsys.readouterr().out)
+    assert len(lines) == 6 and all(line.startswith("OK") for line in lines)
+    assert lines[0] == "OK    closed loop stable"
+    # flexible 1's gain margin on 4 modes is about 3.5: a floor of 4 fails it, and only the gain checks
+    assert main(["margins", "--modes", "4", "--check", "--min-gain-margin", "4"]) == 1
+    out = capsys.readouterr().out
+    failed = [line for line in _check_lines(out) if line.startswith("FAIL")]
+    assert any("flexible-mode gain margin >= 4: " in line and "flexible 1" in line for line in failed)
+    assert all("gain margin" in line for line in failed)
+    assert out.rstrip().endswith(")") and "checks FAIL (" in out.splitlines()[-1]
+    assert main(["margins", "--modes", "4", "--check", "--min-phase-margin", "60", "--json"]) == 1
+    data = json.loads(capsys.readouterr().out)
+    assert data["check"]["ok"] is False and data["check"]["floors"]["phase"] == 60.0
+    assert [c["name"] for c in data["check"]["checks"] if not c["ok"]] == ["phase_margin"]
+    for argv in (["--min-gain-margin", "2"], ["--check", "--min-gain-margin", "0.5"],
+                 ["--check", "--min-disk-margin", "2.5"], ["--check", "--min-phase-margin", "x"]):
+        assert main(["margins", "--modes", "4", *argv]) == 2
+        err = capsys.readouterr().err
+        assert len(err.strip().splitlines()) == 1 and "error" in err
+
+
+def test_margins_check_fails_an_unstable_loop(capsys):
+    assert main(["margins", "--modes", "4", "--gains", "D_B=20", "--check"]) == 1
+    lines = _check_lines(capsys.readouterr().out)
+    assert lines[0].startswith("FAIL  closed loop UNSTABLE")
+
+
+def test_margins_fmin_fmax_take_quantities_and_need_a_figure(tmp_path, capsys):
+    from reactionboom.plots.margins import default_band
+
+    path = tmp_path / "m.png"
+    assert main(["margins", "--modes", "4", "-o", str(path), "--fmin", "0.01 mHz", "--fmax", "500 mHz"]) == 0
+    assert path.read_bytes()[:4] == b"\x89PNG"
+    capsys.readouterr()
+    assert main(["margins", "--modes", "4", "--fmin", "1 mHz"]) == 2  # no figure to frame
+    assert main(["margins", "--modes", "4", "-o", str(path), "--force", "--fmin", "1", "--fmax", "0.1"]) == 2
+    r = margins(rb.BoomModel(rb.nominal(), n_modes=4), "gimbal")
+    lo, hi = default_band(r)
+    f = r.bode.frequency_hz
+    # a decade below the lowest crossing that matters, a decade above flexible 2's resonance (GM ~ 50 < 100)
+    assert lo == pytest.approx(0.1 * min(c.frequency_hz for c in r.phase_crossings), rel=1e-12)
+    flex2 = next(m for m in r.modes if m.label == "flexible 2")
+    assert flex2.gain_margin < 100 and hi >= 10 * flex2.natural_frequency_hz
+    assert f[0] < 1e-6 and f[-1] > 1e3 and lo > 1e-6 and hi < 1.0  # the grid spans far wider
+    ax_m = rb.margins_plot(r).axes[0, 0]
+    assert ax_m.get_xlim() == pytest.approx((lo, hi))

@@ -21,6 +21,8 @@ from ._design import add_delay_option, add_gains_option, add_model_options, buil
 #: Parameters each ``--loop`` may run over (besides the plant's).
 LOOP_PARAMETERS = {"gimbal": ("K_B", "D_B", "delay"), "wheel": ("K_W", "D_W")}
 DEFAULT_PARAMETER = {"gimbal": "D_B", "wheel": "K_W"}
+#: ``margins --check`` floors: gain margin (factor, 6 dB), phase margin (deg), disk margin alpha.
+DEFAULT_FLOORS = {"gain": 2.0, "phase": 30.0, "disk": 0.5}
 _TWO_PI = 6.283185307179586
 
 
@@ -87,8 +89,25 @@ def register_margins(sub) -> None:
     add_model_options(p)
     p.add_argument("-o", "--output", metavar="FILE", default=None,
                    help="write the Bode plot of L with its crossings marked (.png, .svg or .pdf)")
+    p.add_argument("--fmin", metavar="F", default=None,
+                   help="lowest frequency of the plot (Hz, or a quantity: '0.01 mHz'; default a decade below the "
+                   "lowest crossing with a gain margin within 40 dB of 1, and every gain crossing)")
+    p.add_argument("--fmax", metavar="F", default=None,
+                   help="highest frequency of the plot (Hz, or a quantity: '500 mHz'; default a decade above the "
+                   "highest such crossing or flexible resonance)")
     add_force_option(p)
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--check", action="store_true", dest="check_margins",
+                   help="check the margins against floors, one OK/FAIL line each: exit 1 when the closed loop is "
+                   "unstable or a margin is below its floor (2 on bad input)")
+    p.add_argument("--min-gain-margin", metavar="G", default=None,
+                   help=f"with --check: floor of the gain margins, a factor > 1 (default {DEFAULT_FLOORS['gain']:g}, "
+                   "6 dB): every upward margin (rigid and per flexible mode) >= G, every downward one <= 1/G")
+    p.add_argument("--min-phase-margin", metavar="DEG", default=None,
+                   help=f"with --check: floor of the phase margin in deg (default {DEFAULT_FLOORS['phase']:g})")
+    p.add_argument("--min-disk-margin", metavar="A", default=None,
+                   help=f"with --check: floor of the symmetric disk margin alpha, 0 < A < 2 (default "
+                   f"{DEFAULT_FLOORS['disk']:g})")
+    p.add_argument("--json", action="store_true", help="print one JSON object (with --check: a 'check' member)")
     p.set_defaults(func=run_margins)
 
 
@@ -106,10 +125,82 @@ def _rate_limit_dict(limit) -> dict:
             "truncation_limited": limit.truncation_limited, "note": limit.note}
 
 
+def _floor(option: str, text, default: float, lo: float, hi: float) -> float:
+    if text is None:
+        return default
+    try:
+        value = float(text)
+    except ValueError:
+        raise OptionError(f"{option}: expected a number, got {text!r}") from None
+    if not lo < value < hi:
+        raise OptionError(f"{option} must lie between {lo:g} and {hi:g} (exclusive), got {text!r}")
+    return value
+
+
+def _floors(args) -> dict | None:
+    given = [name for name, value in (("--min-gain-margin", args.min_gain_margin),
+                                      ("--min-phase-margin", args.min_phase_margin),
+                                      ("--min-disk-margin", args.min_disk_margin)) if value is not None]
+    if not args.check_margins:
+        if given:
+            raise OptionError(f"{given[0]} is a floor of --check; add --check")
+        return None
+    return {"gain": _floor("--min-gain-margin", args.min_gain_margin, DEFAULT_FLOORS["gain"], 1.0, math.inf),
+            "phase": _floor("--min-phase-margin", args.min_phase_margin, DEFAULT_FLOORS["phase"], 0.0, 180.0),
+            "disk": _floor("--min-disk-margin", args.min_disk_margin, DEFAULT_FLOORS["disk"], 0.0, 2.0)}
+
+
+def _band(args) -> tuple[float | None, float | None]:
+    fmin = frequency_hz("--fmin", args.fmin, None)
+    fmax = frequency_hz("--fmax", args.fmax, None)
+    if (fmin is not None or fmax is not None) and not args.output:
+        raise OptionError("--fmin/--fmax frame the plot; add -o FILE")
+    if fmin is not None and fmax is not None and not fmin < fmax:
+        raise OptionError(f"--fmin must be below --fmax, got {args.fmin!r} and {args.fmax!r}")
+    return fmin, fmax
+
+
+def margin_checks(result, floors: dict) -> list[dict]:
+    """The ``margins --check`` verdicts: ``{name, floor, achieved, ok, text}`` per check (closed-loop
+    stability, upward and downward gain margins, the worst flexible mode's, phase and disk margins)."""
+    g, out = floors["gain"], []
+
+    def add(name, floor, achieved, ok, text):
+        out.append({"name": name, "floor": floor, "achieved": finite_or_none(achieved), "ok": bool(ok),
+                    "text": f"{'OK  ' if ok else 'FAIL'}  {text}"})
+
+    add("stable", None, math.nan, result.stable,
+        "closed loop stable" if result.stable else result.note)
+    up = min((c for c in result.phase_crossings if c.gain_margin > 1.0), key=lambda c: c.gain_margin, default=None)
+    add("gain_margin", g, result.gain_margin, result.gain_margin >= g,
+        f"gain margin (upward) >= {g:g}: {result.gain_margin:.6g}"
+        + ("" if up is None else f" at {up.frequency_hz:.6g} Hz"))
+    down = max((c for c in result.phase_crossings if c.gain_margin <= 1.0), key=lambda c: c.gain_margin, default=None)
+    add("lower_gain_margin", 1.0 / g, result.lower_gain_margin, result.lower_gain_margin <= 1.0 / g,
+        f"gain margin (downward) <= {1.0 / g:.6g}: "
+        + ("none" if down is None else f"{down.gain_margin:.6g} at {down.frequency_hz:.6g} Hz"))
+    worst = min(result.modes, key=lambda m: m.gain_margin, default=None)
+    if worst is not None:
+        where = (f"{worst.label} at {worst.natural_frequency_hz:.6g} Hz" if math.isfinite(worst.gain_margin)
+                 else "no flexible mode's phase crosses -180 deg")
+        add("flexible_gain_margin", g, worst.gain_margin, worst.gain_margin >= g,
+            f"flexible-mode gain margin >= {g:g}: {worst.gain_margin:.6g} ({where})")
+    pm = result.phase_margin
+    add("phase_margin", floors["phase"], pm, math.isnan(pm) or pm >= floors["phase"],
+        f"phase margin >= {floors['phase']:g} deg: "
+        + ("none (|L| never crosses 1)" if math.isnan(pm) else f"{pm:.4f} deg"))
+    alpha = result.disk.alpha
+    add("disk_margin", floors["disk"], alpha, alpha >= floors["disk"],
+        f"disk margin alpha >= {floors['disk']:g}: {alpha:.6g} at {result.disk.frequency_hz:.6g} Hz")
+    return out
+
+
 def run_margins(args) -> int:
     from ..margins import margins
 
     check_outputs(("-o", args.output, "figure"))
+    floors = _floors(args)
+    fmin, fmax = _band(args)
     gimbal, wheel = loops_from_args(args)
     if "gimbal" in args.no_roll_off:
         gimbal = dataclasses.replace(gimbal, roll_off=None)
@@ -121,17 +212,26 @@ def run_margins(args) -> int:
     if args.output:
         from ..plots.margins import margins_plot
 
-        write_figure(margins_plot(result), args.output, force=args.force)
+        write_figure(margins_plot(result, fmin=fmin, fmax=fmax), args.output, force=args.force)
+    checks = None if floors is None else margin_checks(result, floors)
     if args.json:
         out = {"basis": model.basis, "n_modes": model.n_modes, **result.as_dict()}
         if limit is not None:
             out["rate_gain_limit"] = _rate_limit_dict(limit)
+        if checks is not None:
+            out["check"] = {"ok": all(c["ok"] for c in checks), "floors": floors,
+                            "checks": [{k: v for k, v in c.items() if k != "text"} for c in checks]}
         print_json(out)
     else:
         print(result.report(limit))
+        if checks is not None:
+            print("\n".join(c["text"] for c in checks))
+            bad = [c["name"] for c in checks if not c["ok"]]
+            print(f"{args.loop} loop: all {len(checks)} checks hold" if not bad else
+                  f"{args.loop} loop: {len(bad)} of {len(checks)} checks FAIL ({', '.join(bad)})")
     if args.output:
         announce(args.output, to_stderr=args.json)
-    return 0
+    return 0 if checks is None or all(c["ok"] for c in checks) else 1
 
 
 def _parameter(args) -> str:

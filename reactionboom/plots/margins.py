@@ -10,7 +10,38 @@ from ..errors import ParameterError
 from ..margins import Margins
 from .figures import control_plot, figure_axes, save_figure
 
-__all__ = ["crossing_marks", "margins_plot", "save_figure"]
+__all__ = ["RELEVANT_GAIN_MARGIN", "crossing_marks", "default_band", "margins_plot", "save_figure"]
+
+#: A crossing or a flexible resonance matters to the default band when its gain margin is within this
+#: factor of 1 (40 dB): ``1 / RELEVANT_GAIN_MARGIN < GM < RELEVANT_GAIN_MARGIN``.
+RELEVANT_GAIN_MARGIN = 100.0
+
+
+def default_band(result: Margins) -> tuple[float, float]:
+    """The frequency band (Hz) :func:`margins_plot` shows by default: from a decade below the lowest
+    crossing that matters to a decade above the highest crossing or flexible resonance that matters.
+
+    That matters: every gain crossing, the phase crossings and the flexible resonances (their
+    :class:`~reactionboom.margins.ModeMargin`) whose gain margin lies within a factor
+    :data:`RELEVANT_GAIN_MARGIN` (40 dB) of 1.  Clipped to the computed grid; the whole grid when nothing
+    matters.  On the default gimbal loop (16 modes): 5.7e-6 to 0.54 Hz (the decrease margin at 5.7e-5 Hz,
+    flexible 2 at 0.054 Hz with GM 54); on the wheel loop: 2.2e-6 to 6.4e-4 Hz (no flexible mode
+    crosses -180 deg there).
+    """
+    if not isinstance(result, Margins):
+        raise ParameterError(f"result must be a Margins, got {type(result).__name__}")
+    f = result.bode.frequency_hz
+
+    def relevant(gm: float) -> bool:
+        return 1.0 / RELEVANT_GAIN_MARGIN < gm < RELEVANT_GAIN_MARGIN
+
+    low = [c.frequency_hz for c in result.gain_crossings]
+    low += [c.frequency_hz for c in result.phase_crossings if c.frequency > 0 and relevant(c.gain_margin)]
+    high = low + [m.natural_frequency_hz for m in result.modes if relevant(m.gain_margin)]
+    low, high = [x for x in low if x > 0 and math.isfinite(x)], [x for x in high if x > 0 and math.isfinite(x)]
+    if not low:
+        return float(f[0]), float(f[-1])
+    return max(float(f[0]), 0.1 * min(low)), min(float(f[-1]), 10.0 * max(high))
 
 
 def crossing_marks(result: Margins) -> dict[str, np.ndarray]:
@@ -55,7 +86,8 @@ def margins_plot(result: Margins, *, ax=None, fmin: float | None = None, fmax: f
     ax : pair of matplotlib Axes, optional
         Magnitude and phase axes (in that order); default a new figure.
     fmin, fmax : float, optional
-        Frequency window (Hz); default the whole grid.
+        Frequency window (Hz); default :func:`default_band` (a decade below the lowest crossing to a
+        decade above the highest crossing or flexible resonance with a gain margin within 40 dB of 1).
     title : str, optional
 
     Returns
@@ -68,8 +100,9 @@ def margins_plot(result: Margins, *, ax=None, fmin: float | None = None, fmax: f
     marks = crossing_marks(result)
     b = result.bode
     f = b.frequency_hz
-    lo = f[0] if fmin is None else fmin
-    hi = f[-1] if fmax is None else fmax
+    band = default_band(result) if fmin is None or fmax is None else None
+    lo = band[0] if fmin is None else fmin
+    hi = band[1] if fmax is None else fmax
     if not 0 < lo < hi:
         raise ParameterError(f"fmin must be positive and below fmax (Hz), got {fmin!r}, {fmax!r}")
     window = (f >= lo) & (f <= hi)
@@ -82,7 +115,8 @@ def margins_plot(result: Margins, *, ax=None, fmin: float | None = None, fmax: f
     phase = b.phase_deg[window & np.isfinite(b.phase_deg)]
     if phase.size:
         for k in range(math.floor((phase.min() + 180) / 360), math.ceil((phase.max() + 180) / 360) + 1):
-            ax_p.axhline(360.0 * k - 180.0, color="tab:green", lw=0.8, ls="--")
+            if phase.min() - 90.0 <= 360.0 * k - 180.0 <= phase.max() + 90.0:  # near the data only
+                ax_p.axhline(360.0 * k - 180.0, color="tab:green", lw=0.8, ls="--")
     for m in result.modes:
         if lo <= m.natural_frequency_hz <= hi:
             for a in (ax_m, ax_p):
@@ -101,6 +135,7 @@ def margins_plot(result: Margins, *, ax=None, fmin: float | None = None, fmax: f
                              ls="none", label="gain crossing")
     lines[ax_p] += ax_p.plot(marks["gain_hz"][g_inside], marks["gain_deg"][g_inside], "s", color="tab:blue",
                              ls="none")
+    ax_m.set_xlim(lo, hi)
     ax_m.set_ylabel("|L| (dB)")
     ax_p.set_ylabel("arg L (deg)")
     ax_p.set_xlabel("frequency (Hz)")
