@@ -18,8 +18,8 @@ states ``theta, beta, W1..WN`` (rad, rad, m), their rates, and ``omega_w``.
 from __future__ import annotations
 
 import functools
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 
 from . import beam
@@ -37,6 +37,9 @@ from .model import (
 )
 from .params import Config
 from .poles import FLEXIBLE, LIBRATION, RIGID, WHEEL, Pole, PoleLabel
+
+if TYPE_CHECKING:  # python-control is imported where a system is built: modal analysis stays numpy-only
+    import control
 
 
 class BoomModel:
@@ -93,6 +96,8 @@ class BoomModel:
 
     def linearize(self) -> control.StateSpace:
         """Linear model at the operating point (signals are deviations from it)."""
+        import control
+
         A, B = self.dynamics.state_matrices
         C = self.dynamics.output_matrix
         return control.ss(
@@ -103,6 +108,8 @@ class BoomModel:
     def nonlinear(self) -> control.NonlinearIOSystem:
         """The full nonlinear equations (absolute attitude and angles, modal terms to all orders,
         gravity gradient, orbital rate, the thrust's generalised forces)."""
+        import control
+
         dyn = self.dynamics
 
         def updfcn(t, x, u, params):
