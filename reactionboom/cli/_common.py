@@ -134,7 +134,7 @@ def write_figure(fig, path, *, option: str = "-o", force: bool = False) -> None:
         save_figure(fig, tmp)
 
 
-# --- the poles table (modes, poles, margins) --------------------------------------------------------
+# --- the poles as JSON rows (the text table is reactionboom.poles.poles_table) ----------------------------
 def poles_rows(poles) -> list[dict]:
     """JSON rows of labelled poles: real, imaginary (1/s), natural frequency (Hz), damping ratio."""
     rows = []
@@ -148,10 +148,3 @@ def poles_rows(poles) -> list[dict]:
             "damping_ratio": None if not math.isfinite(zeta) else zeta,
         })
     return rows
-
-
-def print_poles(rows) -> None:
-    print(f"{'mode':<14}{'real (1/s)':>14}{'imag (1/s)':>14}{'f_n (Hz)':>13}{'zeta':>11}")
-    for r in rows:
-        zeta = "-" if r["damping_ratio"] is None else f"{r['damping_ratio']:.4g}"
-        print(f"{r['label']:<14}{r['real']:>14.6g}{r['imag']:>14.6g}{r['natural_frequency_hz']:>13.6g}{zeta:>11}")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from ._common import OptionError, poles_rows, print_json, print_poles
+from ._common import OptionError, poles_rows, print_json
 from ._design import add_gains_option, add_model_options, build_model, design, design_file, loops_from_args, parse_gains
 
 HZ = 1.0 / (2.0 * math.pi)
@@ -121,14 +121,16 @@ def run_poles(args) -> int:
         from ..locus import closed_loop_poles
 
         gimbal, wheel = loops_from_args(args)
-        rows = poles_rows(closed_loop_poles(build_model(args), gimbal, wheel))
+        poles = closed_loop_poles(build_model(args), gimbal, wheel)
     else:
         design_file(args)  # the whole file is validated, loop tables included
-        rows = poles_rows(build_model(args).poles())
+        poles = build_model(args).poles()
     if args.json:
-        print_json(rows)
+        print_json(poles_rows(poles))
     else:
-        print_poles(rows)
+        from ..poles import poles_table
+
+        print(poles_table(poles))
     return 0
 
 
@@ -155,5 +157,5 @@ def _check_poles(args) -> int:
         print_json({**report.as_dict(), "model": f"{model.n_modes} {model.basis} modes", "design": what})
     else:
         print(f"{spec.source}: {what}; {model.n_modes} {model.basis} modes")
-        print(report.text())
+        print(report.report())
     return 0 if report.ok else 1

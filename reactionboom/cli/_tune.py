@@ -260,8 +260,7 @@ def _write_config(args, model, result) -> bool:
         return False
     from ..config.design import design_toml
 
-    comment = [line[2:] for line in result.config_text().splitlines() if line.startswith("# ")]
-    header = "\n".join([f"reactionboom tune --loop {args.loop}: {model.n_modes} {model.basis} modes", *comment])
+    header = f"reactionboom tune --loop {args.loop}: {model.n_modes} {model.basis} modes\n{result.config_comment()}"
     text = design_toml(model_config(args), result.gimbal, result.wheel, n_modes=model.n_modes, basis=model.basis,
                        comment=header)
     write_text(args.write_config, text, option="--write-config", force=args.force)
