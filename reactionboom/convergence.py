@@ -17,6 +17,7 @@ import numpy as np
 from . import beam, fem
 from .model import BASES, BoomDynamics, check_n_modes, modal_frequencies
 from .params import Config, Orbit
+from .progress import Progress, notify
 
 DEFAULT_MODE_COUNTS = (1, 2, 4, 8, 12, 16)
 
@@ -82,7 +83,7 @@ def _padded(values: np.ndarray, k: int) -> np.ndarray:
 
 
 def convergence_table(config: Config, *, bases=None, mode_counts=DEFAULT_MODE_COUNTS, k: int = 4,
-                      n_elements: int = fem.DEFAULT_ELEMENTS) -> ConvergenceTable:
+                      n_elements: int = fem.DEFAULT_ELEMENTS, progress: Progress | None = None) -> ConvergenceTable:
     """Convergence of every basis to the FE referee (orbit off).
 
     Parameters
@@ -96,6 +97,9 @@ def convergence_table(config: Config, *, bases=None, mode_counts=DEFAULT_MODE_CO
         Number of resonances and antiresonances compared.
     n_elements : int
         FE mesh of the referee.
+    progress : callable, optional
+        ``progress(done, total, what)`` after the referee and after each (basis, mode count) model
+        (:mod:`reactionboom.progress`); ``None`` is silent.
     """
     if not isinstance(config, Config):
         raise TypeError(f"config must be a reactionboom Config, got {type(config).__name__}")
@@ -109,13 +113,19 @@ def convergence_table(config: Config, *, bases=None, mode_counts=DEFAULT_MODE_CO
     }
     if models:
         mode_counts = tuple(dyn.n_modes for dyn in next(iter(models.values())))
+    steps, done = 1 + sum(len(d) for d in models.values()), 0
+    notify(progress, done, steps, "convergence")
     ref = fem.system_frequencies(free_space, n_elements=n_elements, n_modes=k)
+    done += 1
+    notify(progress, done, steps, "convergence")
     res, anti = {}, {}
     for basis, dynamics in models.items():
         rows_r, rows_a = [], []
         for dyn in dynamics:
             rows_r.append(_padded(modal_frequencies(dyn, "free").flexible, k) / ref.free - 1)
             rows_a.append(_padded(modal_frequencies(dyn, "locked").flexible, k) / ref.locked - 1)
+            done += 1
+            notify(progress, done, steps, "convergence")
         res[basis], anti[basis] = np.array(rows_r), np.array(rows_a)
     hz = 1 / (2 * np.pi)
     return ConvergenceTable(mode_counts, k, res, anti, ref.free * hz, ref.locked * hz)

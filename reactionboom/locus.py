@@ -63,6 +63,7 @@ from .loops import (
 )
 from .params import TipMass
 from .poles import RIGID_KINDS, STABILITY_TOLERANCE, Pole, PoleLabel, by_frequency, label_by_continuation, track
+from .progress import Progress, notify
 from .statespace import BoomModel
 
 #: Loop gains: parameter -> loop (the control law's declaration, :data:`reactionboom.law.LOOP_GAINS`).
@@ -311,7 +312,7 @@ def _loop_zeros(family: _Family) -> np.ndarray:
 
 def root_locus(model: BoomModel, parameter: str = "D_B", values=None, *, gimbal: GimbalLoop | None = None,
                wheel: WheelLoop | None = None, span=None, points: int = 101, refine: bool = True,
-               rtol: float = 0.05, max_points: int = 2000) -> RootLocus:
+               rtol: float = 0.05, max_points: int = 2000, progress: Progress | None = None) -> RootLocus:
     """Closed-loop poles against one parameter, as continuous labelled loci.
 
     Parameters
@@ -330,6 +331,9 @@ def root_locus(model: BoomModel, parameter: str = "D_B", values=None, *, gimbal:
         Number of values of that grid.
     refine, rtol, max_points
         See :func:`track`.
+    progress : callable, optional
+        ``progress(done, total, what)`` as the tracking (with its refinement) passes the given values:
+        ``done`` of ``total = len(values)`` (:mod:`reactionboom.progress`); ``None`` is silent.
 
     Returns
     -------
@@ -358,8 +362,30 @@ def root_locus(model: BoomModel, parameter: str = "D_B", values=None, *, gimbal:
     for v in values:
         family.check(v)
     start, labels = _continued(*family.setup(values[0]))
-    v, loci = track(family.matrix, values, start, refine=refine, rtol=rtol, max_points=max_points)
+    matrix = family.matrix if progress is None else _reporting(family.matrix, values, progress)
+    v, loci = track(matrix, values, start, refine=refine, rtol=rtol, max_points=max_points)
+    notify(progress, len(values), len(values), "root locus")
     return RootLocus(parameter, PARAMETERS[parameter], v, loci, tuple(labels), _loop_zeros(family))
+
+
+def _reporting(matrix, values: np.ndarray, progress: Progress):
+    """``matrix`` that also reports how many of ``values`` the tracking has reached (the refinement
+    evaluates midpoints in order between the values, so the count only rises; it stays below the total
+    until :func:`root_locus` has the loci)."""
+    sign = 1.0 if len(values) < 2 or values[-1] > values[0] else -1.0
+    ordered = sign * values
+    total = len(values)
+    state = {"done": 0}
+    progress(0, total, "root locus")
+
+    def reporting(p):
+        done = min(int(np.searchsorted(ordered, sign * p, side="right")), total - 1)
+        if done > state["done"]:
+            state["done"] = done
+            progress(done, total, "root locus")
+        return matrix(p)
+
+    return reporting
 
 
 def pole_grid(model: BoomModel, first: str, first_values, second: str, second_values, *,

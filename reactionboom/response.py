@@ -87,6 +87,7 @@ import scipy.linalg
 
 from .errors import ParameterError, ReactionBoomError, check_finite
 from .loops import CLOSED_LOOP_INPUTS, CLOSED_LOOP_OUTPUTS, GimbalLoop, WheelLoop, check_loops, check_model, closed_loop
+from .progress import Progress, notify
 from .statespace import BoomModel
 
 #: Kinds of excitation and the closed-loop input each drives.
@@ -664,7 +665,8 @@ def default_step(model: BoomModel, gimbal: GimbalLoop) -> float:
 def nonlinear_response(model: BoomModel, gimbal: GimbalLoop | None = None, wheel: WheelLoop | None = None, *,
                        kind: str = "attitude", amplitude: float | None = None, duration: float | None = None,
                        points: int = DEFAULT_POINTS, on_time: float | None = None, quantum: float = 0.0,
-                       step: float | None = None, rtol: float = 1e-10, window: int = 256) -> Response:
+                       step: float | None = None, rtol: float = 1e-10, window: int = 256,
+                       progress: Progress | None = None) -> Response:
     """Nonlinear closed-loop response: the full equations of motion, the exact pick-off delay and the
     rate quantum (method and accuracy in the module docstring).
 
@@ -688,6 +690,9 @@ def nonlinear_response(model: BoomModel, gimbal: GimbalLoop | None = None, wheel
     window : int
         Initial window of the relaxation (steps); halved when a window converges slowly, doubled when
         fast.
+    progress : callable, optional
+        ``progress(done, total, what)`` after each converged window, ``done`` of ``total`` integrator
+        steps (:mod:`reactionboom.progress`); ``None`` is silent.
 
     Returns
     -------
@@ -702,7 +707,7 @@ def nonlinear_response(model: BoomModel, gimbal: GimbalLoop | None = None, wheel
     h = loop.h
     sub = max(1, math.ceil(duration / (points - 1) / h - 1e-9))
     w_ext = _excitation(kind, amplitude, on_time, h, sub * (points - 1))
-    y_all, sweeps = _integrate(loop, w_ext, rtol=rtol, window=window)
+    y_all, sweeps = _integrate(loop, w_ext, rtol=rtol, window=window, progress=progress)
     y = y_all[::sub]
     signals = {n: y[:, i] for i, n in enumerate(SIGNALS)}
     method = (f"nonlinear equations of motion, exponential integrator, step {h:.4g} s, {sweeps} relaxation sweeps; "
@@ -720,7 +725,7 @@ def _excitation(kind: str, amplitude: float, on_time, h: float, n_steps: int) ->
 
 
 def _integrate(loop: _NonlinearLoop, w_ext: np.ndarray, *, rtol: float, window: int, max_sweeps: int = 10,
-               max_window: int = 4096, relinearize: float = 1e-3):
+               max_window: int = 4096, relinearize: float = 1e-3, progress: Progress | None = None):
     """Outputs at every integrator point, shape (n_steps + 1, len(SIGNALS)), and the number of sweeps.
 
     A window is re-linearised at its start when an angle (``theta``, ``beta``) has moved more than
@@ -734,6 +739,7 @@ def _integrate(loop: _NonlinearLoop, w_ext: np.ndarray, *, rtol: float, window: 
     du0 = np.zeros(4)
     scale = np.full(len(SIGNALS), 1e-300)
     k0, total, W, slow = 0, 0, max(4, int(window)), False
+    notify(progress, 0, n_steps, "nonlinear response")
     while k0 < n_steps:
         moved = np.max(np.abs(z0[:2] - loop.dx_r[:2])) > relinearize
         if moved or slow:
@@ -776,6 +782,7 @@ def _integrate(loop: _NonlinearLoop, w_ext: np.ndarray, *, rtol: float, window: 
         du0 = loop.plant_inputs(z[-1:], wv[-1:])[0]
         r0, r_slope = r[-1], r[-1] - r[-2]
         k0 += K
+        notify(progress, k0, n_steps, "nonlinear response")
         slow = sweep > 3
         if sweep <= 3:
             W = min(2 * W, max_window)

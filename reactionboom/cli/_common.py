@@ -52,6 +52,27 @@ def finite_or_none(x: float):
     return x if math.isfinite(x) else None
 
 
+# --- progress -------------------------------------------------------------------------------------
+def add_quiet_option(parser) -> None:
+    parser.add_argument("--quiet", action="store_true",
+                        help="no progress bar (it is drawn on stderr only when stderr is a terminal)")
+
+
+@contextlib.contextmanager
+def progress_bar(args):
+    """Yield the progress callback of a long command (:func:`reactionboom.progress.terminal_progress`:
+    a bar on stderr when it is a terminal and ``--quiet`` is not given, else ``None``); its line is
+    ended on the way out, whatever happens."""
+    from ..progress import terminal_progress
+
+    bar = terminal_progress(quiet=getattr(args, "quiet", False))
+    try:
+        yield bar
+    finally:
+        if bar is not None:
+            bar.close()
+
+
 # --- output files -----------------------------------------------------------------------------------
 def add_force_option(parser) -> None:
     parser.add_argument("--force", action="store_true",

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 from ..config.document import BASIS_NAMES
-from ._common import add_force_option, announce, check_outputs, print_json, write_figure
+from ._common import add_force_option, add_quiet_option, announce, check_outputs, print_json, progress_bar, write_figure
 from ._design import add_config_option, model_config
 
 
@@ -24,6 +24,7 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("-o", "--output", metavar="FILE", help="write the convergence plot (.png, .svg, .pdf)")
     add_force_option(p)
+    add_quiet_option(p)
     p.set_defaults(func=run, orbit_rate=None, damping=None)
 
 
@@ -41,7 +42,9 @@ def run(args) -> int:
     from ..convergence import convergence_table
 
     check_outputs(("-o", args.output, "figure"))
-    table = convergence_table(model_config(args), bases=args.basis, mode_counts=mode_counts(args.max_modes), k=args.k)
+    with progress_bar(args) as progress:
+        table = convergence_table(model_config(args), bases=args.basis, mode_counts=mode_counts(args.max_modes),
+                                  k=args.k, progress=progress)
     if args.output is not None:
         from ..plots.convergence import convergence_plot
 

@@ -12,11 +12,13 @@ from ._bode import frequency_hz
 from ._common import (
     OptionError,
     add_force_option,
+    add_quiet_option,
     announce,
     check_outputs,
     option_quantity,
     output_file,
     print_json,
+    progress_bar,
     write_figure,
     write_text,
 )
@@ -92,6 +94,7 @@ def register(sub) -> None:
     add_force_option(p)
     p.add_argument("--no-diagnose", action="store_true",
                    help="when infeasible, skip the search for the limiting bandwidth or damping")
+    add_quiet_option(p)
     p.set_defaults(func=run_tune)
     p = sub.add_parser(
         "step",
@@ -123,6 +126,7 @@ def register(sub) -> None:
     add_force_option(p)
     p.add_argument("--json", action="store_true",
                    help="print peaks and final values as JSON")
+    add_quiet_option(p)
     p.set_defaults(func=run_step)
 
 
@@ -209,13 +213,15 @@ def run_tune(args) -> int:
     _check_unused(args, wheel, gimbal)
     _check_kept_loop(args, config_loops)
     model = build_model(args)
-    if args.loop == "gimbal":
-        shared.pop("lowpass_order")
-        result = tune_gimbal_loop(model, wheel=config_loops[1], lowpass_order=args.lowpass_order, **gimbal, **shared)
-    elif args.loop == "wheel":
-        result = tune_wheel_loop(model, gimbal=config_loops[0], **wheel, **shared)
-    else:
-        result = tune_loops(model, **gimbal, **wheel, **shared)
+    with progress_bar(args) as progress:
+        if args.loop == "gimbal":
+            shared.pop("lowpass_order")
+            result = tune_gimbal_loop(model, wheel=config_loops[1], lowpass_order=args.lowpass_order, progress=progress,
+                                      **gimbal, **shared)
+        elif args.loop == "wheel":
+            result = tune_wheel_loop(model, gimbal=config_loops[0], progress=progress, **wheel, **shared)
+        else:
+            result = tune_loops(model, progress=progress, **gimbal, **wheel, **shared)
     written = _write_config(args, model, result)
     if args.json:
         out = result.as_dict()
@@ -293,7 +299,8 @@ def run_step(args) -> int:
     model = build_model(args)
     options = dict(kind=args.kind, amplitude=amplitude, duration=duration, points=args.points, on_time=on_time)
     if args.nonlinear:
-        resp = nonlinear_response(model, gimbal, wheel, quantum=quantum, step=step, **options)
+        with progress_bar(args) as progress:
+            resp = nonlinear_response(model, gimbal, wheel, quantum=quantum, step=step, progress=progress, **options)
     else:
         resp = linear_response(model, gimbal, wheel, **options)
     if args.csv is not None:

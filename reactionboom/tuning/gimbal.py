@@ -18,6 +18,7 @@ from ..loops import (
     WheelLoop,
     check_model,
 )
+from ..progress import Progress, notify
 from ..rigid import rigid_body
 from ..statespace import BoomModel
 from .defaults import (
@@ -255,7 +256,8 @@ def tune_gimbal_loop(model: BoomModel, *, bandwidth_hz: float | None = None, set
                      min_gain_margin: float = DEFAULT_MIN_GAIN_MARGIN,
                      min_flexible_damping: float = DEFAULT_MIN_FLEXIBLE_DAMPING, roll_off="place",
                      lowpass_order: int = 2, pade_order: int = DEFAULT_PADE_ORDER,
-                     wheel: WheelLoop | None = DEFAULT_WHEEL_LOOP, diagnose: bool = True) -> TuningResult:
+                     wheel: WheelLoop | None = DEFAULT_WHEEL_LOOP, diagnose: bool = True,
+                     progress: Progress | None = None) -> TuningResult:
     """Tune ``K_B``, ``D_B`` (and the rate roll-off's corner) of the gimbal loop to requirements.
 
     Parameters
@@ -281,6 +283,9 @@ def tune_gimbal_loop(model: BoomModel, *, bandwidth_hz: float | None = None, set
         The wheel loop, closed during the tuning (``None``: open).
     diagnose : bool
         When infeasible, also search the highest bandwidth that meets the other requirements.
+    progress : callable, optional
+        ``progress(done, total, what)`` after each stage (design, settling-time correction, measurement,
+        diagnosis; :mod:`reactionboom.progress`); ``None`` is silent.
 
     Returns
     -------
@@ -317,17 +322,23 @@ def tune_gimbal_loop(model: BoomModel, *, bandwidth_hz: float | None = None, set
     design = _GimbalDesign(model, w_bw=w_bw, rigid_damping=rigid_damping, delay=delay, pade_order=pade_order,
                            roll_off=roll_off, lowpass_order=lowpass_order, wheel=wheel,
                            min_gain_margin=min_gain_margin, min_flexible_damping=min_flexible_damping)
+    stages, what = 3 + (settling_time is not None), "tune gimbal loop"
+    notify(progress, 0, stages, what)
     fit = design.design(w_bw)
+    notify(progress, 1, stages, what)
     if settling_time is not None:
         fit, w_bw = _correct_settling(design, fit, w_bw, settling_time)
+        notify(progress, 2, stages, what)
     ev = design.designer.measure(fit.p, w_hint=w_bw, canonical=True, margins=("gimbal",),
                                  settling=settling_time is not None)
+    notify(progress, stages - 1, stages, what)
     gimbal, wheel_out = design.family.loops(fit.p)
     reqs = gimbal_requirements(ev, w_bw if settling_time is None else None, settling_time, rigid_damping, delay,
                                 min_gain_margin, min_flexible_damping, gimbal)
     reason = ""
     if not all(r.met for r in reqs):
         reason = _gimbal_reason(design, ev, reqs, w_bw, delay, diagnose and settling_time is None, settling_time)
+    notify(progress, stages, stages, what)
     method = ("rigid-body synthesis, then K_B, D_B refined on the full flexible model for the bandwidth and the "
               "rigid damping" + (", the roll-off corner placed for the largest flexible slack" if design.place else ""))
     return make_result("gimbal", model, gimbal, None if wheel is None else wheel_out, ev, reqs, reason, method,

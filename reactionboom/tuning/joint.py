@@ -6,6 +6,7 @@ import time
 
 from ..errors import ParameterError
 from ..loops import RollOff, WheelLoop, check_model, rigid_body_wheel_gains
+from ..progress import Progress, notify
 from ..statespace import BoomModel
 from .defaults import (
     DEFAULT_DELAY,
@@ -32,13 +33,17 @@ _WHEEL_KEYS = ("libration_damping", "rolloff_factor", "wheel_speed_limit", "dist
 _SHARED_KEYS = ("min_gain_margin", "min_flexible_damping", "lowpass_order", "diagnose")
 
 
-def tune_loops(model: BoomModel, **requirements) -> TuningResult:
+def tune_loops(model: BoomModel, *, progress: Progress | None = None, **requirements) -> TuningResult:
     """Tune both loops together: block coordinate descent (module docstring).
 
     Takes every keyword of :func:`tune_gimbal_loop` and :func:`tune_wheel_loop` except the fixed other
     loop (``wheel``, ``gimbal``); ``min_gain_margin`` and ``min_flexible_damping`` apply to both.  The
     first gimbal design closes the wheel loop with its rigid-body design (three times the orbital
     rate, damping 0.7, the requested roll-off).
+
+    ``progress(done, total, what)`` (:mod:`reactionboom.progress`), if given, is called after each loop's
+    tuning in each sweep and after the final measurement: ``total`` is ``2 MAX_SWEEPS + 1``, and ``done``
+    jumps to the last step when the sweeps converge early.
     """
     t0 = time.perf_counter()
     check_model(model)
@@ -58,9 +63,13 @@ def tune_loops(model: BoomModel, **requirements) -> TuningResult:
                       RollOff(lowpass_frequency=factor * model.config.orbit.rate, lowpass_order=order))
     g_res = w_res = None
     history = []
+    steps, what = 2 * MAX_SWEEPS + 1, "tune both loops"
+    notify(progress, 0, steps, what)
     for sweep in range(1, MAX_SWEEPS + 1):
         g_res = tune_gimbal_loop(model, wheel=wheel, **{**g_req, "diagnose": False})
+        notify(progress, 2 * sweep - 1, steps, what)
         w_res = tune_wheel_loop(model, gimbal=g_res.gimbal, **{**w_req, "diagnose": False})
+        notify(progress, 2 * sweep, steps, what)
         new = (g_res.gimbal.K_B, g_res.gimbal.D_B, w_res.wheel.K_W, w_res.wheel.D_W)
         history.append(new)
         wheel = w_res.wheel
@@ -93,6 +102,7 @@ def tune_loops(model: BoomModel, **requirements) -> TuningResult:
                                             gm, zf, wheel)
              if not r.name.startswith("min_gain_margin") and r.name not in ("min_flexible_damping", "stability")]
     reqs += margin_requirements(ev, gm, zf, ("gimbal", "wheel"))
+    notify(progress, steps, steps, what)
     reason = "; ".join(part for part in (g_res.reason, w_res.reason) if part)
     if not all(r.met for r in reqs) and not reason:
         reason = "; ".join(f"{r.description}: {format_number(r.achieved)} against {r.relation} "

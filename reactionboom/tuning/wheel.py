@@ -10,6 +10,7 @@ import scipy.optimize
 
 from ..errors import ParameterError, check_finite
 from ..loops import DEFAULT_GIMBAL_LOOP, GimbalLoop, RollOff, WheelLoop, check_model
+from ..progress import Progress, notify
 from ..rigid import rigid_body
 from ..statespace import BoomModel
 from .defaults import (
@@ -170,7 +171,8 @@ def tune_wheel_loop(model: BoomModel, *, libration_damping: float = DEFAULT_LIBR
                     disturbance_level: float | None = None, firing: float = DEFAULT_FIRING,
                     min_gain_margin: float = DEFAULT_MIN_GAIN_MARGIN,
                     min_flexible_damping: float = DEFAULT_MIN_FLEXIBLE_DAMPING,
-                    gimbal: GimbalLoop = DEFAULT_GIMBAL_LOOP, diagnose: bool = True) -> TuningResult:
+                    gimbal: GimbalLoop = DEFAULT_GIMBAL_LOOP, diagnose: bool = True,
+                    progress: Progress | None = None) -> TuningResult:
     """Tune ``K_W``, ``D_W`` of the wheel loop to requirements, the gimbal loop closed.
 
     Parameters
@@ -199,6 +201,9 @@ def tune_wheel_loop(model: BoomModel, *, libration_damping: float = DEFAULT_LIBR
         The gimbal loop, closed during the tuning.
     diagnose : bool
         When the wheel-speed limit is broken, also find the largest libration damping it allows.
+    progress : callable, optional
+        ``progress(done, total, what)`` after each stage (design, measurement, diagnosis;
+        :mod:`reactionboom.progress`); ``None`` is silent.
 
     Returns
     -------
@@ -228,14 +233,19 @@ def tune_wheel_loop(model: BoomModel, *, libration_damping: float = DEFAULT_LIBR
     design = _WheelDesign(model, gimbal=gimbal, libration_damping=libration_damping, rolloff_factor=rolloff_factor,
                           lowpass_order=lowpass_order, disturbance=dist, min_gain_margin=min_gain_margin,
                           min_flexible_damping=min_flexible_damping, wheel_speed_limit=wheel_speed_limit)
+    what = "tune wheel loop"
+    notify(progress, 0, 3, what)
     _, p, _ = design.design(libration_damping)
+    notify(progress, 1, 3, what)
     ev = design.designer.measure(p, canonical=True, margins=("wheel",), disturbance=dist)
+    notify(progress, 2, 3, what)
     gimbal_out, wheel = design.family.loops(p)
     reqs = wheel_requirements(ev, model.config.orbit.rate, libration_damping, rolloff_factor, wheel_speed_limit,
                                dist, min_gain_margin, min_flexible_damping, wheel)
     reason = ""
     if not all(r.met for r in reqs):
         reason = _wheel_reason(design, ev, reqs, wheel_speed_limit, dist, diagnose)
+    notify(progress, 3, 3, what)
     method = ("rigid-body synthesis, then the design damping solved on the full flexible model for the libration "
               "damping at three times the orbital rate (or, if the wheel-speed limit is broken there, at the design "
               "frequency of least peak wheel speed)")
