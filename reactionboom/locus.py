@@ -62,7 +62,16 @@ from .loops import (
     zero_gains,
 )
 from .params import TipMass
-from .poles import RIGID_KINDS, STABILITY_TOLERANCE, Pole, PoleLabel, by_frequency, label_by_continuation, track
+from .poles import (
+    RIGID_KINDS,
+    STABILITY_TOLERANCE,
+    Pole,
+    PoleLabel,
+    PoleTable,
+    by_frequency,
+    label_by_continuation,
+    track,
+)
 from .progress import Progress, notify
 from .statespace import BoomModel
 
@@ -162,7 +171,7 @@ def closed_loop_poles(model: BoomModel, gimbal: GimbalLoop | None = None, wheel:
     and the poles followed by continuity (:func:`reactionboom.poles.label_by_continuation`); labels are
     those of :meth:`BoomModel.poles` and ``"delay"``, ``"filter"`` for controller states.
     """
-    return by_frequency(*_continued(model, gimbal, wheel))
+    return PoleTable(by_frequency(*_continued(model, gimbal, wheel)))
 
 
 # --- root locus -----------------------------------------------------------------------------------
@@ -203,6 +212,15 @@ class RootLocus:
         v = self.values
         return (f"<RootLocus in {self.parameter} ({self.unit}) from {v[0]:.4g} to {v[-1]:.4g}: {len(v)} values, "
                 f"{self.loci.shape[1]} loci, {len(self.zeros)} zeros>")
+
+    def _repr_html_(self) -> str:
+        """Jupyter: a short summary (the parameter's range, the loci, the zeros)."""
+        from .display import html_table
+
+        v = self.values
+        rows = [("parameter", f"{self.parameter} ({self.unit})"), ("from", float(v[0])), ("to", float(v[-1])),
+                ("values", len(v)), ("loci", self.loci.shape[1]), ("zeros", len(self.zeros))]
+        return html_table(["", ""], rows, caption="root locus")
 
     def report(self, loop: str | None = None) -> str:
         """The text table ``reactionboom rlocus`` prints: per locus (one of each conjugate pair) its start,

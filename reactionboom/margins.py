@@ -362,6 +362,27 @@ class Margins:
         state = "stable" if self.stable else "UNSTABLE"
         return f"<Margins {self.loop} loop: {pm}, {gm}, disk {self.disk.alpha:.3g}, {state}>"
 
+    def _repr_html_(self) -> str:
+        """Jupyter: the margins, then the gain margin at each flexible resonance (frequencies in Hz)."""
+        from .display import html_table
+
+        d = self.disk
+        summary = [
+            ("closed loop", "stable" if self.stable else "UNSTABLE", ""),
+            ("gain margin (upward)", self.gain_margin, ""),
+            ("gain margin (downward)", self.lower_gain_margin, ""),
+            ("phase margin", self.phase_margin, "deg"),
+            ("delay margin", self.delay_margin, "s"),
+            ("delay margin frequency", _hz(self.delay_margin_frequency), "Hz"),
+            ("disk margin alpha", d.alpha, ""),
+            ("disk gain range", f"{d.gain_margin[0]:.4g} to {d.gain_margin[1]:.4g}", ""),
+            ("disk phase range", f"+-{d.phase_margin:.2f}", "deg"),
+        ]
+        modes = [(m.label, m.natural_frequency_hz, m.crossing_hz, m.gain_margin, m.gain_margin_db) for m in self.modes]
+        return (html_table(["margin", "value", "unit"], summary, caption=f"{self.loop} loop margins")
+                + html_table(["mode", "f_n (Hz)", "crossing (Hz)", "gain margin", "dB"], modes,
+                             caption="gain margin at each flexible resonance"))
+
     def report(self, rate_gain_limit=None) -> str:
         """The text report of ``reactionboom margins``: crossings, per-mode margins, the stable gain range,
         delay and disk margins and the closed-loop poles (frequencies in Hz).

@@ -147,6 +147,20 @@ class NyquistData:
                 f"Z={self.closed_loop_unstable}, min|1+L|={self.min_distance:.4g} at "
                 f"{self.min_distance_frequency_hz:.4g} Hz, {len(self.omega)} frequencies)")
 
+    def _repr_html_(self) -> str:
+        """Jupyter: the encirclement count, the criterion and the distance to -1."""
+        from .display import html_table
+
+        rows = [("encirclements of -1 (clockwise positive)", "N", self.encirclements),
+                ("open-loop poles in the right half-plane", "P", self.open_loop_unstable),
+                ("closed-loop poles in the right half-plane", "Z", self.closed_loop_unstable),
+                ("Nyquist criterion Z = N + P", "", "holds" if self.criterion_holds else "FAILS"),
+                ("min |1 + L|", "", self.min_distance),
+                ("at (Hz)", "", self.min_distance_frequency_hz),
+                ("sensitivity peak ||S||inf", "", self.sensitivity_peak)]
+        where = f" ({self.description})" if self.description else ""
+        return html_table(["", "", "value"], rows, caption=f"Nyquist: {self.loop} loop{where}")
+
     def report(self) -> str:
         """The text of ``reactionboom nyquist``."""
         n, p, z = self.encirclements, self.open_loop_unstable, self.closed_loop_unstable

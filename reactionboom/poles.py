@@ -409,8 +409,31 @@ def poles_table(poles) -> str:
     return "\n".join(lines)
 
 
+def poles_html(poles, *, caption: str | None = None) -> str:
+    """The table of :func:`poles_table` as HTML (for Jupyter): mode, real and imaginary parts (1/s),
+    natural frequency (Hz), damping ratio."""
+    from .display import html_table
+
+    rows = [(p.label, p.value.real, p.value.imag, p.natural_frequency * _PER_HZ, p.damping_ratio) for p in poles]
+    return html_table(["mode", "real (1/s)", "imag (1/s)", "f_n (Hz)", "zeta"], rows, caption=caption)
+
+
+class PoleTable(list):
+    """A list of :class:`Pole` that Jupyter shows as a table (:func:`poles_html`); otherwise a plain list
+    (what :meth:`reactionboom.BoomModel.poles` and :func:`reactionboom.locus.closed_loop_poles` return)."""
+
+    __slots__ = ()
+
+    def _repr_html_(self) -> str:
+        return poles_html(self, caption=f"{len(self)} poles")
+
+    def table(self) -> str:
+        """The text table (:func:`poles_table`)."""
+        return poles_table(self)
+
+
 __all__ = [
-    "GROUPS", "STABILITY_TOLERANCE", "LabelledPole", "Pole", "PoleLabel", "by_frequency", "damping_ratio",
-    "is_unstable", "label_by_continuation", "label_by_frequency", "label_by_nearest", "pole_group", "poles_table",
-    "track", "track_subset",
+    "GROUPS", "STABILITY_TOLERANCE", "LabelledPole", "Pole", "PoleLabel", "PoleTable", "by_frequency",
+    "damping_ratio", "is_unstable", "label_by_continuation", "label_by_frequency", "label_by_nearest", "pole_group",
+    "poles_html", "poles_table", "track", "track_subset",
 ]

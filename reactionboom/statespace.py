@@ -36,7 +36,7 @@ from .model import (
     reduced_mechanics,
 )
 from .params import Config
-from .poles import FLEXIBLE, LIBRATION, RIGID, WHEEL, Pole, PoleLabel
+from .poles import FLEXIBLE, LIBRATION, RIGID, WHEEL, Pole, PoleLabel, PoleTable
 
 if TYPE_CHECKING:  # python-control is imported where a system is built: modal analysis stays numpy-only
     import control
@@ -149,8 +149,9 @@ class BoomModel:
         return tuple(plant_poles(self.dynamics))
 
     def poles(self) -> list[Pole]:
-        """Open-loop poles with mode labels, ascending natural frequency (see :func:`plant_poles`)."""
-        return list(self._poles)
+        """Open-loop poles with mode labels, ascending natural frequency (see :func:`plant_poles`); a
+        :class:`~reactionboom.poles.PoleTable` (a list that Jupyter shows as a table)."""
+        return PoleTable(self._poles)
 
 
 def _first_order(M, G, K):

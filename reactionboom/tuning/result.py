@@ -121,6 +121,24 @@ class TuningResult:
                    f"NOT feasible ({len(self.failed)} of {len(self.requirements)} requirements fail)")
         return f"<TuningResult {loops} {verdict}: {' '.join(gains)}>"
 
+    def _repr_html_(self) -> str:
+        """Jupyter: the tuned gains, then each requirement (met or not)."""
+        from ..display import html_table
+
+        gains = []
+        if self.gimbal is not None and self.tuned in ("gimbal", "both"):
+            gains += [("K_B", self.gimbal.K_B, "N*m/rad"), ("D_B", self.gimbal.D_B, "N*m*s"),
+                      ("delay", self.gimbal.delay, "s")]
+        if self.wheel is not None and self.tuned in ("wheel", "both"):
+            gains += [("K_W", self.wheel.K_W, "N*m/rad"), ("D_W", self.wheel.D_W, "s")]
+        verdict = "all requirements met" if self.feasible else f"NOT FEASIBLE: {self.reason}"
+        reqs = [("OK" if r.met else "FAIL", r.description, r.achieved, r.relation, r.required, r.unit, r.detail)
+                for r in self.requirements]
+        return (html_table(["gain", "value", "unit"], [(n, v, u) for n, v, u in gains], caption=f"tuned {self.tuned}: "
+                           f"{verdict}")
+                + html_table(["", "requirement", "achieved", "", "required", "unit", "detail"], reqs,
+                             caption="requirements"))
+
     @property
     def loop(self):
         """The tuned loop: a GimbalLoop, a WheelLoop, or ``(gimbal, wheel)`` for ``tuned == "both"``."""
