@@ -18,6 +18,7 @@ from . import beam, fem
 from .model import BASES, BoomDynamics, check_n_modes, modal_frequencies
 from .params import Config, Orbit
 from .progress import Progress, notify
+from .units import HZ
 
 DEFAULT_MODE_COUNTS = (1, 2, 4, 8, 12, 16)
 
@@ -127,7 +128,7 @@ def convergence_table(config: Config, *, bases=None, mode_counts=DEFAULT_MODE_CO
             done += 1
             notify(progress, done, steps, "convergence")
         res[basis], anti[basis] = np.array(rows_r), np.array(rows_a)
-    hz = 1 / (2 * np.pi)
+    hz = 1 / HZ
     return ConvergenceTable(mode_counts, k, res, anti, ref.free * hz, ref.locked * hz)
 
 
@@ -196,6 +197,6 @@ def inertia_sweep(config: Config, factors, *, n_modes: int, basis: str, k: int =
                                      tip_mass=free_space.tip.mass)
         for bc in ("pinned-free", "clamped-free")
     }
-    hz = 1 / (2 * np.pi)
+    hz = 1 / HZ
     return InertiaSweep(factors, np.array(res) * hz, np.array(anti) * hz, classical["pinned-free"] * hz,
                         classical["clamped-free"] * hz)

@@ -21,9 +21,8 @@ import sys
 from pathlib import Path
 
 from ..errors import ReactionBoomError
-from ..units import quantity
+from ..units import HZ, quantity
 
-_PER_HZ = 1.0 / (2.0 * math.pi)
 #: File suffixes a figure can be written to.
 FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 
@@ -165,7 +164,7 @@ def poles_rows(poles) -> list[dict]:
             "label": p.label,
             "real": p.value.real,
             "imag": p.value.imag,
-            "natural_frequency_hz": p.natural_frequency * _PER_HZ,
+            "natural_frequency_hz": p.natural_frequency * (1 / HZ),
             "damping_ratio": None if not math.isfinite(zeta) else zeta,
         })
     return rows
