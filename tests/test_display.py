@@ -130,7 +130,18 @@ def test_nyquist_repr_and_html(model):
 def test_root_locus_repr_and_html(model):
     rl = root_locus(model, "D_B", [0.0, 1.0, 3.7])
     assert len(repr(rl)) < 300
-    (t,) = Tables(rl._repr_html_()).tables
+    t, *crossings = Tables(rl._repr_html_()).tables
     rows = dict(t["rows"])
     assert rows["parameter"] == f"D_B ({rl.unit})" and rows["values"] == str(len(rl.values))
-    assert rows["loci"] == str(rl.loci.shape[1])
+    assert rows["loci"] == str(rl.loci.shape[1]) and rows["crossings"] == str(len(rl.crossings))
+    assert len(crossings) == (1 if rl.crossings else 0)
+    if rl.crossings:
+        assert [r[0] for r in crossings[0]["rows"]] == [c.label for c in rl.crossings]
+
+
+def test_root_locus_html_lists_the_crossings(model):
+    rl = root_locus(model, "K_B", [-1e-2, 1e-2])  # a negative K_B puts a real pole in the right half-plane
+    assert rl.crossings
+    _, crossings = Tables(rl._repr_html_()).tables
+    assert crossings["header"][1] == "K_B (N*m/rad)"
+    assert [r[0] for r in crossings["rows"]] == [c.label for c in rl.crossings]
