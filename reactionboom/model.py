@@ -198,6 +198,33 @@ class _Moments(NamedTuple):
     geo: _Geometry
 
 
+def _real_matmul(x, a):
+    """``x @ a`` for a real matrix ``a``; a complex ``x`` as two real products (half the work of one
+    complex product, and the same for the complex step)."""
+    if np.iscomplexobj(x):
+        return x.real @ a + 1j * (x.imag @ a)
+    return x @ a
+
+
+class _ForeshorteningMoments(NamedTuple):
+    """Moments of ``F(l) = int_0^l f' f'^T`` over boom and tip, and the rule's own ``m_B, S_1, P``.
+
+    ``C0 = int F dm``, ``C1 = int l F dm``; ``T[b, j n + a] = int f_j F_ab dm``; ``Q`` on the packed
+    pairs ``a <= b`` (rows) and ``j <= k`` (columns) of ``pairs``: ``sum_ab W_a W_b int F_ja F_kb dm`` is
+    ``((W_a W_b)[pairs] @ Q)[unpack]``.
+    """
+
+    C0: np.ndarray
+    C1: np.ndarray
+    T: np.ndarray
+    Q: np.ndarray
+    pairs: tuple[np.ndarray, np.ndarray]
+    unpack: np.ndarray
+    m_B: float
+    S1: float
+    P: np.ndarray
+
+
 @dataclass(frozen=True, eq=False)
 class OperatingPoint:
     """Equilibrium about which the model is linearised (absolute values).
@@ -623,69 +650,95 @@ class BoomDynamics:
         return LinearMechanics(M=M, G=-jac[:, nq : 2 * nq + 1], K=K, B=jac[:, 2 * nq + 1 :])
 
     def foreshortening_inertia(self, q) -> np.ndarray:
-        """Second-order inertia of the foreshortening that :meth:`mass_matrix` leaves out, (N+3, N+3).
+        """Second-order inertia of the foreshortening that :meth:`mass_matrix` leaves out, (..., N+3, N+3).
 
         The bent boom's point ``l`` sits at ``g + (l - u) e_l + w e_w`` with ``u = int_0^l w'^2 / 2``,
         so its velocity fields are ``a_Omega = J p``, ``a_beta = (l - u) e_w - w e_l`` and
         ``a_Wj = f_j e_w - (int_0^l f_j' w') e_l``.  Their Gram matrix about the composite mass
-        centre (by Gauss quadrature of the mode shapes), less the same with ``u = 0`` (which is
-        :meth:`mass_matrix`), is returned: the first-order ``theta``-``W`` coupling ``-kappa h_l
-        G1 W`` (the kinetic term ``-kappa Omega h_l W_dot^T G1 W``) and ``O(W^2)`` entries (about
-        1e-10 of ``M`` at the nominal orbit equilibrium).  The latter matter because the
-        clamped-free bases make ``beta`` and ``W`` nearly redundant in inertia (``M``'s smallest
-        eigenvalue ~1e-9 of its largest): leaving them out moves the orbit-on frequencies with the
-        gimbal free by up to 6e-7, a basis-dependent error.  Zero for a straight boom and with
-        ``foreshortening=False``.
+        centre, less the same with ``u = 0`` (which is :meth:`mass_matrix`), is returned: the
+        first-order ``theta``-``W`` coupling ``-kappa h_l G1 W`` (the kinetic term ``-kappa Omega h_l
+        W_dot^T G1 W``) and ``O(W^2)`` entries (about 1e-10 of ``M`` at the nominal orbit
+        equilibrium).  The latter matter because the clamped-free bases make ``beta`` and ``W``
+        nearly redundant in inertia (``M``'s smallest eigenvalue ~1e-9 of its largest): leaving them
+        out moves the orbit-on frequencies with the gimbal free by up to 6e-7, a basis-dependent
+        error.  Zero for a straight boom and with ``foreshortening=False``.
+
+        With ``F(l) = int_0^l f' f'^T`` (so ``u = W^T F W / 2``, ``int_0^l f' w' = F W``) the
+        difference is a polynomial in ``W`` (degree 4) whose coefficients are moments of ``F`` over
+        boom and tip (:attr:`_foreshortening_moments`, by Gauss quadrature of the mode shapes), and
+        ``beta`` enters only through ``h_w``, ``h_l``; so ``q`` may carry leading batch dimensions
+        and be complex (complex-step derivatives), at the cost of a few small matrix products per
+        configuration.
         """
-        q = np.asarray(q, dtype=float)
+        q = np.asarray(q)
         n = self.n_modes
-        out = np.zeros((n + 3, n + 3))
-        W = q[2:]
-        if not self.foreshortening or not np.any(W):
+        out = np.zeros((*q.shape[:-1], n + 3, n + 3), dtype=np.result_type(q, float))
+        if not self.foreshortening:
             return out
-        points, weights, f, partial = self._quadrature
-        # int_0^l f_j' w' and int_0^l w'^2 at the quadrature points and the tip
-        fw_elem = np.einsum("eka,ek,k->ea", partial["slope_whole"], partial["slope_whole"] @ W, partial["whole_w"])
-        fw_cum = np.vstack([np.zeros(n), np.cumsum(fw_elem, axis=0)])
-        e_of = partial["element"]
-        fw = fw_cum[e_of] + np.einsum("pka,pk,pk->pa", partial["slope_sub"], partial["slope_sub"] @ W, partial["sub_w"])
-        u = 0.5 * (fw @ W)  # int_0^l w'^2 / 2
-        fw_tip, u_tip = fw_cum[-1], 0.5 * fw_cum[-1] @ W
-        m, MT, L = self.config.boom.mass_per_length, self.config.tip.mass, self.config.boom.length
-        beta = q[1]
-        e_l, e_w = np.array([math.sin(beta), math.cos(beta)]), np.array([math.cos(beta), -math.sin(beta)])
-
-        def fields(ls, wv, fv, uv, fwv, fore):
-            """Velocity fields (..., N + 2, 2) on (Omega, beta, W) at arc lengths ``ls``."""
-            ax = ls - (uv if fore else 0.0)
-            p = self.g + ax[..., None] * e_l + wv[..., None] * e_w
-            a_om = np.stack([p[..., 1], -p[..., 0]], axis=-1)
-            a_be = ax[..., None] * e_w - wv[..., None] * e_l
-            a_w = fv[..., :, None] * e_w - (fwv[..., :, None] * e_l if fore else 0.0)
-            return np.concatenate([a_om[..., None, :], a_be[..., None, :], a_w], axis=-2)
-
-        def gram(fore):
-            a = fields(points, f @ W, f, u, fw, fore)
-            a_tip = fields(np.array(L), np.array(W.sum()), np.ones(n), np.array(u_tip), fw_tip, fore)
-            dm = m * weights
-            G = np.einsum("p,pic,pjc->ij", dm, a, a) + MT * a_tip @ a_tip.T
-            A = np.einsum("p,pic->ic", dm, a) + MT * a_tip
-            return G - A @ A.T / self.M_s
-
-        delta = gram(True) - gram(False)
-        out[: n + 2, : n + 2] = 0.5 * (delta + delta.T)
+        fm, Ms = self._foreshortening_moments, self.M_s
+        W = q[..., 2:]
+        batch = W.shape[:-1]
+        geo = self._geometry(q)
+        Fw = _real_matmul(W, fm.C0)  # int_0^l f' w' dm
+        U0 = 0.5 * np.sum(Fw * W, axis=-1)  # int u dm
+        U1 = 0.5 * np.sum(_real_matmul(W, fm.C1) * W, axis=-1)  # int l u dm
+        TW = _real_matmul(W, fm.T).reshape(*batch, n, n)  # sum_b T_jab W_b
+        Uf = (TW @ W[..., :, None])[..., 0]  # 2 int u f_j dm
+        Wfw = (W[..., None, :] @ TW)[..., 0, :]  # int w (F W)_j dm
+        iu = fm.pairs
+        FF = _real_matmul(W[..., iu[0]] * W[..., iu[1]], fm.Q)[..., fm.unpack]  # int (F W)(F W)^T dm
+        U2 = 0.25 * np.sum((FF @ W[..., :, None])[..., 0] * W, axis=-1)  # int u^2 dm
+        free = 1.0 - fm.m_B / Ms  # kappa, by the same rule
+        bb = U2 - 2 * U1 + (2 * fm.S1 * U0 - U0**2) / Ms
+        cw = free * geo.h_w * U0
+        out[..., 0, 0] = bb - 2 * cw
+        out[..., 0, 1] = out[..., 1, 0] = bb - cw
+        out[..., 1, 1] = bb
+        bW = Wfw - 0.5 * Uf + (U0[..., None] * fm.P - (W @ fm.P)[..., None] * Fw) / Ms
+        out[..., 1, 2 : n + 2] = out[..., 2 : n + 2, 1] = bW
+        out[..., 0, 2 : n + 2] = out[..., 2 : n + 2, 0] = bW - (free * geo.h_l)[..., None] * Fw
+        out[..., 2 : n + 2, 2 : n + 2] = FF - Fw[..., :, None] * Fw[..., None, :] / Ms
         return out
+
+    @functools.cached_property
+    def _foreshortening_moments(self) -> _ForeshorteningMoments:
+        """Configuration-independent moments of ``F(l) = int_0^l f' f'^T`` over boom and tip
+        (:meth:`foreshortening_inertia`), by the nested Gauss rule of :attr:`_quadrature`."""
+        points, weights, f, partial = self._quadrature
+        n = self.n_modes
+        sw, ss = partial["slope_whole"], partial["slope_sub"]
+        F_cum = np.cumsum(np.einsum("eka,ekb,k->eab", sw, sw, partial["whole_w"]), axis=0)
+        F_cum = np.concatenate([np.zeros((1, n, n)), F_cum])
+        F = F_cum[partial["element"]] + np.einsum("pka,pkb,pk->pab", ss, ss, partial["sub_w"])
+        # the tip mass as one more point: l = L, f = 1, F = F(L)
+        m, MT, L = self.config.boom.mass_per_length, self.config.tip.mass, self.config.boom.length
+        dm, ls = np.r_[m * weights, MT], np.r_[points, L]
+        f, F = np.vstack([f, np.ones(n)]), np.concatenate([F, F_cum[-1:]])
+        V = F.reshape(len(dm), n * n)
+        Q = ((V * dm[:, None]).T @ V).reshape(n, n, n, n)  # int F_ja F_kb dm at [j, a, k, b]
+        # W W^T and F F^T are symmetric: on packed pairs a <= b (weight 2 off the diagonal), j <= k
+        pairs = np.triu_indices(n)
+        j, k = pairs
+        a, b = j[:, None], k[:, None]
+        Q = (Q[j, a, k, b] + Q[j, b, k, a]) * np.where(a == b, 0.5, 1.0)  # [(a, b), (j, k)]
+        unpack = np.zeros((n, n), dtype=int)
+        unpack[pairs] = unpack[pairs[::-1]] = np.arange(len(j))
+        return _ForeshorteningMoments(
+            C0=np.einsum("p,pab->ab", dm, F), C1=np.einsum("p,p,pab->ab", dm, ls, F),
+            T=np.einsum("p,pj,pab->bja", dm, f, F).reshape(n, n * n),
+            Q=Q, pairs=pairs, unpack=unpack, m_B=dm.sum(), S1=dm @ ls, P=dm @ f,
+        )
 
     def inertia_matrix(self, q) -> np.ndarray:
         """The mass matrix of the equations of motion, ``mass_matrix(q) + foreshortening_inertia(q)``:
-        the Gram matrix of the foreshortened boom's velocity fields (positive definite), for one
-        configuration ``q`` (shape ``(N + 2,)``)."""
+        the Gram matrix of the foreshortened boom's velocity fields (positive definite), shape
+        ``(..., N + 3, N + 3)`` for configurations ``q`` of shape ``(..., N + 2)`` (real or complex)."""
         return self.mass_matrix(q) + self.foreshortening_inertia(q)
 
     @functools.cached_property
     def _quadrature(self):
         """Gauss points on the boom, mode shapes and slopes there, and the pieces of the nested
-        rule for ``int_0^l f_j' w'`` (:meth:`foreshortening_inertia`)."""
+        rule for ``int_0^l f_j' f_k'`` (:attr:`_foreshortening_moments`)."""
         modes = modal_basis(self.basis).mode_set(self.n_modes, self.config.tip_mass_ratio)
         L = self.config.boom.length
         n_el, k = 2 * self.n_modes + 16, 10

@@ -587,7 +587,7 @@ class _NonlinearLoop:
         q = x[:, :nq]
         nu = x[:, nq:].copy()
         nu[:, 0] += d.omega0
-        accel = np.linalg.solve(d.mass_matrix(q), d.forces(q, nu, self.u0 + du)[..., None])[..., 0]
+        accel = np.linalg.solve(d.inertia_matrix(q), d.forces(q, nu, self.u0 + du)[..., None])[..., 0]
         return np.concatenate([x[:, nq : 2 * nq], accel], axis=1)
 
     def _jacobians(self, dx: np.ndarray, du: np.ndarray):
