@@ -67,12 +67,15 @@ from .poles import (
     STABILITY_TOLERANCE,
     Pole,
     PoleLabel,
+    PoleTable,
     by_frequency,
     label_by_continuation,
     track,
     track_subset,
 )
+from .progress import Progress, notify
 from .statespace import BoomModel
+from .units import HZ
 
 #: Loop gains: parameter -> loop (the control law's declaration, :data:`reactionboom.law.LOOP_GAINS`).
 GAINS = LOOP_GAINS
@@ -170,7 +173,7 @@ def closed_loop_poles(model: BoomModel, gimbal: GimbalLoop | None = None, wheel:
     and the poles followed by continuity (:func:`reactionboom.poles.label_by_continuation`); labels are
     those of :meth:`BoomModel.poles` and ``"delay"``, ``"filter"`` for controller states.
     """
-    return by_frequency(*_continued(model, gimbal, wheel))
+    return PoleTable(by_frequency(*_continued(model, gimbal, wheel)))
 
 
 # --- root locus -----------------------------------------------------------------------------------
@@ -253,6 +256,22 @@ class RootLocus:
         v = self.values
         return (f"<RootLocus in {self.parameter} ({self.unit}) from {v[0]:.4g} to {v[-1]:.4g}: {len(v)} values, "
                 f"{self.loci.shape[1]} loci, {len(self.zeros)} zeros, {len(self.crossings)} crossings>")
+
+    def _repr_html_(self) -> str:
+        """Jupyter: a short summary (the parameter's range, the loci, the zeros), then the crossings of the
+        imaginary axis, if any."""
+        from .display import html_table
+
+        v = self.values
+        rows = [("parameter", f"{self.parameter} ({self.unit})"), ("from", float(v[0])), ("to", float(v[-1])),
+                ("values", len(v)), ("loci", self.loci.shape[1]), ("zeros", len(self.zeros)),
+                ("crossings", len(self.crossings))]
+        text = html_table(["", ""], rows, caption="root locus")
+        if self.crossings:
+            text += html_table(["locus", f"{self.parameter} ({self.unit})", "frequency (rad/s)", "direction"],
+                               [(c.label, c.value, c.frequency, "into RHP" if c.into_rhp else "out of RHP")
+                                for c in self.crossings], caption="crossings of the imaginary axis")
+        return text
 
     def report(self, loop: str | None = None) -> str:
         """The text table ``reactionboom rlocus`` prints: per locus (one of each conjugate pair) its start,
@@ -410,7 +429,7 @@ def find_crossings(family: _Family, values: np.ndarray, loci: np.ndarray, labels
 
 def root_locus(model: BoomModel, parameter: str = "D_B", values=None, *, gimbal: GimbalLoop | None = None,
                wheel: WheelLoop | None = None, span=None, points: int = 101, refine: bool = True,
-               rtol: float = 0.05, max_points: int = 2000) -> RootLocus:
+               rtol: float = 0.05, max_points: int = 2000, progress: Progress | None = None) -> RootLocus:
     """Closed-loop poles against one parameter, as continuous labelled loci.
 
     Parameters
@@ -429,6 +448,9 @@ def root_locus(model: BoomModel, parameter: str = "D_B", values=None, *, gimbal:
         Number of values of that grid.
     refine, rtol, max_points
         See :func:`track`.
+    progress : callable, optional
+        ``progress(done, total, what)`` as the tracking (with its refinement) passes the given values:
+        ``done`` of ``total = len(values)`` (:mod:`reactionboom.progress`); ``None`` is silent.
 
     Returns
     -------
@@ -459,9 +481,31 @@ def root_locus(model: BoomModel, parameter: str = "D_B", values=None, *, gimbal:
     for v in values:
         family.check(v)
     start, labels = _continued(*family.setup(values[0]))
-    v, loci = track(family.matrix, values, start, refine=refine, rtol=rtol, max_points=max_points)
+    matrix = family.matrix if progress is None else _reporting(family.matrix, values, progress)
+    v, loci = track(matrix, values, start, refine=refine, rtol=rtol, max_points=max_points)
     crossings = find_crossings(family, v, loci, labels)
+    notify(progress, len(values), len(values), "root locus")
     return RootLocus(parameter, PARAMETERS[parameter], v, loci, tuple(labels), _loop_zeros(family), crossings)
+
+
+def _reporting(matrix, values: np.ndarray, progress: Progress):
+    """``matrix`` that also reports how many of ``values`` the tracking has reached (the refinement
+    evaluates midpoints in order between the values, so the count only rises; it stays below the total
+    until :func:`root_locus` has the loci)."""
+    sign = 1.0 if len(values) < 2 or values[-1] > values[0] else -1.0
+    ordered = sign * values
+    total = len(values)
+    state = {"done": 0}
+    progress(0, total, "root locus")
+
+    def reporting(p):
+        done = min(int(np.searchsorted(ordered, sign * p, side="right")), total - 1)
+        if done > state["done"]:
+            state["done"] = done
+            progress(done, total, "root locus")
+        return matrix(p)
+
+    return reporting
 
 
 def pole_grid(model: BoomModel, first: str, first_values, second: str, second_values, *,
@@ -614,7 +658,7 @@ def _verdict(model: BoomModel, mode: str | None, frequency: float) -> tuple[bool
         return False, "no limit up to the search bound"
     n = model.n_modes
     top = (f"flexible {n - 1}", f"flexible {n}") if n > 1 else ("flexible 1",)
-    where = f"{mode} at {frequency / (2.0 * math.pi):.4g} Hz"
+    where = f"{mode} at {frequency / HZ:.4g} Hz"
     if mode in top:
         return True, (f"set by the highest modelled modes ({where}): not converged in n_modes = {n}; add modes or "
                       "use basis pin-free-tip, or roll off")

@@ -31,6 +31,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from .errors import ParameterError
+from .units import HZ
 
 #: Relative real part above which a pole is unstable (exact zeros come out at ~1e-14).
 STABILITY_TOLERANCE = 1e-10
@@ -394,7 +395,6 @@ def track_subset(matrix, values, start, *, rtol: float = 0.05, max_depth: int = 
 
 
 # --- text -----------------------------------------------------------------------------------------------
-_PER_HZ = 1.0 / (2.0 * math.pi)
 
 
 def poles_table(poles) -> str:
@@ -404,13 +404,36 @@ def poles_table(poles) -> str:
     for p in poles:
         zeta = p.damping_ratio
         z = "-" if not np.isfinite(zeta) else f"{zeta:.4g}"
-        lines.append(f"{p.label:<14}{p.value.real:>14.6g}{p.value.imag:>14.6g}{p.natural_frequency * _PER_HZ:>13.6g}"
+        lines.append(f"{p.label:<14}{p.value.real:>14.6g}{p.value.imag:>14.6g}{p.natural_frequency * (1 / HZ):>13.6g}"
                      f"{z:>11}")
     return "\n".join(lines)
 
 
+def poles_html(poles, *, caption: str | None = None) -> str:
+    """The table of :func:`poles_table` as HTML (for Jupyter): mode, real and imaginary parts (1/s),
+    natural frequency (Hz), damping ratio."""
+    from .display import html_table
+
+    rows = [(p.label, p.value.real, p.value.imag, p.natural_frequency * (1 / HZ), p.damping_ratio) for p in poles]
+    return html_table(["mode", "real (1/s)", "imag (1/s)", "f_n (Hz)", "zeta"], rows, caption=caption)
+
+
+class PoleTable(list):
+    """A list of :class:`Pole` that Jupyter shows as a table (:func:`poles_html`); otherwise a plain list
+    (what :meth:`reactionboom.BoomModel.poles` and :func:`reactionboom.locus.closed_loop_poles` return)."""
+
+    __slots__ = ()
+
+    def _repr_html_(self) -> str:
+        return poles_html(self, caption=f"{len(self)} poles")
+
+    def table(self) -> str:
+        """The text table (:func:`poles_table`)."""
+        return poles_table(self)
+
+
 __all__ = [
-    "GROUPS", "STABILITY_TOLERANCE", "LabelledPole", "Pole", "PoleLabel", "by_frequency", "damping_ratio",
-    "is_unstable", "label_by_continuation", "label_by_frequency", "label_by_nearest", "pole_group", "poles_table",
-    "track", "track_subset",
+    "GROUPS", "STABILITY_TOLERANCE", "LabelledPole", "Pole", "PoleLabel", "PoleTable", "by_frequency",
+    "damping_ratio", "is_unstable", "label_by_continuation", "label_by_frequency", "label_by_nearest", "pole_group",
+    "poles_html", "poles_table", "track", "track_subset",
 ]

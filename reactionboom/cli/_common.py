@@ -21,9 +21,8 @@ import sys
 from pathlib import Path
 
 from ..errors import ReactionBoomError
-from ..units import quantity
+from ..units import HZ, quantity
 
-_PER_HZ = 1.0 / (2.0 * math.pi)
 #: File suffixes a figure can be written to.
 FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 
@@ -50,6 +49,27 @@ def print_json(obj) -> None:
 
 def finite_or_none(x: float):
     return x if math.isfinite(x) else None
+
+
+# --- progress -------------------------------------------------------------------------------------
+def add_quiet_option(parser) -> None:
+    parser.add_argument("--quiet", action="store_true",
+                        help="no progress bar (it is drawn on stderr only when stderr is a terminal)")
+
+
+@contextlib.contextmanager
+def progress_bar(args):
+    """Yield the progress callback of a long command (:func:`reactionboom.progress.terminal_progress`:
+    a bar on stderr when it is a terminal and ``--quiet`` is not given, else ``None``); its line is
+    ended on the way out, whatever happens."""
+    from ..progress import terminal_progress
+
+    bar = terminal_progress(quiet=getattr(args, "quiet", False))
+    try:
+        yield bar
+    finally:
+        if bar is not None:
+            bar.close()
 
 
 # --- output files -----------------------------------------------------------------------------------
@@ -134,7 +154,7 @@ def write_figure(fig, path, *, option: str = "-o", force: bool = False) -> None:
         save_figure(fig, tmp)
 
 
-# --- the poles table (modes, poles, margins) --------------------------------------------------------
+# --- the poles as JSON rows (the text table is reactionboom.poles.poles_table) ----------------------------
 def poles_rows(poles) -> list[dict]:
     """JSON rows of labelled poles: real, imaginary (1/s), natural frequency (Hz), damping ratio."""
     rows = []
@@ -144,14 +164,7 @@ def poles_rows(poles) -> list[dict]:
             "label": p.label,
             "real": p.value.real,
             "imag": p.value.imag,
-            "natural_frequency_hz": p.natural_frequency * _PER_HZ,
+            "natural_frequency_hz": p.natural_frequency * (1 / HZ),
             "damping_ratio": None if not math.isfinite(zeta) else zeta,
         })
     return rows
-
-
-def print_poles(rows) -> None:
-    print(f"{'mode':<14}{'real (1/s)':>14}{'imag (1/s)':>14}{'f_n (Hz)':>13}{'zeta':>11}")
-    for r in rows:
-        zeta = "-" if r["damping_ratio"] is None else f"{r['damping_ratio']:.4g}"
-        print(f"{r['label']:<14}{r['real']:>14.6g}{r['imag']:>14.6g}{r['natural_frequency_hz']:>13.6g}{zeta:>11}")

@@ -6,7 +6,9 @@ import time
 
 from ..errors import ParameterError
 from ..loops import RollOff, WheelLoop, check_model, rigid_body_wheel_gains
+from ..progress import Progress, notify
 from ..statespace import BoomModel
+from ..units import HZ
 from .defaults import (
     DEFAULT_DELAY,
     DEFAULT_DISTURBANCE,
@@ -19,7 +21,6 @@ from .defaults import (
     DEFAULT_WHEEL_SPEED_LIMIT,
     MAX_SWEEPS,
 )
-from .defaults import RAD_PER_HZ as _HZ
 from .design import Designer, make_result, margin_requirements
 from .gimbal import gimbal_requirements, tune_gimbal_loop
 from .result import TuningError, TuningResult, format_number
@@ -32,13 +33,17 @@ _WHEEL_KEYS = ("libration_damping", "rolloff_factor", "wheel_speed_limit", "dist
 _SHARED_KEYS = ("min_gain_margin", "min_flexible_damping", "lowpass_order", "diagnose")
 
 
-def tune_loops(model: BoomModel, **requirements) -> TuningResult:
+def tune_loops(model: BoomModel, *, progress: Progress | None = None, **requirements) -> TuningResult:
     """Tune both loops together: block coordinate descent (module docstring).
 
     Takes every keyword of :func:`tune_gimbal_loop` and :func:`tune_wheel_loop` except the fixed other
     loop (``wheel``, ``gimbal``); ``min_gain_margin`` and ``min_flexible_damping`` apply to both.  The
     first gimbal design closes the wheel loop with its rigid-body design (three times the orbital
     rate, damping 0.7, the requested roll-off).
+
+    ``progress(done, total, what)`` (:mod:`reactionboom.progress`), if given, is called after each loop's
+    tuning in each sweep and after the final measurement: ``total`` is ``2 MAX_SWEEPS + 1``, and ``done``
+    jumps to the last step when the sweeps converge early.
     """
     t0 = time.perf_counter()
     check_model(model)
@@ -53,14 +58,18 @@ def tune_loops(model: BoomModel, **requirements) -> TuningResult:
     w_req = {k: v for k, v in requirements.items() if k in _WHEEL_KEYS + _SHARED_KEYS}
     factor = w_req.get("rolloff_factor", DEFAULT_ROLLOFF_FACTOR)
     order = w_req.get("lowpass_order", 2)
-    K_W, D_W = rigid_body_wheel_gains(model, 3.0 * model.config.orbit.rate / _HZ, 0.7)
+    K_W, D_W = rigid_body_wheel_gains(model, 3.0 * model.config.orbit.rate / HZ, 0.7)
     wheel = WheelLoop(K_W=K_W, D_W=D_W, roll_off=None if factor is None else
                       RollOff(lowpass_frequency=factor * model.config.orbit.rate, lowpass_order=order))
     g_res = w_res = None
     history = []
+    steps, what = 2 * MAX_SWEEPS + 1, "tune both loops"
+    notify(progress, 0, steps, what)
     for sweep in range(1, MAX_SWEEPS + 1):
         g_res = tune_gimbal_loop(model, wheel=wheel, **{**g_req, "diagnose": False})
+        notify(progress, 2 * sweep - 1, steps, what)
         w_res = tune_wheel_loop(model, gimbal=g_res.gimbal, **{**w_req, "diagnose": False})
+        notify(progress, 2 * sweep, steps, what)
         new = (g_res.gimbal.K_B, g_res.gimbal.D_B, w_res.wheel.K_W, w_res.wheel.D_W)
         history.append(new)
         wheel = w_res.wheel
@@ -74,15 +83,15 @@ def tune_loops(model: BoomModel, **requirements) -> TuningResult:
     p = designer.family.params(gimbal, wheel)
     w_att = designer.bandwidth(p, attitude_hint(model, gimbal))
     target = g_res.requirement("bandwidth_hz").required if any(r.name == "bandwidth_hz" for r in g_res.requirements) \
-        else w_att / _HZ
+        else w_att / HZ
     dist = check_disturbance(w_req.get("disturbance", DEFAULT_DISTURBANCE), w_req.get("disturbance_level"),
                               w_req.get("firing", DEFAULT_FIRING))
     settle = "settling_time" in g_req and g_req["settling_time"] is not None
-    ev = designer.measure(p, w_hint=_HZ * target, canonical=True, margins=("gimbal", "wheel"),
+    ev = designer.measure(p, w_hint=HZ * target, canonical=True, margins=("gimbal", "wheel"),
                           settling=settle, disturbance=dist)
     gm = requirements.get("min_gain_margin", DEFAULT_MIN_GAIN_MARGIN)
     zf = requirements.get("min_flexible_damping", DEFAULT_MIN_FLEXIBLE_DAMPING)
-    reqs = gimbal_requirements(ev, None if settle else _HZ * target, g_req.get("settling_time"),
+    reqs = gimbal_requirements(ev, None if settle else HZ * target, g_req.get("settling_time"),
                                 g_req.get("rigid_damping", DEFAULT_RIGID_DAMPING), g_req.get("delay", DEFAULT_DELAY),
                                 gm, zf, gimbal)
     reqs = [r for r in reqs if not r.name.startswith("min_gain_margin") and r.name not in
@@ -93,6 +102,7 @@ def tune_loops(model: BoomModel, **requirements) -> TuningResult:
                                             gm, zf, wheel)
              if not r.name.startswith("min_gain_margin") and r.name not in ("min_flexible_damping", "stability")]
     reqs += margin_requirements(ev, gm, zf, ("gimbal", "wheel"))
+    notify(progress, steps, steps, what)
     reason = "; ".join(part for part in (g_res.reason, w_res.reason) if part)
     if not all(r.met for r in reqs) and not reason:
         reason = "; ".join(f"{r.description}: {format_number(r.achieved)} against {r.relation} "

@@ -10,8 +10,10 @@ import scipy.optimize
 
 from ..errors import ParameterError, check_finite
 from ..loops import DEFAULT_GIMBAL_LOOP, GimbalLoop, RollOff, WheelLoop, check_model
+from ..progress import Progress, notify
 from ..rigid import rigid_body
 from ..statespace import BoomModel
+from ..units import HZ
 from .defaults import (
     DEFAULT_DISTURBANCE,
     DEFAULT_DISTURBANCE_LEVEL,
@@ -25,7 +27,6 @@ from .defaults import (
     DISTURBANCES,
     EQUALITY_RTOL,
 )
-from .defaults import RAD_PER_HZ as _HZ
 from .design import Designer, at_least, check_damping, check_order, make_result, margin_requirements, pole_text
 from .family import min_damping
 from .result import Requirement, TuningError, TuningResult, format_number
@@ -47,7 +48,7 @@ class _WheelDesign:
         self.disturbance = disturbance
         roll = None if rolloff_factor is None else RollOff(lowpass_frequency=rolloff_factor * self.omega0,
                                                            lowpass_order=lowpass_order)
-        K_W, D_W = self.rigid.wheel_gains(3.0 * self.omega0 / _HZ, 0.7)
+        K_W, D_W = self.rigid.wheel_gains(3.0 * self.omega0 / HZ, 0.7)
         self.wheel0 = WheelLoop(K_W=K_W, D_W=D_W, roll_off=roll)
         self.gimbal = gimbal
         self.designer = Designer(model, gimbal, self.wheel0, wheel_open=False)
@@ -113,16 +114,16 @@ class _WheelDesign:
         """The fit at the rigid-body default frequency (three times the orbital rate) if it keeps within
         the wheel-speed limit; otherwise, over design frequencies, the fit with the least peak wheel speed.
         Returns ``(ok, p, speed)``."""
-        f_default = 3.0 * self.omega0 / _HZ
-        if f_default > 1.05 * self.w_l / _HZ:
+        f_default = 3.0 * self.omega0 / HZ
+        if f_default > 1.05 * self.w_l / HZ:
             ok, _, p, _ = self.fit(f_default, zeta_target)
             if ok:
                 v = self.speed(p)
                 if v <= self.limit:
                     return ok, p, v
-        lo = math.log(1.02 * self.w_l / _HZ)  # the least speed lies near w_l: a fast speed loop, all damping
+        lo = math.log(1.02 * self.w_l / HZ)  # the least speed lies near w_l: a fast speed loop, all damping
         top = min(self.w_att / 2.0, 12.0 * self.w_l) if np.isfinite(self.w_att) else 12.0 * self.w_l
-        hi = math.log(max(top, 1.3 * self.w_l) / _HZ)
+        hi = math.log(max(top, 1.3 * self.w_l) / HZ)
         results = {}
 
         def objective(x):
@@ -170,7 +171,8 @@ def tune_wheel_loop(model: BoomModel, *, libration_damping: float = DEFAULT_LIBR
                     disturbance_level: float | None = None, firing: float = DEFAULT_FIRING,
                     min_gain_margin: float = DEFAULT_MIN_GAIN_MARGIN,
                     min_flexible_damping: float = DEFAULT_MIN_FLEXIBLE_DAMPING,
-                    gimbal: GimbalLoop = DEFAULT_GIMBAL_LOOP, diagnose: bool = True) -> TuningResult:
+                    gimbal: GimbalLoop = DEFAULT_GIMBAL_LOOP, diagnose: bool = True,
+                    progress: Progress | None = None) -> TuningResult:
     """Tune ``K_W``, ``D_W`` of the wheel loop to requirements, the gimbal loop closed.
 
     Parameters
@@ -199,6 +201,9 @@ def tune_wheel_loop(model: BoomModel, *, libration_damping: float = DEFAULT_LIBR
         The gimbal loop, closed during the tuning.
     diagnose : bool
         When the wheel-speed limit is broken, also find the largest libration damping it allows.
+    progress : callable, optional
+        ``progress(done, total, what)`` after each stage (design, measurement, diagnosis;
+        :mod:`reactionboom.progress`); ``None`` is silent.
 
     Returns
     -------
@@ -228,14 +233,19 @@ def tune_wheel_loop(model: BoomModel, *, libration_damping: float = DEFAULT_LIBR
     design = _WheelDesign(model, gimbal=gimbal, libration_damping=libration_damping, rolloff_factor=rolloff_factor,
                           lowpass_order=lowpass_order, disturbance=dist, min_gain_margin=min_gain_margin,
                           min_flexible_damping=min_flexible_damping, wheel_speed_limit=wheel_speed_limit)
+    what = "tune wheel loop"
+    notify(progress, 0, 3, what)
     _, p, _ = design.design(libration_damping)
+    notify(progress, 1, 3, what)
     ev = design.designer.measure(p, canonical=True, margins=("wheel",), disturbance=dist)
+    notify(progress, 2, 3, what)
     gimbal_out, wheel = design.family.loops(p)
     reqs = wheel_requirements(ev, model.config.orbit.rate, libration_damping, rolloff_factor, wheel_speed_limit,
                                dist, min_gain_margin, min_flexible_damping, wheel)
     reason = ""
     if not all(r.met for r in reqs):
         reason = _wheel_reason(design, ev, reqs, wheel_speed_limit, dist, diagnose)
+    notify(progress, 3, 3, what)
     method = ("rigid-body synthesis, then the design damping solved on the full flexible model for the libration "
               "damping at three times the orbital rate (or, if the wheel-speed limit is broken there, at the design "
               "frequency of least peak wheel speed)")
