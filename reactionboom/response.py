@@ -87,6 +87,7 @@ import scipy.linalg
 
 from .errors import ParameterError, ReactionBoomError, check_finite
 from .loops import CLOSED_LOOP_INPUTS, CLOSED_LOOP_OUTPUTS, GimbalLoop, WheelLoop, check_loops, check_model, closed_loop
+from .progress import Progress, notify
 from .statespace import BoomModel
 
 #: Kinds of excitation and the closed-loop input each drives.
@@ -172,8 +173,14 @@ class Response:
         return float(self[name][-1])
 
     def peak(self, name: str) -> float:
-        """Largest magnitude of a signal over the response."""
+        """Largest magnitude of a signal over the response (``abs`` of :meth:`extreme`)."""
         return float(np.max(np.abs(self[name])))
+
+    def extreme(self, name: str) -> float:
+        """The signed value of largest magnitude of a signal (its sign next to :meth:`final`'s tells an
+        overshoot from an undershoot); the first such sample when two have the same magnitude."""
+        values = self[name]
+        return float(values[int(np.argmax(np.abs(values)))])
 
     def settling_time(self, name: str = "theta", tolerance: float = 0.02, *, final: float | None = None) -> float:
         """Time (s) after which ``name`` stays within ``tolerance`` (relative) of its final value (the
@@ -212,8 +219,9 @@ class Response:
         return head + ">"
 
     def report(self, model=None) -> str:
-        """The text report of ``reactionboom step``: what was computed, then each signal's peak and final
-        value (deviations from the operating point) and, for an attitude step, the 2 % settling time.
+        """The text report of ``reactionboom step``: what was computed, then each signal's signed extreme
+        (:meth:`extreme`, the column ``peak``) and final value (deviations from the operating point) and, for
+        an attitude step, the 2 % settling time.
 
         Parameters
         ----------
@@ -226,19 +234,20 @@ class Response:
         lines = [f"{self.kind} step of {size}{pulse}, {self.time[-1]:g} s, {len(self.time)} samples; "
                  f"{modes}{self.method}",
                  f"{'signal':<9}{'unit':>8}{'peak':>14}{'final':>14}"]
-        lines += [f"{n:<9}{SIGNAL_UNITS[n]:>8}{self.peak(n):>14.6g}{self.final(n):>14.6g}" for n in SIGNALS]
+        lines += [f"{n:<9}{SIGNAL_UNITS[n]:>8}{self.extreme(n):>14.6g}{self.final(n):>14.6g}" for n in SIGNALS]
         if self.kind == "attitude":
             ts = self.summary()["theta_settling_time"]
             lines.append(f"attitude 2% settling time: {'not settled' if ts is None else f'{ts:.6g} s'}")
         return "\n".join(lines)
 
     def summary(self) -> dict:
-        """Peaks and final values of every signal, and the attitude's settling time (JSON-ready)."""
+        """Signed extremes (``<signal>_peak``: :meth:`extreme`) and final values of every signal, and the
+        attitude's settling time (JSON-ready)."""
         out = {"kind": self.kind, "amplitude": self.amplitude, "on_time": self.on_time, "method": self.method,
                "nonlinear": self.nonlinear, "quantum": self.quantum, "duration": float(self.time[-1]),
                "samples": len(self.time)}
         for n in SIGNALS:
-            out[f"{n}_peak"] = self.peak(n)
+            out[f"{n}_peak"] = self.extreme(n)
             out[f"{n}_final"] = self.final(n)
         ts = self.settling_time("theta") if self.kind == "attitude" else math.nan
         out["theta_settling_time"] = None if not math.isfinite(ts) else ts
@@ -587,7 +596,7 @@ class _NonlinearLoop:
         q = x[:, :nq]
         nu = x[:, nq:].copy()
         nu[:, 0] += d.omega0
-        accel = np.linalg.solve(d.mass_matrix(q), d.forces(q, nu, self.u0 + du)[..., None])[..., 0]
+        accel = np.linalg.solve(d.inertia_matrix(q), d.forces(q, nu, self.u0 + du)[..., None])[..., 0]
         return np.concatenate([x[:, nq : 2 * nq], accel], axis=1)
 
     def _jacobians(self, dx: np.ndarray, du: np.ndarray):
@@ -664,7 +673,8 @@ def default_step(model: BoomModel, gimbal: GimbalLoop) -> float:
 def nonlinear_response(model: BoomModel, gimbal: GimbalLoop | None = None, wheel: WheelLoop | None = None, *,
                        kind: str = "attitude", amplitude: float | None = None, duration: float | None = None,
                        points: int = DEFAULT_POINTS, on_time: float | None = None, quantum: float = 0.0,
-                       step: float | None = None, rtol: float = 1e-10, window: int = 256) -> Response:
+                       step: float | None = None, rtol: float = 1e-10, window: int = 256,
+                       progress: Progress | None = None) -> Response:
     """Nonlinear closed-loop response: the full equations of motion, the exact pick-off delay and the
     rate quantum (method and accuracy in the module docstring).
 
@@ -688,6 +698,9 @@ def nonlinear_response(model: BoomModel, gimbal: GimbalLoop | None = None, wheel
     window : int
         Initial window of the relaxation (steps); halved when a window converges slowly, doubled when
         fast.
+    progress : callable, optional
+        ``progress(done, total, what)`` after each converged window, ``done`` of ``total`` integrator
+        steps (:mod:`reactionboom.progress`); ``None`` is silent.
 
     Returns
     -------
@@ -702,7 +715,7 @@ def nonlinear_response(model: BoomModel, gimbal: GimbalLoop | None = None, wheel
     h = loop.h
     sub = max(1, math.ceil(duration / (points - 1) / h - 1e-9))
     w_ext = _excitation(kind, amplitude, on_time, h, sub * (points - 1))
-    y_all, sweeps = _integrate(loop, w_ext, rtol=rtol, window=window)
+    y_all, sweeps = _integrate(loop, w_ext, rtol=rtol, window=window, progress=progress)
     y = y_all[::sub]
     signals = {n: y[:, i] for i, n in enumerate(SIGNALS)}
     method = (f"nonlinear equations of motion, exponential integrator, step {h:.4g} s, {sweeps} relaxation sweeps; "
@@ -720,7 +733,7 @@ def _excitation(kind: str, amplitude: float, on_time, h: float, n_steps: int) ->
 
 
 def _integrate(loop: _NonlinearLoop, w_ext: np.ndarray, *, rtol: float, window: int, max_sweeps: int = 10,
-               max_window: int = 4096, relinearize: float = 1e-3):
+               max_window: int = 4096, relinearize: float = 1e-3, progress: Progress | None = None):
     """Outputs at every integrator point, shape (n_steps + 1, len(SIGNALS)), and the number of sweeps.
 
     A window is re-linearised at its start when an angle (``theta``, ``beta``) has moved more than
@@ -734,6 +747,7 @@ def _integrate(loop: _NonlinearLoop, w_ext: np.ndarray, *, rtol: float, window: 
     du0 = np.zeros(4)
     scale = np.full(len(SIGNALS), 1e-300)
     k0, total, W, slow = 0, 0, max(4, int(window)), False
+    notify(progress, 0, n_steps, "nonlinear response")
     while k0 < n_steps:
         moved = np.max(np.abs(z0[:2] - loop.dx_r[:2])) > relinearize
         if moved or slow:
@@ -776,6 +790,7 @@ def _integrate(loop: _NonlinearLoop, w_ext: np.ndarray, *, rtol: float, window: 
         du0 = loop.plant_inputs(z[-1:], wv[-1:])[0]
         r0, r_slope = r[-1], r[-1] - r[-2]
         k0 += K
+        notify(progress, k0, n_steps, "nonlinear response")
         slow = sweep > 3
         if sweep <= 3:
             W = min(2 * W, max_window)
