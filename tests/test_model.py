@@ -124,6 +124,78 @@ def test_kinetic_energy_matches_a_direct_sum_over_the_masses(basis):
         assert 0.5 * nu @ dyn.mass_matrix(q) @ nu == pytest.approx(T, rel=1e-11)
 
 
+@pytest.mark.parametrize("basis", ["cantilever-tip", "pin-free"])
+def test_foreshortening_inertia_matches_a_direct_sum_over_the_masses(basis):
+    # The bent boom (W != 0): point l at g + (l - u) e_l + w e_w, u = int_0^l w'^2 / 2, so
+    # v = Om J p + bd ((l - u) e_w - w e_l) + sum Wd_j (f_j e_w - (int_0^l f_j' w') e_l).  The kinetic
+    # energy's foreshortening part, T(u) - T(u = 0), summed over a Simpson grid of the boom and the
+    # tip (its own cumulative integrals), against 1/2 nu^T foreshortening_inertia(q) nu.  Simpson on
+    # 20001 points: ~1e-15 relative on these smooth shapes; round-off of the difference ~1e-16 T,
+    # 1e-12 of it at these deflections; bound 1e-9 of the difference.
+    from scipy.integrate import cumulative_simpson, simpson
+
+    config, n = NOMINAL, 4
+    dyn = BoomDynamics(config, n_modes=n, basis=basis)
+    entry = BASES[basis]
+    modes = beam.mode_set(entry.boundary_condition, n, config.tip_mass_ratio if entry.tip_mass else 0.0)
+    L, m, MT, M_s = config.boom.length, config.boom.mass_per_length, config.tip.mass, config.total_mass
+    g = np.array(config.vehicle.gimbal_offset)
+    ls = np.linspace(0, L, 20001)
+    f, fp = modes.shapes(ls / L).T, modes.shapes(ls / L, 1).T / L
+    rng = np.random.default_rng(4)
+    for _ in range(3):
+        W = rng.normal(0, 0.02 * L, n) / np.arange(1, n + 1) ** 2
+        q = np.r_[rng.uniform(-1, 1), rng.uniform(-2, 2), W]
+        nu = rng.normal(size=n + 3) * np.r_[0.01, 0.01, 0.1 * np.ones(n), 1.0]
+        Om, bd, Wd = nu[0], nu[1], nu[2 : n + 2]
+        e_l, e_w = np.array([np.sin(q[1]), np.cos(q[1])]), np.array([np.cos(q[1]), -np.sin(q[1])])
+        fw = cumulative_simpson(fp * (fp @ W)[:, None], x=ls, axis=0, initial=0.0)  # int_0^l f_j' w'
+        u = 0.5 * fw @ W
+
+        def energy(fore, fw=fw, u=u, Om=Om, bd=bd, Wd=Wd, W=W, e_l=e_l, e_w=e_w):
+            ax, c = (ls - u, fw) if fore else (ls, 0 * fw)
+            w = f @ W
+            p = g + ax[:, None] * e_l + w[:, None] * e_w
+            vel = (Om * np.stack([p[:, 1], -p[:, 0]], axis=1) + bd * (ax[:, None] * e_w - w[:, None] * e_l)
+                   + (f @ Wd)[:, None] * e_w - (c @ Wd)[:, None] * e_l)
+            momentum = m * simpson(vel, x=ls, axis=0) + MT * vel[-1]  # the tip is the point l = L
+            sq = m * simpson(np.sum(vel**2, axis=1), x=ls) + MT * vel[-1] @ vel[-1]
+            return 0.5 * (sq - momentum @ momentum / M_s)
+
+        expected = energy(True) - energy(False)
+        assert abs(expected) > 1e-6 * abs(energy(False))  # a real foreshortening effect
+        assert 0.5 * nu @ dyn.foreshortening_inertia(q) @ nu == pytest.approx(expected, rel=1e-9)
+
+
+def test_foreshortening_inertia_is_batched_and_complex_step_exact():
+    # Batched (..., N + 2) -> (..., N + 3, N + 3), the same values as one at a time (to the round-off of a
+    # different summation order in the matrix products, a few eps of the largest entry), and analytic: it
+    # is a polynomial of degree 4 in W, so the Richardson combination (4 D(h) - D(2h)) / 3 of central
+    # differences is exact but for round-off, ~eps max|dM| / h; the complex step must match it.
+    dyn = BoomDynamics(NOMINAL, n_modes=6, basis="cantilever-tip")
+    rng = np.random.default_rng(5)
+    nq = dyn.n_q
+    q = dyn.operating_point.q + np.r_[0.3, 0.2, 1e-3 * rng.normal(size=nq - 2) / np.arange(1, nq - 1) ** 2]
+    batch = q + 1e-4 * rng.normal(size=(2, 3, nq))
+    M = dyn.inertia_matrix(batch)
+    assert M.shape == (2, 3, nq + 1, nq + 1)
+    for idx in np.ndindex(2, 3):
+        single = dyn.inertia_matrix(batch[idx])
+        np.testing.assert_allclose(M[idx], single, rtol=0, atol=8 * np.finfo(float).eps * np.abs(single).max())
+    for j in range(2, nq):
+        e = np.eye(nq)[j]
+        h = 1e-2 * abs(q[j])
+
+        def D(s, e=e):
+            return (dyn.foreshortening_inertia(q + s * e) - dyn.foreshortening_inertia(q - s * e)) / (2 * s)
+
+        richardson = (4 * D(h) - D(2 * h)) / 3
+        cs = dyn.foreshortening_inertia(q + 1e-30j * e).imag / 1e-30
+        bound = 100 * np.finfo(float).eps * np.abs(dyn.foreshortening_inertia(q + 2 * h * e)).max() / h
+        assert np.abs(cs - richardson).max() <= bound, j
+        assert np.abs(cs).max() > 1e3 * bound
+
+
 # --- gravity-gradient potential against point masses -------------------------------------------
 def test_gravity_gradient_gradient_matches_a_direct_sum_over_the_masses():
     # V = w0^2 / 2 sum m (|r|^2 - 3 (r . e)^2) (second-order tidal potential, Hughes ch. 8) summed
