@@ -404,10 +404,13 @@ class BoomDynamics:
         (1987) 139), and the axial velocity ``-u_dot e_l`` against the joint's ``Omega h_l`` adds
         ``T_a = -kappa Omega h_l W_dot^T G1 W``.  Returned: ``dT/dq - d/dt dT/dnu`` of both with the
         ``nu_dot`` terms left out -- ``T_a``'s is in :meth:`inertia_matrix`, ``T_fs``'s are
-        ``O(W^2) nu_dot`` (:meth:`foreshortening_inertia` carries them in the linearisation).  All
+        ``O(W^2) nu_dot`` (in :meth:`inertia_matrix` too, through :meth:`foreshortening_inertia`).  All
         of it vanishes about a straight boom; about the pre-deflected orbit equilibrium of an
         offset gimbal (``g1 != 0``) the ``beta``-gradient, the velocity terms and ``T_a`` are what
-        keep the linearisation conservative and independent of the basis.
+        keep the linearisation conservative and independent of the basis.  The velocity forces of
+        the rest of :meth:`foreshortening_inertia` (its ``O(W^2)`` ``beta``-``W`` and ``W``-``W``
+        entries) are not included, so the nonlinear equations with foreshortening conserve the
+        Jacobi integral only to that order.
         """
         md, n, k = self.modes, self.n_modes, self.kappa
         W = q[..., 2:]
