@@ -62,7 +62,7 @@ def test_modes_table_lists_every_mode_with_its_gap(capsys):
     [
         (["modes", "--modes", "0"], "n_modes must be a positive integer"),
         (["modes", "--modes", "x"], "invalid int value"),
-        (["modes", "--basis", "free-free"], "invalid choice"),
+        (["modes", "--basis", "free-free"], "--basis 'free-free': expected one of pin-free, cantilever"),
         (["modes", "--orbit-rate", "3 m"], "expected an angular rate"),
         (["modes", "--orbit-rate", "-1"], "orbit.rate must be zero or positive"),
         (["poles", "--damping", "1.5"], "damping.ratio must be below 1"),

@@ -69,6 +69,8 @@ def test_the_matcher():
 def test_console_block_prints_what_the_readme_shows(scratch, command, expected):
     argv = shlex.split(command)
     assert argv[0] == "reactionboom"
+    if "--write-config" in argv:  # as on a fresh machine: the file the command writes is not there yet
+        (scratch / argv[argv.index("--write-config") + 1]).unlink(missing_ok=True)
     out = io.StringIO()
     with contextlib.redirect_stdout(out):
         status = main(argv[1:])

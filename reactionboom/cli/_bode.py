@@ -6,7 +6,7 @@ import csv
 import math
 
 from ..errors import ParameterError
-from ..units import RATE
+from ..units import HZ, RATE
 from ._common import add_force_option, announce, check_outputs, option_quantity, output_file, write_figure
 from ._design import add_model_options, build_model, design_file
 
@@ -16,7 +16,6 @@ DEFAULT_FMIN_HZ, DEFAULT_FMAX_HZ = 1e-4, 1.0
 #: start-up; tests/test_bode.py checks they agree).
 INPUTS = ("T_B", "T_W", "F_J", "T_D")
 OUTPUTS = ("theta", "beta", "eps", "eps_dot", "delta", "omega_w")
-_TWO_PI = 2 * math.pi
 
 
 def register(sub) -> None:
@@ -53,7 +52,7 @@ def frequency_hz(option: str, text, default: float) -> float:
         return _positive_hz(option, float(text))
     except ValueError:
         pass
-    return _positive_hz(option, option_quantity(option, text, RATE) / _TWO_PI)
+    return _positive_hz(option, option_quantity(option, text, RATE) / HZ)
 
 
 def _positive_hz(option: str, value: float) -> float:
@@ -81,7 +80,7 @@ def run(args) -> int:
 
     model = build_model(args)
     sys = model.linearize()
-    omega = frequency_grid(sys, wmin=fmin * _TWO_PI, wmax=fmax * _TWO_PI, points=args.points,
+    omega = frequency_grid(sys, wmin=fmin * HZ, wmax=fmax * HZ, points=args.points,
                            input=args.input, output=args.signal)
     data = bode_data(sys, omega, input=args.input, output=args.signal)
     if args.csv is not None:
@@ -92,7 +91,7 @@ def run(args) -> int:
 
         classical = None
         if args.classical:
-            classical = {k: v / _TWO_PI for k, v in model.classical_frequencies().items()}
+            classical = {k: v / HZ for k, v in model.classical_frequencies().items()}
         title = f"{args.signal} / {args.input}: {model.n_modes} {model.basis} modes"
         write_figure(bode_plot(data, classical=classical, title=title), args.figure, force=args.force)
     print(f"{args.signal}/{args.input}: {len(data.omega)} frequencies, {fmin:g} to {fmax:g} Hz; "

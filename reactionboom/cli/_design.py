@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from ..config.document import BASIS_NAMES
+from ..config.document import BASIS_NAMES, known_bases
 from ..errors import ReactionBoomError
 from ..law import law_parameters
 from ..units import DIMENSIONLESS, RATE, TIME, dimension_of, quantity
@@ -40,9 +40,9 @@ def add_model_options(parser) -> None:
         help=f"number of flexible boom modes (default: the --config file's [model], else {DEFAULT_N_MODES})",
     )
     parser.add_argument(
-        "--basis", choices=list(BASIS_NAMES), default=None,
-        help=f"modal basis of the boom (default: the --config file's [model], else {DEFAULT_BASIS}; "
-        "the paper's is pin-free)",
+        "--basis", metavar="B", default=None,
+        help=f"modal basis of the boom: {', '.join(BASIS_NAMES)} or any registered one (default: the "
+        f"--config file's [model], else {DEFAULT_BASIS}; the paper's is pin-free)",
     )
     parser.add_argument(
         "--orbit-rate", metavar="R", default=None,
@@ -111,7 +111,15 @@ def model_options(args) -> tuple[int, str]:
     given = design_file(args).model
     n_modes = args.modes if args.modes is not None else given.n_modes or DEFAULT_N_MODES
     basis = args.basis if args.basis is not None else given.basis or DEFAULT_BASIS
+    if args.basis is not None:
+        check_basis_option("--basis", args.basis)
     return n_modes, basis
+
+
+def check_basis_option(option: str, basis: str) -> None:
+    """Refuse a basis the registry does not know, naming the option (:func:`config.document.known_bases`)."""
+    if basis not in known_bases():
+        raise OptionError(f"{option} {basis!r}: expected one of {', '.join(known_bases())}")
 
 
 def build_model(args):

@@ -6,14 +6,17 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from ..units import HZ
 from ._bode import frequency_hz
 from ._common import (
     OptionError,
     add_force_option,
+    add_quiet_option,
     announce,
     check_outputs,
     finite_or_none,
     print_json,
+    progress_bar,
     write_figure,
 )
 from ._design import add_delay_option, add_gains_option, add_model_options, build_model, loops_from_args
@@ -23,7 +26,6 @@ LOOP_PARAMETERS = {"gimbal": ("K_B", "D_B", "delay"), "wheel": ("K_W", "D_W")}
 DEFAULT_PARAMETER = {"gimbal": "D_B", "wheel": "K_W"}
 #: ``margins --check`` floors: gain margin (factor, 6 dB), phase margin (deg), disk margin alpha.
 DEFAULT_FLOORS = {"gain": 2.0, "phase": 30.0, "disk": 0.5}
-_TWO_PI = 6.283185307179586
 
 
 def parse_range(text: str) -> tuple[float, float]:
@@ -63,6 +65,7 @@ def register(sub) -> None:
                    help="frame the plot on poles up to this natural frequency (Hz, or a quantity: '2 mHz')")
     p.add_argument("-o", "--output", metavar="FILE", default=None, help="write the plot (.png, .svg or .pdf)")
     add_force_option(p)
+    add_quiet_option(p)
     p.add_argument("--json", action="store_true", help="print the parameter values and the loci as JSON")
     p.set_defaults(func=run)
     register_margins(sub)
@@ -121,7 +124,7 @@ def _rate_limit(model, gimbal, wheel):
 
 def _rate_limit_dict(limit) -> dict:
     return {"D_B_max": finite_or_none(limit.value), "delay_s": limit.fixed, "mode": limit.mode,
-            "frequency_hz": finite_or_none(limit.frequency / _TWO_PI),
+            "frequency_hz": finite_or_none(limit.frequency / HZ),
             "truncation_limited": limit.truncation_limited, "note": limit.note}
 
 
@@ -255,11 +258,12 @@ def run(args) -> int:
     span = parse_range(args.range) if args.range else None
     gimbal, wheel = loops_from_args(args)
     model = build_model(args)
-    locus = root_locus(model, name, gimbal=gimbal, wheel=wheel, span=span, points=args.points)
+    with progress_bar(args) as progress:
+        locus = root_locus(model, name, gimbal=gimbal, wheel=wheel, span=span, points=args.points, progress=progress)
     if args.output:
         from ..plots.locus import root_locus_plot
 
-        fmax = None if max_hz is None else _TWO_PI * max_hz
+        fmax = None if max_hz is None else HZ * max_hz
         write_figure(root_locus_plot(locus, max_frequency=fmax), args.output, force=args.force)
     if args.json:
         print_json({"loop": args.loop, "basis": model.basis, "n_modes": model.n_modes, **locus.as_dict()})

@@ -2,12 +2,9 @@
 
 from __future__ import annotations
 
-import math
-
+from ..units import HZ
 from ._common import OptionError, poles_rows, print_json
 from ._design import add_gains_option, add_model_options, build_model, design, design_file, loops_from_args, parse_gains
-
-HZ = 1.0 / (2.0 * math.pi)
 
 
 def register(sub) -> None:
@@ -52,12 +49,12 @@ def modes_table(model) -> dict:
         "n_modes": model.n_modes,
         "orbit_rate": model.config.orbit.rate,
         "damping_ratio": model.config.damping.ratio,
-        "resonances_hz": list(res.flexible * HZ),
-        "antiresonances_hz": list(anti.flexible * HZ),
-        "pin_free_hz": list(classical["pinned-free"] * HZ),
-        "cantilever_hz": list(classical["clamped-free"] * HZ),
-        "librations_free_hz": list(res.librations * HZ),
-        "librations_locked_hz": list(anti.librations * HZ),
+        "resonances_hz": list(res.flexible * (1 / HZ)),
+        "antiresonances_hz": list(anti.flexible * (1 / HZ)),
+        "pin_free_hz": list(classical["pinned-free"] * (1 / HZ)),
+        "cantilever_hz": list(classical["clamped-free"] * (1 / HZ)),
+        "librations_free_hz": list(res.librations * (1 / HZ)),
+        "librations_locked_hz": list(anti.librations * (1 / HZ)),
     } | _libration_status(res, anti)
 
 

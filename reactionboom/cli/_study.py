@@ -6,7 +6,7 @@ import math
 
 from ..config.document import BASIS_NAMES
 from ._common import add_force_option, add_quiet_option, announce, check_outputs, print_json, progress_bar, write_figure
-from ._design import add_config_option, model_config
+from ._design import add_config_option, check_basis_option, model_config
 
 
 def register(sub) -> None:
@@ -17,8 +17,9 @@ def register(sub) -> None:
         "the finite-element referee, per basis and number of modes (orbit off: the referee's setting).",
     )
     add_config_option(p)
-    p.add_argument("--basis", nargs="+", choices=list(BASIS_NAMES), default=list(BASIS_NAMES),
-                   help="bases to compare (all)")
+    p.add_argument("--basis", nargs="+", metavar="B", default=list(BASIS_NAMES),
+                   help=f"bases to compare (default the built-in ones: {' '.join(BASIS_NAMES)}; any registered "
+                   "basis is accepted)")
     p.add_argument("--max-modes", type=int, default=16, metavar="N", help="largest mode count (default 16)")
     p.add_argument("--k", type=int, default=4, metavar="K", help="resonances and antiresonances compared (4)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -42,6 +43,8 @@ def run(args) -> int:
     from ..convergence import convergence_table
 
     check_outputs(("-o", args.output, "figure"))
+    for basis in args.basis:
+        check_basis_option("--basis", basis)
     with progress_bar(args) as progress:
         table = convergence_table(model_config(args), bases=args.basis, mode_counts=mode_counts(args.max_modes),
                                   k=args.k, progress=progress)

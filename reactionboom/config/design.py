@@ -63,8 +63,6 @@ class Design:
 
 def design_from_file(file: DesignFile, *, spec: Spec | None = None) -> Design:
     """The :class:`Design` of an already validated file."""
-    if file.model.basis is not None:
-        check_basis(file.model.basis)
     gimbal, wheel = loops_from_values(file.loop_values, source=file.source or "<config>",
                                       gimbal=DEFAULT_GIMBAL_LOOP, wheel=DEFAULT_WHEEL_LOOP, raw=file.raw)
     return Design(source=file.source, config=file.config, gimbal=gimbal, wheel=wheel, model=file.model,

@@ -16,6 +16,7 @@ the model's registry.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass, field
 
 from ..errors import ConfigError
@@ -26,8 +27,17 @@ from .satellite import MODEL_TABLE, config_from_dict
 
 #: Keys of ``[model]``.
 MODEL_KEYS = ("n_modes", "basis")
-#: Modal bases by name (as :data:`reactionboom.model.BASES`; tests/test_config.py checks they agree).
+#: The built-in modal bases by name (as :data:`reactionboom.beam.BASES` at import; tests/test_config.py
+#: checks they agree), for help texts and defaults.
 BASIS_NAMES = ("pin-free", "cantilever", "pin-free-tip", "cantilever-tip")
+
+
+def known_bases() -> tuple[str, ...]:
+    """The modal bases a name may refer to: the registry of :mod:`reactionboom.beam` when it is loaded
+    (a basis can only have been registered through it), else the built-in ones.  This layer sits below
+    ``beam`` and must not import it, and ``--help`` must not pay for scipy.optimize."""
+    beam = sys.modules.get("reactionboom.beam")
+    return tuple(beam.BASES) if beam is not None else BASIS_NAMES
 
 
 @dataclass(frozen=True)
@@ -69,8 +79,8 @@ def model_options(source: str, entries) -> ModelOptions:
     n_modes, basis = entries.get("n_modes"), entries.get("basis")
     if n_modes is not None and (isinstance(n_modes, bool) or not isinstance(n_modes, int) or n_modes < 1):
         raise ConfigError(f"{source}: [model] n_modes = {n_modes!r}: expected a positive integer (flexible modes)")
-    if basis is not None and basis not in BASIS_NAMES:
-        raise ConfigError(f"{source}: [model] basis = {basis!r}: expected one of {', '.join(BASIS_NAMES)}")
+    if basis is not None and basis not in known_bases():
+        raise ConfigError(f"{source}: [model] basis = {basis!r}: expected one of {', '.join(known_bases())}")
     return ModelOptions(n_modes=n_modes, basis=basis)
 
 
