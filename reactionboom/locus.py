@@ -383,9 +383,16 @@ def _loop_zeros(family: _Family) -> np.ndarray:
     P = np.block([[A0, b[:, None]], [c[None, :], np.zeros((1, 1))]])
     Q = np.zeros((n + 1, n + 1))
     Q[:n, :n] = np.eye(n)
-    z = scipy.linalg.eigvals(P, Q)
-    scale = max(float(np.max(np.abs(np.linalg.eigvals(A0)))), 1e-300)
-    return z[np.isfinite(z) & (np.abs(z) < 1e8 * scale)]
+    alpha, beta = scipy.linalg.eigvals(P, Q, homogeneous_eigvals=True)
+    norm = np.hypot(np.abs(alpha), np.abs(beta))
+    alpha, beta = alpha / norm, beta / norm
+    # The pencil's infinite eigenvalues (the zeros "at infinity", one per unit of relative degree) form
+    # Jordan chains; rounding of order eps ||P|| splits a chain of length 2 into a pair with
+    # |beta| ~ sqrt(eps ||P||) (seen: 2.4e-6 at ||P|| = 4.2e3, i.e. spurious zeros at +-4.2e5 rad/s whose
+    # presence depended on the last bits of A).  Ten times that bound marks an eigenvalue as infinite;
+    # the finite zeros here have |beta| >= 1e-2.
+    finite = np.abs(beta) > 10.0 * np.sqrt(np.finfo(float).eps * np.linalg.norm(P, 2))
+    return alpha[finite] / beta[finite]
 
 
 def _unstable(z: complex) -> bool:
