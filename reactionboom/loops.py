@@ -373,21 +373,21 @@ def _rate_path(gimbal: GimbalLoop, *, exact_delay: bool = False) -> tuple[list, 
             blocks.append(_siso((A, B, C, D), "rate_delay", signal, "eps_dot_delayed",
                                 [str(k + 1) for k in range(A.shape[0])]))
             signal = "eps_dot_delayed"
-    if gimbal.roll_off is not None and gimbal.roll_off.n_states:
-        A, B, C, D, names = gimbal.roll_off.state_space()
-        blocks.append(_siso((A, B, C, D), "rate_filter", signal, "eps_dot_measured", names))
-        signal = "eps_dot_measured"
-    return blocks, signal
+    return blocks, _filtered(blocks, gimbal.roll_off, "rate_filter", signal, "eps_dot_measured")
 
 
 def _angle_path(wheel: WheelLoop) -> tuple[list, str]:
     blocks = [_gain([[1.0, 1.0]], ["theta", "eps"], "root_angle", "root_angle_sensor")]
-    signal = "root_angle"
-    if wheel.roll_off is not None and wheel.roll_off.n_states:
-        A, B, C, D, names = wheel.roll_off.state_space()
-        blocks.append(_siso((A, B, C, D), "angle_filter", signal, "root_angle_measured", names))
-        signal = "root_angle_measured"
-    return blocks, signal
+    return blocks, _filtered(blocks, wheel.roll_off, "angle_filter", "root_angle", "root_angle_measured")
+
+
+def _filtered(blocks: list, roll_off: RollOff | None, name: str, signal: str, output: str) -> str:
+    """Append the roll-off block ``name`` (``signal`` -> ``output``) when there is one; the signal after it."""
+    if roll_off is None or not roll_off.n_states:
+        return signal
+    A, B, C, D, names = roll_off.state_space()
+    blocks.append(_siso((A, B, C, D), name, signal, output, names))
+    return output
 
 
 def _blocks(model, gimbal, wheel, *, break_at=None, exact_delay=False):
