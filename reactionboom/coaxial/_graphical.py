@@ -42,7 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ParameterError
-from ._linear import SpinAxisResponse, _time
+from ._linear import SpinAxisResponse, time_array
 
 
 @dataclass(frozen=True)
@@ -90,7 +90,7 @@ class GraphicalConstruction:
 
     def carrier_angle(self, t) -> np.ndarray:
         """Angle of the rolling circle's centre about the fixed centre (rad)."""
-        return self.carrier_phase + self.carrier_rate * _time(t)
+        return self.carrier_phase + self.carrier_rate * time_array(t)
 
     def contact_point(self, t) -> np.ndarray:
         """Point of contact of the two circles, ``dtheta + i dmu`` (rad)."""

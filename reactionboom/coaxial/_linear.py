@@ -85,7 +85,8 @@ def _integral_exp(omega: float, t):
     return t * np.exp(0.5j * omega * t) * np.sinc(omega * t / (2.0 * np.pi))
 
 
-def _check_cluster(cluster) -> CoaxialCluster:
+def check_cluster(cluster) -> CoaxialCluster:
+    """``cluster`` if it is a :class:`CoaxialCluster`, else a ParameterError naming what was given."""
     if not isinstance(cluster, CoaxialCluster):
         raise ParameterError(
             f"cluster must be a CoaxialCluster, got {cluster!r} ({type(cluster).__name__})"
@@ -93,7 +94,8 @@ def _check_cluster(cluster) -> CoaxialCluster:
     return cluster
 
 
-def _time(t) -> np.ndarray:
+def time_array(t) -> np.ndarray:
+    """Times ``t`` (s) as a float array, refusing NaN and infinity."""
     t = np.asarray(t, dtype=float)
     if not np.all(np.isfinite(t)):
         raise ParameterError("time t (s) must be finite, got a NaN or infinite value")
@@ -162,7 +164,7 @@ class SpinAxisResponse:
     duration: float
 
     def __post_init__(self):
-        _check_cluster(self.cluster)
+        check_cluster(self.cluster)
         object.__setattr__(self, "torque", check_finite("torque T (N m)", self.torque))
         object.__setattr__(
             self, "duration", check_finite("duration dt (s)", self.duration, positive=True)
@@ -180,7 +182,7 @@ class SpinAxisResponse:
         return self.cluster.nutation_rate_inertial
 
     def _split(self, t):
-        t = _time(t)
+        t = time_array(t)
         return t, np.clip(t, 0.0, self.duration), np.clip(t - self.duration, 0.0, None)
 
     def _rates_on(self, t_on):
@@ -220,19 +222,19 @@ class SpinAxisResponse:
 
     def rates_body(self, t) -> tuple[np.ndarray, np.ndarray]:
         """Transverse angular velocity ``(w_x, w_y)`` in the torqued body's axes (rad/s)."""
-        t = _time(t)
+        t = time_array(t)
         w = self.complex_rates(t) * np.exp(-1j * self.forced_rate * t)
         return w.real, w.imag
 
     def torque_body(self, t) -> tuple[np.ndarray, np.ndarray]:
         """Applied torque ``(T_x, T_y)`` in the torqued body's axes (N m): ``(T, 0)`` while on."""
-        t = _time(t)
+        t = time_array(t)
         on = (t >= 0.0) & (t < self.duration)
         return np.where(on, self.torque, 0.0), np.zeros_like(t)
 
     def torque_inertial(self, t) -> tuple[np.ndarray, np.ndarray]:
         """Applied torque ``(T_X, T_Y)`` in inertial axes (N m): ``T exp(i spin_k t)`` while on."""
-        t = _time(t)
+        t = time_array(t)
         tx, _ = self.torque_body(t)
         rot = np.exp(1j * self.forced_rate * t)
         return tx * rot.real, tx * rot.imag
@@ -336,7 +338,7 @@ def linear_response(cluster: CoaxialCluster, torque: float, duration: float) -> 
     >>> round(r.max_deviation, 9)  # R + 2 r + |c| = 0.0005 + 0.003 + 0.0005 rad
     0.004
     """
-    return SpinAxisResponse(_check_cluster(cluster), torque, duration)
+    return SpinAxisResponse(check_cluster(cluster), torque, duration)
 
 
 # --- python-control models ---------------------------------------------------------------------
@@ -347,7 +349,7 @@ def body_frame_model(cluster: CoaxialCluster, *, name: str = "coaxial_body") -> 
 
         dw_x/dt = -lambda_b w_y + T_x / A,     dw_y/dt = lambda_b w_x + T_y / A
     """
-    c = _check_cluster(cluster)
+    c = check_cluster(cluster)
     a, lb = c.transverse_inertia, c.nutation_rate_body
     return control.ss(
         [[0.0, -lb], [lb, 0.0]], np.eye(2) / a, np.eye(2), np.zeros((2, 2)),
@@ -366,7 +368,7 @@ def inertial_model(
         dW_X/dt = -lambda W_Y + T_X / A,   dW_Y/dt = lambda W_X + T_Y / A,
         d(dtheta)/dt = W_X,                d(dmu)/dt = W_Y
     """
-    c = _check_cluster(cluster)
+    c = check_cluster(cluster)
     a, lam = c.transverse_inertia, c.nutation_rate_inertial
     amat = np.array(
         [[0.0, -lam, 0.0, 0.0], [lam, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]]
@@ -386,13 +388,13 @@ def default_t_end(cluster: CoaxialCluster, duration: float) -> float:
     ``2 dt`` when ``H = 0`` (no nutation).
     """
     duration = check_finite("duration dt (s)", duration, positive=True)
-    lam = _check_cluster(cluster).nutation_rate_inertial
+    lam = check_cluster(cluster).nutation_rate_inertial
     return duration + (4.0 * np.pi / abs(lam) if lam != 0.0 else duration)
 
 
 def default_points(cluster: CoaxialCluster, t_end: float) -> int:
     """Samples over ``[0, t_end]`` resolving the fastest motion (40 per period), 2001 to 200001."""
-    c = _check_cluster(cluster)
+    c = check_cluster(cluster)
     fastest = max(abs(c.torqued_spin_rate), abs(c.nutation_rate_inertial))
     return int(min(200_001, max(2001, 40.0 * fastest * t_end / (2 * np.pi))))
 

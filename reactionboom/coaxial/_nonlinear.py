@@ -32,7 +32,7 @@ from scipy.integrate import solve_ivp
 
 from ..errors import ParameterError, check_finite
 from ._cluster import CoaxialCluster
-from ._linear import SpinAxisPath, _check_cluster, default_points, default_t_end, linear_response
+from ._linear import SpinAxisPath, check_cluster, default_points, default_t_end, linear_response
 
 
 def _quaternion_matrix(q: np.ndarray) -> np.ndarray:
@@ -160,7 +160,7 @@ def simulate_nonlinear(
         Tolerances of :func:`scipy.integrate.solve_ivp`; ``atol`` is relative to the quaternion
         (1) and to the momentum scale ``max(|H|, |T| dt)``.
     """
-    c = _check_cluster(cluster)
+    c = check_cluster(cluster)
     torque = check_finite("torque T (N m)", torque)
     duration = check_finite("duration dt (s)", duration, positive=True)
     rtol = check_finite("rtol", rtol, positive=True)
@@ -264,7 +264,7 @@ def linearisation_error(
     rtol : float
         Tolerance of the nonlinear integration.
     """
-    c = _check_cluster(cluster)
+    c = check_cluster(cluster)
     dev = np.asarray(deviations_deg, dtype=float)
     if dev.ndim != 1 or len(dev) < 2 or not np.all(np.isfinite(dev)) or np.any(dev <= 0):
         raise ParameterError(
