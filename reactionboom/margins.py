@@ -87,6 +87,12 @@ LOOPS = ("gimbal", "wheel")
 #: Default number of log-spaced base points of the grid (before the refinement around poles and zeros).
 DEFAULT_POINTS = 1000
 _XTOL = 1e-15  # relative frequency tolerance of the root-finder
+#: A bracketed sign change of sin(arg L) is a phase crossing when |sin(arg L)| at the root is below this:
+#: the evaluation's error bound, 10 eps kappa, with kappa up to 5e8 beside the lightly damped orbit-on
+#: librations (measured: sin(arg L) scattered by 1.2e-7 there, which a former bound of 1e-8 took for
+#: "no crossing" and dropped a phase crossing of the wheel loop at 1.2744e-4 rad/s).  A sign change
+#: through a pole on the axis leaves |sin| of order one at the bracket's root, so it is still refused.
+_SINE_TOL = 1e-6
 
 
 def _db(gain: float) -> float:
@@ -546,7 +552,7 @@ def _phase_crossings(evaluate, omega: np.ndarray, G: np.ndarray, dc) -> list[Pha
             continue  # a 0-deg crossing
         w = _root(lambda x: _sine(evaluate(x)), omega[i], omega[i + 1])
         g = evaluate(w)
-        if g.real < 0 and np.isfinite(g) and abs(g.imag) <= 1e-8 * abs(g):
+        if g.real < 0 and np.isfinite(g) and abs(g.imag) <= _SINE_TOL * abs(g):
             out.append(PhaseCrossing(w, 1.0 / abs(g)))
     return sorted(out, key=lambda c: c.frequency)
 

@@ -85,11 +85,6 @@ def test_each_gain_margin_puts_a_pole_on_the_axis_at_its_frequency(model, result
         checked += 1
     if name == "wheel no roll-off":  # its phase never reaches -180 deg: unconditionally gain-stable
         assert result.phase_crossings == () and result.gain_margin == math.inf and result.lower_gain_margin == 0
-    elif loop == "wheel":
-        # the wheel loop's phase reaches -180 deg once (its lower gain margin); near 2e-5 Hz it comes
-        # within a hair of -180 deg again, a tangency that rounding or a 1e-6 change of the model can
-        # turn into two crossings or none, so it is not counted on
-        assert checked >= 1
     else:
         assert checked >= 2
 
