@@ -46,34 +46,87 @@ def linear(config, n_modes=4, basis="pin-free", damping=None):
     return BoomModel(config, n_modes=n_modes, basis=basis).linearize()
 
 
+#: python-control evaluates ``C (s I - A)^-1 B`` with SLICOT's TB05AD when slycot is importable (an
+#: orthogonal Hessenberg reduction of ``A``, then Gaussian elimination on the Hessenberg matrix) and with a
+#: dense LU solve per frequency otherwise.  The two are accurate in different senses (see
+#: control_condition), so a comparison with python-control must use the bound of the path in use.
+SLICOT = control.exception.slycot_check()
+
+
 def control_response(sys, omega, input, output):
     """python-control's G(j omega) of one channel (it sorts omega: pass it sorted)."""
     i, j = sys.output_labels.index(output), sys.input_labels.index(input)
     return control.frequency_response(sys, omega).complex[i, j]
 
 
+def _resolvent_vectors(sys, omega, input, output):
+    A, b = sys.A, sys.B[:, sys.input_labels.index(input)]
+    c = sys.C[sys.output_labels.index(output)]
+    M = 1j * np.asarray(omega)[:, None, None] * np.eye(len(A)) - A
+    x = np.linalg.solve(M, b[None, :, None])[..., 0]
+    y = np.linalg.solve(np.swapaxes(M, 1, 2), c[None, :, None])[..., 0]
+    return M, b, c, x, y
+
+
 def componentwise_condition(sys, omega, input, output):
     """``kappa = |y|^T |M| |x| / |G|``, ``M = j w I - A``, ``x = M^-1 b``, ``y^T = c M^-1``: the
     first-order relative change of ``G`` under relative perturbations of the entries of ``M``."""
-    A, b = sys.A, sys.B[:, sys.input_labels.index(input)]
-    c = sys.C[sys.output_labels.index(output)]
-    M = 1j * omega[:, None, None] * np.eye(len(A)) - A
-    x = np.linalg.solve(M, b[None, :, None])[..., 0]
-    y = np.linalg.solve(np.swapaxes(M, 1, 2), c[None, :, None])[..., 0]
+    M, _, c, x, y = _resolvent_vectors(sys, omega, input, output)
     return np.einsum("fi,fij,fj->f", np.abs(y), np.abs(M), np.abs(x)) / np.abs(x @ c)
+
+
+def normwise_condition(sys, omega, input, output):
+    """``kappa_N = (|y| |M|_F |x| + |y| |b| + |c| |x|) / |G|`` (2-norms): the first-order relative
+    change of ``G = c M^-1 b`` under perturbations ``dM, db, dc`` of norm ``eps |M|_F, eps |b|, eps |c|``
+    (Higham, *Accuracy and Stability of Numerical Algorithms*, 2002, sec. 7.1).  This is the bound of
+    SLICOT's TB05AD: its orthogonal Hessenberg reduction mixes the entries of ``A`` (stiffness terms
+    of 1e4 next to gravity-gradient terms of 1e-9), so it is normwise, not componentwise, backward
+    stable (Laub, "Efficient multivariable frequency response computations", IEEE TAC 26, 1981)."""
+    M, b, c, x, y = _resolvent_vectors(sys, omega, input, output)
+    ny, nx = np.linalg.norm(y, axis=1), np.linalg.norm(x, axis=1)
+    g = np.abs(x @ c)
+    return (ny * np.linalg.norm(M, axis=(1, 2)) * nx + ny * np.linalg.norm(b) + np.linalg.norm(c) * nx) / g
+
+
+def control_condition(sys, omega, input, output):
+    """The condition number whose ``eps`` multiple bounds python-control's relative error on the path
+    it takes here: normwise with SLICOT, componentwise with the dense LU (LU with partial pivoting
+    on ``j w I - A`` keeps the zero pattern and scale of the entries; both observed within
+    ``eps kappa`` on every channel of MODELS, SLICOT at most 0.61 eps kappa_N)."""
+    return (normwise_condition if SLICOT else componentwise_condition)(sys, omega, input, output)
+
+
+def high_precision_response(sys, omega, input, output, dps=34):
+    """``c (j w I - A)^-1 b + d`` in ``dps``-digit arithmetic (mpmath) on the same double matrices: an
+    independent reference, exact to far below ``eps`` (rounded once, to double, at the end)."""
+    mpmath = pytest.importorskip("mpmath")
+    j, i = sys.input_labels.index(input), sys.output_labels.index(output)
+    with mpmath.workdps(dps):
+        A, b = mpmath.matrix(sys.A.tolist()), mpmath.matrix(sys.B[:, j].tolist())
+        c = mpmath.matrix([sys.C[i].tolist()])
+        eye = mpmath.eye(sys.nstates)
+        return np.array([complex((c * mpmath.lu_solve(mpmath.mpc(0, w) * eye - A, b))[0]) + sys.D[i, j]
+                         for w in omega])
 
 
 # --- freqresp against python-control --------------------------------------------------------
 @pytest.mark.parametrize(("orbit", "model"), list(itertools.product(["on", "off"], MODELS)))
 def test_freqresp_matches_python_control(orbit, model):
-    """1e-9 relative wherever python-control is accurate (eps * kappa <= 1e-10).
+    """1e-9 relative against python-control wherever its own path is accurate (``eps * kappa <= 1e-10``,
+    ``kappa`` = control_condition: componentwise for the dense LU, normwise for SLICOT), and 1e-9
+    against 34-digit arithmetic at up to 6 further points per channel where ours is accurate
+    (``eps * kappa <= 1e-10``, componentwise) but python-control's path is not.
 
-    Frequencies: 200 log-spaced ones plus the refined grid of each channel (its peaks and notches).
-    With the orbit on the log grid starts at 1e-5 rad/s: below about 2e-6 rad/s python-control's
-    dense LU loses up to 6 digits (test_freqresp_beats_python_control_at_low_frequency).  Excluded by
-    the condition number: the points right at the undamped librations (a double-precision pole, any
-    solver is wrong there) and the bottoms of the deepest notches (eps * kappa up to 1e-7, where both
-    agree with each other to a few eps * kappa).
+    Bound: ours is within ``10 eps kappa`` (componentwise; module docstring) and the reference within
+    ``eps kappa`` of its path (or exact), so they agree to ``11 eps kappa <= 1.1e-9``; 1e-9 leaves the
+    reference's factor to the observed 0.61 (SLICOT) and below.  Frequencies: 200 log-spaced ones plus
+    the refined grid of each channel (its peaks and notches).  With the orbit on the log grid starts at
+    1e-5 rad/s: below about 2e-6 rad/s python-control's dense LU loses up to 6 digits
+    (test_freqresp_beats_python_control_at_low_frequency).  Excluded by the condition number: the
+    points right at the undamped librations (a double-precision pole, any solver is wrong there) and
+    the bottoms of the deepest notches (eps * kappa up to 1e-7).  With SLICOT, python-control is off
+    by up to 7e-3 relative near the librations of the 10-mode cantilever-with-tip model, within its
+    normwise bound: those points are the ones checked against mpmath instead.
     """
     n_modes, basis = model
     sys = linear(NOMINAL if orbit == "on" else FREE_SPACE, n_modes, basis)
@@ -81,21 +134,36 @@ def test_freqresp_matches_python_control(orbit, model):
     for input, output in CHANNELS:
         omega = np.unique(np.concatenate([base, frequency_grid(sys, input=input, output=output)]))
         ours = freqresp(sys, omega, input=input, output=output)
-        theirs = control_response(sys, omega, input, output)
         accurate = EPS * componentwise_condition(sys, omega, input, output) <= 1e-10
         assert np.count_nonzero(accurate) >= 0.8 * len(omega), (input, output)
-        rel = np.abs(ours[accurate] - theirs[accurate]) / np.abs(theirs[accurate])
-        assert rel.max() <= 1e-9, (input, output, rel.max())
+        assured = accurate & (EPS * control_condition(sys, omega, input, output) <= 1e-10)
+        if assured.any():
+            theirs = control_response(sys, omega, input, output)
+            rel = np.abs(ours[assured] - theirs[assured]) / np.abs(theirs[assured])
+            assert rel.max() <= 1e-9, (input, output, rel.max())
+        rest = np.flatnonzero(accurate & ~assured)
+        rest = rest[np.unique(np.linspace(0, len(rest) - 1, 6).round().astype(int))] if len(rest) else rest
+        exact = high_precision_response(sys, omega[rest], input, output)
+        rel = np.abs(ours[rest] - exact) / np.abs(exact)
+        assert np.all(rel <= 1e-9), (input, output, rel.max())
 
 
 def test_freqresp_full_matrix_matches_channels():
+    """Every channel of the full matrix is the single-channel result (the same arithmetic, 1e-12), and
+    python-control's where its path is accurate: ``eps * kappa <= 1e-10`` (control_condition) and
+    1e-9 relative, the bound of test_freqresp_matches_python_control."""
     sys = linear(NOMINAL)
     omega = np.logspace(-3, 1, 50)
     G = freqresp(sys, omega)
     assert G.shape == (6, 4, 50) and G.dtype == complex
+    theirs = control.frequency_response(sys, omega).complex
+    checked = 0
     for (j, input), (i, output) in itertools.product(enumerate(sys.input_labels), enumerate(sys.output_labels)):
         np.testing.assert_allclose(G[i, j], freqresp(sys, omega, input=input, output=output), rtol=1e-12)
-    np.testing.assert_allclose(G, control.frequency_response(sys, omega).complex, rtol=1e-9)
+        assured = EPS * control_condition(sys, omega, input, output) <= 1e-10
+        np.testing.assert_allclose(G[i, j, assured], theirs[i, j, assured], rtol=1e-9)
+        checked += np.count_nonzero(assured)
+    assert checked >= 0.25 * G.size
 
 
 def test_freqresp_beats_python_control_at_low_frequency():
@@ -159,16 +227,29 @@ def test_freqresp_at_the_origin_and_at_a_pole():
 
 
 # --- the refined grid ---------------------------------------------------------------------------
-def true_extremum(siso, wn, kind):
-    """Local max (resonance) or min (antiresonance) of |G(j w)| within +-2 % of ``wn``, found with
-    python-control's evaluation and scipy's bounded Brent search, independently of the grid."""
+def dense_response(sys, w, input, output):
+    """``c (j w I - A)^-1 b + d`` of one channel at one frequency by a dense LU solve (numpy): python-control's
+    own method without slycot, used here whichever backend python-control has, accurate to
+    ``eps * kappa`` (componentwise_condition)."""
+    j, i = sys.input_labels.index(input), sys.output_labels.index(output)
+    x = np.linalg.solve(1j * w * np.eye(sys.nstates) - sys.A, sys.B[:, j])
+    return complex(sys.C[i] @ x + sys.D[i, j])
+
+
+def true_extremum(sys, wn, kind, input="T_B", output="eps_dot"):
+    """Local max (resonance) or min (antiresonance) of |G(j w)| within +-2 % of ``wn``, found with a dense
+    LU evaluation (dense_response) and scipy's bounded Brent search, independently of the grid.  The
+    evaluation's relative error at the extremum, ``eps * kappa``, is asserted below 1e-7 (a tenth of the
+    callers' 1e-6; the deepest notch of the 10-mode cantilever-with-tip model has 4e-8), so the
+    comparison measures the grid, not the rounding."""
     sign = -1.0 if kind == "max" else 1.0
 
     def mag(w):
-        return abs(complex(np.squeeze(siso(1j * w))))
+        return abs(dense_response(sys, w, input, output))
 
     found = scipy.optimize.minimize_scalar(lambda w: sign * mag(w), bounds=(0.98 * wn, 1.02 * wn), method="bounded",
                                            options={"xatol": 1e-12 * wn})
+    assert EPS * componentwise_condition(sys, np.array([found.x]), input, output)[0] <= 1e-7
     return found.x, mag(found.x)
 
 
@@ -189,13 +270,12 @@ def test_grid_resolves_peaks_and_notches(config, model):
     eps_dot / T_B sit within 1e-6 relative of the true ones, with heights within 1e-6 relative."""
     model = BoomModel(dataclasses.replace(config, damping=Damping(0.005)), n_modes=model[0], basis=model[1])
     sys = model.linearize()
-    siso = sys[sys.output_labels.index("eps_dot"), sys.input_labels.index("T_B")]
     omega = frequency_grid(sys)
     assert np.all(np.diff(omega) > 0)
     magnitude = np.abs(freqresp(sys, omega, input="T_B", output="eps_dot"))
     for kind, frequencies in (("max", model.resonances().flexible[:4]), ("min", model.antiresonances().flexible[:4])):
         for wn in frequencies:
-            w_true, m_true = true_extremum(siso, wn, kind)
+            w_true, m_true = true_extremum(sys, wn, kind)
             window = np.flatnonzero(np.abs(omega - wn) <= 0.02 * wn)
             k = window[np.argmax(magnitude[window]) if kind == "max" else np.argmin(magnitude[window])]
             assert abs(omega[k] - w_true) <= 1e-6 * w_true, (kind, wn)
@@ -215,16 +295,15 @@ def test_peak_heights_match_the_modal_prediction():
     zeta = 0.005
     model = BoomModel(dataclasses.replace(NOMINAL, damping=Damping(zeta)), n_modes=4, basis="pin-free")
     sys = model.linearize()
-    siso = sys[sys.output_labels.index("eps_dot"), sys.input_labels.index("T_B")]
     data = bode_data(sys)
     assert len(data.resonance_hz) == 6  # two undamped librations, four flexible modes
     for wn, f_peak, m_peak in zip(model.resonances().flexible, data.resonance_hz[2:], data.resonance_magnitude[2:],
                                   strict=True):
         p, r = residue(sys, complex(-zeta * wn, wn), "T_B", "eps_dot")
         sigma = -p.real
-        _, m_true = true_extremum(siso, wn, "max")
+        _, m_true = true_extremum(sys, wn, "max")
         bracket = np.linspace(0.98 * wn, 1.02 * wn, 201)
-        rest = max(abs(complex(np.squeeze(siso(1j * w))) - r / (1j * w - p)) for w in bracket)
+        rest = max(abs(dense_response(sys, w, "T_B", "eps_dot") - r / (1j * w - p)) for w in bracket)
         assert rest <= 3 * zeta * abs(r) / sigma
         assert abs(m_true - abs(r) / sigma) <= rest
         assert abs(m_peak - m_true) <= 1e-6 * m_true
