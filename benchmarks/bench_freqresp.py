@@ -1,11 +1,15 @@
-"""Speed of reactionboom.frequency.freqresp against python-control's frequency_response.
+"""Speed and accuracy of reactionboom.frequency.freqresp against python-control's frequency_response.
 
 The accurate model (``BoomModel(nominal())``: 16 modes, cantilever-with-tip basis, 37 states, all
 6 x 4 channels) on 10,000 log-spaced frequencies from 1e-5 to 1e3 rad/s, both in this process, the
-median of several repeats after one warm-up.  Prints both times, the ratio, and how far the two
-results are apart: overall, and where the componentwise condition number says python-control is
-accurate (``eps * kappa <= 1e-10`` for the gimbal channel ``eps_dot / T_B``; elsewhere the
-difference is python-control's error, see tests/test_frequency.py).
+median of several repeats after one warm-up.  Prints which python-control path is the baseline (SLICOT's
+TB05AD when slycot is importable, else a dense numpy LU solve per frequency), both times and the ratio.
+
+Accuracy is judged against an independent reference, not against python-control: 34-digit arithmetic
+(mpmath) on the same double matrices at a subsample of the frequencies (every 250th, plus the
+frequencies next to the two librations, where SLICOT is least accurate).  Each result's error is printed
+relative and in units of ``eps * kappa``, ``kappa`` the componentwise condition number of the channel at
+that frequency (see tests/test_frequency.py): freqresp's stated bound is ``10 eps kappa``.
 
 Run: ``OPENBLAS_NUM_THREADS=1 python benchmarks/bench_freqresp.py``
 """
@@ -16,6 +20,7 @@ import statistics
 import time
 
 import control
+import mpmath
 import numpy as np
 
 import reactionboom
@@ -24,6 +29,7 @@ from reactionboom.statespace import BoomModel
 
 N_FREQUENCIES = 10_000
 REPEATS = 7
+DIGITS = 34
 
 
 def timed(fun, *args) -> tuple[float, np.ndarray]:
@@ -37,12 +43,34 @@ def timed(fun, *args) -> tuple[float, np.ndarray]:
     return statistics.median(times), result
 
 
-def condition(sys, omega, i, j) -> np.ndarray:
-    """Componentwise condition number of channel (i, j) (see tests/test_frequency.py)."""
+def condition(sys, omega) -> np.ndarray:
+    """Componentwise condition number of every channel, shape (outputs, inputs, frequencies)."""
     M = 1j * omega[:, None, None] * np.eye(sys.nstates) - sys.A
-    x = np.linalg.solve(M, sys.B[None, :, j, None])[..., 0]
-    y = np.linalg.solve(np.swapaxes(M, 1, 2), sys.C[i][None, :, None])[..., 0]
-    return np.einsum("fi,fij,fj->f", np.abs(y), np.abs(M), np.abs(x)) / np.abs(x @ sys.C[i])
+    X = np.linalg.solve(M, np.broadcast_to(sys.B, (len(omega), *sys.B.shape)))
+    Y = np.linalg.solve(np.swapaxes(M, 1, 2), np.broadcast_to(sys.C.T, (len(omega), *sys.C.T.shape)))
+    numerator = np.einsum("fki,fkl,flj->ijf", np.abs(Y), np.abs(M), np.abs(X))
+    return numerator / np.abs(np.einsum("ik,fkj->ijf", sys.C, X))
+
+
+def reference(sys, omega) -> np.ndarray:
+    """``C (j w I - A)^-1 B + D`` in ``DIGITS``-digit arithmetic, rounded to double at the end."""
+    out = np.empty((sys.noutputs, sys.ninputs, len(omega)), dtype=complex)
+    with mpmath.workdps(DIGITS):
+        A, B, C = (mpmath.matrix(m.tolist()) for m in (sys.A, sys.B, sys.C))
+        eye = mpmath.eye(sys.nstates)
+        for f, w in enumerate(omega):
+            G = C * mpmath.lu_solve(mpmath.mpc(0, w) * eye - A, B)
+            out[:, :, f] = np.array(G.tolist(), dtype=complex) + sys.D
+    return out
+
+
+def baseline() -> str:
+    """Which path control.frequency_response takes for a state-space system with more than one state."""
+    if control.exception.slycot_check():
+        import slycot
+
+        return f"SLICOT TB05AD (slycot {slycot.__version__} importable)"
+    return "numpy dense LU per frequency (slycot not importable)"
 
 
 def main() -> None:
@@ -52,17 +80,25 @@ def main() -> None:
     t_ours, ours = timed(freqresp, sys, omega)
     t_theirs, response = timed(control.frequency_response, sys, omega)
     theirs = response.complex
-    rel = np.abs(ours - theirs) / np.abs(theirs)
-    i, j = sys.output_labels.index("eps_dot"), sys.input_labels.index("T_B")
-    accurate = np.finfo(float).eps * condition(sys, omega, i, j) <= 1e-10
+    librations = np.sort(np.abs(np.linalg.eigvals(sys.A)))
+    librations = librations[(librations > 1e-5) & (librations < 1e-2)]
+    near = [int(np.searchsorted(omega, w)) + k for w in librations for k in (-1, 0)]
+    sample = np.unique(np.concatenate([np.arange(0, N_FREQUENCIES, 250), near]))
+    exact = reference(sys, omega[sample])
+    eps_kappa = np.finfo(float).eps * condition(sys, omega[sample])
+    print(f"python-control {control.__version__}, baseline path: {baseline()}")
     print(f"system: {model!r}, {sys.nstates} states, {sys.noutputs} x {sys.ninputs} channels")
     print(f"frequencies: {N_FREQUENCIES} log-spaced, {omega[0]:g} to {omega[-1]:g} rad/s; median of {REPEATS}")
     print(f"reactionboom.frequency.freqresp : {1e3 * t_ours:8.1f} ms")
     print(f"control.frequency_response      : {1e3 * t_theirs:8.1f} ms")
     print(f"ratio (python-control / ours)   : {t_theirs / t_ours:8.1f}")
-    print(f"max relative difference, all channels and frequencies : {rel.max():.1e}")
-    print(f"max relative difference, eps_dot/T_B where eps*kappa <= 1e-10 ({accurate.sum()} of {len(omega)}): "
-          f"{rel[i, j, accurate].max():.1e}")
+    print(f"accuracy against {DIGITS}-digit mpmath at {len(sample)} frequencies x 24 channels "
+          f"(eps * kappa from {np.nanmin(eps_kappa):.1e} to {np.nanmax(eps_kappa):.1e}):")
+    finite = np.isfinite(eps_kappa) & (exact != 0)
+    for name, result in (("freqresp", ours), ("python-control", theirs)):
+        rel = np.abs(result[:, :, sample] - exact) / np.abs(exact)
+        print(f"  {name:15s}: max relative error {rel[finite].max():.1e}, "
+              f"max error / (eps kappa) {(rel[finite] / eps_kappa[finite]).max():.2g} (freqresp's bound: 10)")
 
 
 if __name__ == "__main__":
