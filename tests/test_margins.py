@@ -30,6 +30,7 @@ from reactionboom.params import Orbit
 from reactionboom.poles import poles_table
 
 HZ = 2 * math.pi
+EPS = np.finfo(float).eps
 G, W = DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP
 
 #: The variations of the issue: with and without the gimbal roll-off, delays 0.1 and 0.5 s, both loops broken.
@@ -52,6 +53,37 @@ def model():
 @pytest.fixture(scope="module")
 def results(model):
     return {name: margins(model, loop, gimbal=g, wheel=w) for name, (loop, g, w) in CASES.items()}
+
+
+def dense_response(L, omega) -> tuple[np.ndarray, np.ndarray]:
+    """``L(j w)`` of a SISO state-space loop by a dense LU solve per frequency, and ``eps * kappa`` with
+    ``kappa = |y|^T |M| |x| / |L|`` (``M = j w I - A``, ``x = M^-1 b``, ``y^T = c M^-1``) the componentwise
+    condition number, which bounds the solve's relative error to first order (Higham, *Accuracy and
+    Stability of Numerical Algorithms*, 2002, sec. 7.2; tests/test_frequency.py).  This is python-control's
+    own method when slycot is absent; it is used here whichever backend python-control has, because
+    SLICOT's TB05AD (an orthogonal Hessenberg reduction) is only normwise accurate and is off by up to
+    1.6e-6 relative at this loop's crossings."""
+    omega = np.atleast_1d(np.asarray(omega, float))
+    A, b, c, d = L.A, L.B[:, 0], L.C[0], L.D[0, 0]
+    g, eps_kappa = np.empty(len(omega), complex), np.empty(len(omega))
+    for k in range(0, len(omega), 500):  # chunks: one (500, n, n) stack at a time
+        M = 1j * omega[k:k + 500, None, None] * np.eye(len(A)) - A
+        x = np.linalg.solve(M, np.broadcast_to(b[:, None], (len(M), len(b), 1)))[..., 0]
+        y = np.linalg.solve(np.swapaxes(M, 1, 2), np.broadcast_to(c[:, None], (len(M), len(c), 1)))[..., 0]
+        g[k:k + 500] = x @ c + d
+        eps_kappa[k:k + 500] = EPS * np.einsum("fi,fij,fj->f", np.abs(y), np.abs(M), np.abs(x)) / np.abs(x @ c)
+    return g, eps_kappa
+
+
+def exact_response(L, omega, dps=34) -> np.ndarray:
+    """``L(j w)`` in ``dps``-digit arithmetic (mpmath) on the same double matrices: an independent reference,
+    exact to far below ``eps``, for the few points where the dense solve's ``eps * kappa`` is not small enough."""
+    mpmath = pytest.importorskip("mpmath")
+    with mpmath.workdps(dps):
+        A, b, c = mpmath.matrix(L.A.tolist()), mpmath.matrix(L.B[:, 0].tolist()), mpmath.matrix([L.C[0].tolist()])
+        eye = mpmath.eye(L.nstates)
+        return np.array([complex((c * mpmath.lu_solve(mpmath.mpc(0, w) * eye - A, b))[0]) + L.D[0, 0]
+                         for w in np.atleast_1d(omega)])
 
 
 def pole_on_axis(A: np.ndarray, frequency: float) -> complex:
@@ -139,8 +171,9 @@ def test_delay_margin_makes_the_loop_marginal_at_the_gain_crossover(model, resul
     assert abs(s.real) <= 1e-6 * abs(s) and abs(abs(s.imag) / wc - 1) <= 1e-6
     assert strictly_stable(delayed(0.99 * dm))
     assert not strictly_stable(delayed(1.01 * dm))
-    # the exact delay in the frequency domain: L(j w_c) e^{-j w_c DM} = -1
-    g_c = control.frequency_response(L, [wc]).complex.ravel()[0]
+    # the exact delay in the frequency domain: L(j w_c) e^{-j w_c DM} = -1, to 1e-9.  L(j w_c) from 34 digits: a
+    # double-precision solve is only good to eps * kappa, up to 2e-9 here (and SLICOT's to 5e-8)
+    g_c = exact_response(L, wc)[0]
     assert abs(g_c * np.exp(-1j * wc * dm) + 1) < 1e-9
 
 
@@ -154,14 +187,21 @@ def test_phase_margin_and_delay_margin_agree(results):
 # --- disk margin --------------------------------------------------------------------------------------
 @pytest.mark.parametrize("name", ["gimbal default (roll-off, 0.1 s)", "wheel default", "wheel no roll-off"])
 def test_disk_margin_against_a_dense_grid(model, results, name):
-    """alpha = 2 / ||S - T||_inf, the peak against python-control's dense-LU response on 20,000 points around
+    """alpha = 2 / ||S - T||_inf, the peak against a dense-LU response (dense_response) on 20,000 points around
     it; the guaranteed gain range lies inside the exact stable range and the disk phase margin below the PM."""
     loop, g, w = CASES[name]
     result = results[name]
     L = loop_transfer(model, loop, g, w)
     omega = np.geomspace(result.disk.frequency / 30, result.disk.frequency * 30, 20000)
-    G_ = control.frequency_response(L, omega).complex.ravel()
-    dense = np.max(np.abs((1 - G_) / (1 + G_)))
+    G_, _ = dense_response(L, omega)
+    # peak >= the grid's largest value, to 1e-9: the dense solve's relative error in |(1 - L)/(1 + L)| is
+    # eps * kappa (of L, up to 3e-9 here) times |2 L / (1 - L^2)|, too large for that, so the grid's largest
+    # point and its two neighbours are evaluated again in 34 digits (the grid is 3e-4 relative apart: no
+    # other point is within eps * kappa of the largest)
+    k = int(np.argmax(np.abs((1 - G_) / (1 + G_))))
+    assert 0 < k < len(omega) - 1
+    exact = exact_response(L, omega[k - 1:k + 2])
+    dense = np.max(np.abs((1 - exact) / (1 + exact)))
     assert result.disk.peak >= dense * (1 - 1e-9)
     assert result.disk.peak == pytest.approx(dense, rel=1e-6)
     assert result.disk.alpha == pytest.approx(2 / dense, rel=1e-6)
@@ -183,11 +223,11 @@ def test_disk_margin_formulas():
 # --- crossings against an independent dense evaluation ----------------------------------------------------
 def test_crossings_against_python_control_on_a_dense_grid(model, results):
     """Every sign change of Im L with Re L < 0 (and of |L| - 1) on 20,000 log-spaced points from 1e-6 to 0.3 Hz
-    (python-control's dense LU) is a reported crossing, and no reported crossing there is missing."""
+    (a dense LU, dense_response) is a reported crossing, and no reported crossing there is missing."""
     result = results["gimbal default (roll-off, 0.1 s)"]
     L = loop_transfer(model, "gimbal", G, W)
     omega = HZ * np.geomspace(1e-6, 0.3, 20000)
-    g = control.frequency_response(L, omega).complex.ravel()
+    g, _ = dense_response(L, omega)
     i = np.flatnonzero((np.sign(g.imag[:-1]) != np.sign(g.imag[1:])) & (g.real[:-1] < 0))
     reported = np.array([c.frequency for c in result.phase_crossings if omega[0] < c.frequency < omega[-1]])
     assert len(i) == len(reported) >= 8
@@ -195,9 +235,11 @@ def test_crossings_against_python_control_on_a_dense_grid(model, results):
     i = np.flatnonzero(np.sign(np.abs(g[:-1]) - 1) != np.sign(np.abs(g[1:]) - 1))
     reported = np.array([c.frequency for c in result.gain_crossings])
     assert len(i) == len(reported) == 1 and omega[i[0]] <= reported[0] <= omega[i[0] + 1]
-    # at each crossing python-control agrees: phase -180 deg, |L| = 1 / GM
+    # at each crossing the dense evaluation agrees: phase -180 deg, |L| = 1 / GM, to 1e-8 relative; its own
+    # error there, eps * kappa, is asserted <= 1e-9 (a tenth)
     pc = [c for c in result.phase_crossings if c.gain_margin < 1e6]
-    gc = control.frequency_response(L, [c.frequency for c in pc]).complex.ravel()
+    gc, eps_kappa = dense_response(L, [c.frequency for c in pc])
+    assert eps_kappa.max() <= 1e-9
     np.testing.assert_allclose(np.abs(np.angle(gc, deg=True)), 180.0, atol=1e-6)
     np.testing.assert_allclose(1 / np.abs(gc), [c.gain_margin for c in pc], rtol=1e-8)
 
