@@ -159,10 +159,11 @@ def second_order_eigenvalues(model, D_B):
 
 def test_root_locus_map_is_wrong_at_40_modes_where_eigenvalues_are_right():
     """eps_dot / T_B of the 40-mode model (81 states, physical coordinates theta, beta, W): the roots of
-    den + k num (control.root_locus_map) are off by up to ~4 % and put poles in the right half-plane,
-    at D_B = 100 N m s; the eigenvalues of the closed-loop state matrix agree with a direct eig of
+    den + k num (control.root_locus_map) are off by up to ~4 % and, without slycot, put poles in the
+    right half-plane, at D_B = 100 N m s; the eigenvalues of the closed-loop state matrix agree with a direct eig of
     A - k b c^T and with an independent QZ route on the second-order mechanics to 1e-6 and are all
-    stable (collocated rate feedback).  At 12 modes python-control is still right (1e-8)."""
+    stable (collocated rate feedback).  At 12 modes python-control is still right (1e-8; with slycot only
+    above 0.02 rad/s)."""
     model = rb.BoomModel(rb.nominal(), n_modes=40)
     G = model.linearize()["eps_dot", "T_B"]
     k = 100.0
@@ -179,7 +180,12 @@ def test_root_locus_map_is_wrong_at_40_modes_where_eigenvalues_are_right():
     assert max(np.min(np.abs(independent - z)) / abs(z) for z in fast) < 1e-6
     assert ours.real.max() <= 0.0
     assert matched_error(theirs, direct, floor=1e-2) > 1e-2
-    assert theirs.real.max() > 1e-1  # spurious instability
+    # python-control converts to den + k num with numpy polynomials (spurious instability) or, with slycot,
+    # SLICOT's TB04AD (still off by more than 1e-2, but its roots stay in the left half-plane)
+    if control.exception.slycot_check():
+        assert theirs.real.max() < 0.0
+    else:
+        assert theirs.real.max() > 1e-1  # spurious instability
 
     model12 = rb.BoomModel(rb.nominal(), n_modes=12)
     G12 = model12.linearize()["eps_dot", "T_B"]
@@ -187,6 +193,11 @@ def test_root_locus_map_is_wrong_at_40_modes_where_eigenvalues_are_right():
         warnings.simplefilter("ignore")
         theirs12 = control.root_locus_map(G12, [k]).loci[0]
     ours12 = root_locus(model12, "D_B", [k], gimbal=GimbalLoop(K_B=0.0, D_B=0.0)).loci[0]
+    if control.exception.slycot_check():
+        # TB04AD's polynomials lose the roots near the origin (a spurious +8e-4 1/s beside ours at 0 and
+        # -7.9e-8): python-control is right only above 0.02 rad/s there, and those are compared
+        theirs12, ours12 = theirs12[np.abs(theirs12) > 0.02], ours12[np.abs(ours12) > 0.02]
+        assert len(theirs12) == len(ours12) >= 20
     assert matched_error(theirs12, ours12, floor=1e-2) < 1e-7
 
 
