@@ -59,7 +59,7 @@ def reference(sys, omega) -> np.ndarray:
         A, B, C = (mpmath.matrix(m.tolist()) for m in (sys.A, sys.B, sys.C))
         eye = mpmath.eye(sys.nstates)
         for f, w in enumerate(omega):
-            G = C * mpmath.lu_solve(mpmath.mpc(0, w) * eye - A, B)
+            G = C * (mpmath.inverse(mpmath.mpc(0, w) * eye - A) * B)  # 34 digits: far beyond any kappa here
             out[:, :, f] = np.array(G.tolist(), dtype=complex) + sys.D
     return out
 
