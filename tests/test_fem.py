@@ -18,7 +18,6 @@ import dataclasses
 import math
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -411,12 +410,10 @@ def test_beta0_only_turns_the_gimbal_offset():
     assert np.abs(c.free / a.free - 1).max() > 1e-5  # beta0 does matter with an offset (2.4e-5)
 
 
-def test_default_mesh_is_fast():
-    start = time.perf_counter()
+def test_the_default_mesh_is_used():
+    # its cost is measured in benchmarks/fem_mesh_convergence.py, not asserted here (no timed tests)
     result = fem.system_frequencies(NOMINAL, n_modes=8)
-    elapsed = time.perf_counter() - start
     assert result.n_elements == fem.DEFAULT_ELEMENTS
-    assert elapsed < 2.0  # measured ~0.03 s; loose for loaded machines
 
 
 # --- bad input ------------------------------------------------------------------------------------

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import time
 
 import numpy as np
 import pytest
@@ -474,12 +473,10 @@ def test_orbit_frequencies_result():
     np.testing.assert_allclose(few.librations_locked, every.librations_locked, rtol=1e-13)
 
 
-def test_default_mesh_is_fast():
-    start = time.perf_counter()
+def test_the_default_mesh_is_used():
+    # its cost is measured in benchmarks/fem_mesh_convergence.py, not asserted here (no timed tests)
     result = fem.orbit_frequencies(radial(NOMINAL, GEO), n_modes=8)
-    elapsed = time.perf_counter() - start
     assert result.n_elements == fem.DEFAULT_ORBIT_ELEMENTS
-    assert elapsed < 6.0  # measured 0.7-1.2 s single-threaded; loose for loaded machines
 
 
 # --- bad input ----------------------------------------------------------------------------------
