@@ -424,13 +424,8 @@ class Margins:
         lines.append(f"disk margin (symmetric): alpha = {d.alpha:.6g} (max |S - T| = {d.peak:.6g} at "
                      f"{d.frequency_hz:.6g} Hz); gain {d.gain_margin[0]:.4g} to {d.gain_margin[1]:.4g} "
                      f"({d.gain_margin_db[0]:+.2f} / {d.gain_margin_db[1]:+.2f} dB), phase +-{d.phase_margin:.2f} deg")
-        limit = rate_gain_limit
-        if limit is not None:
-            value = ("none up to the search bound" if not math.isfinite(limit.value)
-                     else f"D_B < {limit.value:.6g} N m s")
-            flag = "  [truncation-limited]" if limit.truncation_limited else ""
-            lines.append(f"delay study (rate gain alone, K_B held, delay {limit.fixed:g} s): {value}; "
-                         f"{limit.note}{flag}")
+        if rate_gain_limit is not None:
+            lines.append(rate_gain_limit.report())
         lines.append("closed-loop poles (damp)")
         lines.append(poles_table(self.poles))
         return "\n".join(lines)

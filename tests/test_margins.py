@@ -415,10 +415,11 @@ def test_report_is_the_margins_command_text(capsys, results):
 
 
 def test_report_with_the_delay_study_and_the_short_repr(results):
-    from types import SimpleNamespace
+    from reactionboom.locus import StabilityLimit
 
     r = results["gimbal default (roll-off, 0.1 s)"]
-    limit = SimpleNamespace(value=12.7, truncation_limited=True, fixed=0.1, note="set by flexible 1")
+    limit = StabilityLimit("D_B", 12.7, (12.6, 12.8), "flexible 1", 0.0857, 0.1, truncation_limited=True,
+                           note="set by flexible 1")
     lines = r.report(limit).splitlines()
     assert ("delay study (rate gain alone, K_B held, delay 0.1 s): D_B < 12.7 N m s; set by flexible 1"
             "  [truncation-limited]") in lines

@@ -246,7 +246,6 @@ def test_result_repr_is_short(gimbal4):
     text = repr(gimbal4)
     assert text == (f"<TuningResult gimbal feasible: K_B={gimbal4.gimbal.K_B:.4g} D_B={gimbal4.gimbal.D_B:.4g}>")
     assert "\n" not in text
-    assert gimbal4.config_comment() == gimbal4._config_comment()
     assert gimbal4.config_comment().splitlines()[1:] == [r.line() for r in gimbal4.requirements]
 
 

@@ -214,7 +214,6 @@ class TuningResult:
         lines += [r.line() for r in self.requirements]
         return "\n".join(lines)
 
-    _config_comment = config_comment  # the name the command line used
 
 
 def format_number(x: float) -> str:
