@@ -224,6 +224,32 @@ def test_both_loops_tuned_for_the_nominal_craft_and_variations(name):
     assert r.requirement("min_gain_margin_gimbal").achieved >= tuning.DEFAULT_MIN_GAIN_MARGIN
 
 
+def test_evaluating_a_tuned_pair_reproduces_the_tuners_measurement():
+    """evaluate_loops on the pair tune_loops returns measures every requirement as the tuner reported it
+    (the same Designer measurement: equal to round-off, 1e-9 relative covers eig's ~1e-13 on these poles
+    and the bandwidth's Brent xtol 1e-10 relative); on a 2x heavier tip the same loops are measured, not
+    retuned (the gains are kept, the achieved values move)."""
+    model = model_of()
+    tuned = tune_loops(model)
+    again = tuning.evaluate_loops(model, tuned.gimbal, tuned.wheel, bandwidth_hz=tuning.DEFAULT_BANDWIDTH_HZ)
+    assert again.tuned == "none" and again.feasible == tuned.feasible
+    measured = {r.name: r for r in again.requirements}
+    for r in tuned.requirements:
+        if r.name == "rolloff_factor":
+            continue  # a design choice of the tuner, checked only when asked for
+        assert measured[r.name].met == r.met, r.name
+        if math.isfinite(r.achieved):
+            assert measured[r.name].achieved == pytest.approx(r.achieved, rel=1e-9), r.name
+    heavy = tuning.evaluate_loops(model_of(tip=TipMass(2 * _C.tip.mass)), tuned.gimbal, tuned.wheel)
+    assert (heavy.gimbal, heavy.wheel) == (tuned.gimbal, tuned.wheel)
+    assert heavy.requirement("rigid_damping").achieved != pytest.approx(tuned.requirement("rigid_damping").achieved,
+                                                                        rel=1e-3)
+    with pytest.raises(ParameterError, match="both loops"):
+        tuning.evaluate_loops(model, tuned.gimbal, None)
+    with pytest.raises(ParameterError, match="unknown requirement"):
+        tuning.evaluate_loops(model, tuned.gimbal, tuned.wheel, bandwith_hz=1e-4)
+
+
 def test_overlapping_loops_are_reported_not_hidden():
     """A 12 h orbit with the geosynchronous bandwidth: the loops' bands overlap and the requirements cannot
     all be met; the result says so."""

@@ -82,6 +82,9 @@ Both loops (:func:`tune_loops`): block coordinate descent -- the gimbal loop tun
 loop closed (first its rigid-body design), then the wheel loop with that gimbal loop, repeated (the
 gimbal roll-off corner placed in the first sweep and kept after) until no gain changes by more than
 1e-4 relative (at most :data:`MAX_SWEEPS` sweeps).
+
+A given pair of loops (nothing tuned, any model -- e.g. a perturbed satellite): :func:`evaluate_loops`, the
+same measurement as the joint tuner's last step.
 """
 
 from ..poles import track_subset
@@ -90,13 +93,13 @@ from .defaults import *  # noqa: F403  (the defaults and fixed constants: defaul
 from .design import pole_groups
 from .family import PARAMETERS, ClosedLoopFamily, attitude_bandwidth, flexible_margins, step_output
 from .gimbal import tune_gimbal_loop
-from .joint import tune_loops
+from .joint import evaluate_loops, tune_loops
 from .result import Requirement, TuningError, TuningResult
 from .wheel import tune_wheel_loop
 
 __all__ = [
     *defaults.__all__,
     "PARAMETERS", "ClosedLoopFamily", "Requirement", "TuningError", "TuningResult",
-    "attitude_bandwidth", "flexible_margins", "pole_groups", "step_output", "track_subset", "tune_gimbal_loop",
-    "tune_loops", "tune_wheel_loop"
+    "attitude_bandwidth", "evaluate_loops", "flexible_margins", "pole_groups", "step_output", "track_subset",
+    "tune_gimbal_loop", "tune_loops", "tune_wheel_loop"
 ]

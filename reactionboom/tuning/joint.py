@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import time
 
-from ..errors import ParameterError
-from ..loops import RollOff, WheelLoop, check_model, rigid_body_wheel_gains
+from ..errors import ParameterError, check_finite
+from ..loops import GimbalLoop, RollOff, WheelLoop, check_loops, check_model, rigid_body_wheel_gains
 from ..progress import Progress, notify
 from ..statespace import BoomModel
 from ..units import HZ
@@ -78,30 +78,9 @@ def tune_loops(model: BoomModel, *, progress: Progress | None = None, **requirem
         if sweep > 1 and max(abs(a / b - 1) for a, b in zip(new, history[-2], strict=True)) < 1e-4:
             break
     gimbal = g_res.gimbal
-    # the final pair, measured together
-    designer = Designer(model, gimbal, wheel, wheel_open=False)
-    p = designer.family.params(gimbal, wheel)
-    w_att = designer.bandwidth(p, attitude_hint(model, gimbal))
     target = g_res.requirement("bandwidth_hz").required if any(r.name == "bandwidth_hz" for r in g_res.requirements) \
-        else w_att / HZ
-    dist = check_disturbance(w_req.get("disturbance", DEFAULT_DISTURBANCE), w_req.get("disturbance_level"),
-                              w_req.get("firing", DEFAULT_FIRING))
-    settle = "settling_time" in g_req and g_req["settling_time"] is not None
-    ev = designer.measure(p, w_hint=HZ * target, canonical=True, margins=("gimbal", "wheel"),
-                          settling=settle, disturbance=dist)
-    gm = requirements.get("min_gain_margin", DEFAULT_MIN_GAIN_MARGIN)
-    zf = requirements.get("min_flexible_damping", DEFAULT_MIN_FLEXIBLE_DAMPING)
-    reqs = gimbal_requirements(ev, None if settle else HZ * target, g_req.get("settling_time"),
-                                g_req.get("rigid_damping", DEFAULT_RIGID_DAMPING), g_req.get("delay", DEFAULT_DELAY),
-                                gm, zf, gimbal)
-    reqs = [r for r in reqs if not r.name.startswith("min_gain_margin") and r.name not in
-            ("min_flexible_damping", "stability")]
-    reqs += [r for r in wheel_requirements(ev, model.config.orbit.rate,
-                                            w_req.get("libration_damping", DEFAULT_LIBRATION_DAMPING),
-                                            factor, w_req.get("wheel_speed_limit", DEFAULT_WHEEL_SPEED_LIMIT), dist,
-                                            gm, zf, wheel)
-             if not r.name.startswith("min_gain_margin") and r.name not in ("min_flexible_damping", "stability")]
-    reqs += margin_requirements(ev, gm, zf, ("gimbal", "wheel"))
+        else None
+    ev, reqs = measure_pair(model, gimbal, wheel, requirements, bandwidth_hz=target, rolloff_factor=factor)
     notify(progress, steps, steps, what)
     reason = "; ".join(part for part in (g_res.reason, w_res.reason) if part)
     if not all(r.met for r in reqs) and not reason:
@@ -111,5 +90,77 @@ def tune_loops(model: BoomModel, *, progress: Progress | None = None, **requirem
     method = (f"block coordinate descent, {len(history)} sweep(s): the gimbal loop tuned with the wheel loop closed, "
               "then the wheel loop with that gimbal loop")
     return make_result("both", model, gimbal, wheel, ev, reqs, reason, method, time.perf_counter() - t0)
+
+
+def measure_pair(model: BoomModel, gimbal: GimbalLoop, wheel: WheelLoop, requirements: dict, *,
+                 bandwidth_hz: float | None, rolloff_factor=DEFAULT_ROLLOFF_FACTOR):
+    """``(Evaluation, [Requirement])`` of both loops closed together, every requirement of both tuners.
+
+    ``bandwidth_hz``: the bandwidth required (``None``: the achieved one, so that requirement is met);
+    ``rolloff_factor``: the wheel roll-off corner required (``None``: not checked).
+    """
+    g_req = {k: v for k, v in requirements.items() if k in _GIMBAL_KEYS + _SHARED_KEYS}
+    w_req = {k: v for k, v in requirements.items() if k in _WHEEL_KEYS + _SHARED_KEYS}
+    designer = Designer(model, gimbal, wheel, wheel_open=False)
+    p = designer.family.params(gimbal, wheel)
+    target = designer.bandwidth(p, attitude_hint(model, gimbal)) / HZ if bandwidth_hz is None else bandwidth_hz
+    dist = check_disturbance(w_req.get("disturbance", DEFAULT_DISTURBANCE), w_req.get("disturbance_level"),
+                              w_req.get("firing", DEFAULT_FIRING))
+    settle = g_req.get("settling_time") is not None
+    ev = designer.measure(p, w_hint=HZ * target, canonical=True, margins=("gimbal", "wheel"),
+                          settling=settle, disturbance=dist)
+    gm = requirements.get("min_gain_margin", DEFAULT_MIN_GAIN_MARGIN)
+    zf = requirements.get("min_flexible_damping", DEFAULT_MIN_FLEXIBLE_DAMPING)
+    shared = ("min_flexible_damping", "stability")
+    reqs = gimbal_requirements(ev, None if settle else HZ * target, g_req.get("settling_time"),
+                                g_req.get("rigid_damping", DEFAULT_RIGID_DAMPING), g_req.get("delay", DEFAULT_DELAY),
+                                gm, zf, gimbal)
+    reqs = [r for r in reqs if not r.name.startswith("min_gain_margin") and r.name not in shared]
+    reqs += [r for r in wheel_requirements(ev, model.config.orbit.rate,
+                                            w_req.get("libration_damping", DEFAULT_LIBRATION_DAMPING),
+                                            rolloff_factor, w_req.get("wheel_speed_limit", DEFAULT_WHEEL_SPEED_LIMIT),
+                                            dist, gm, zf, wheel)
+             if not r.name.startswith("min_gain_margin") and r.name not in shared]
+    reqs += margin_requirements(ev, gm, zf, ("gimbal", "wheel"))
+    return ev, reqs
+
+
+def evaluate_loops(model: BoomModel, gimbal: GimbalLoop, wheel: WheelLoop, **requirements) -> TuningResult:
+    """Measure a given pair of loops against every requirement of :func:`tune_loops` (nothing tuned).
+
+    The same measurement as the last step of :func:`tune_loops` (both loops closed together), on any model:
+    the requirements are the tuners' keywords (``bandwidth_hz``, ``rigid_damping``, ``libration_damping``,
+    ``min_gain_margin``, ``min_flexible_damping``, ``wheel_speed_limit``, ``disturbance``, ...); without
+    ``bandwidth_hz`` the achieved bandwidth is reported (and met); ``delay`` defaults to the gimbal loop's
+    own delay and the wheel roll-off corner is checked only when ``rolloff_factor`` is given.
+    ``result.tuned`` is ``"none"``.
+
+    Examples
+    --------
+    >>> import reactionboom as rb
+    >>> from reactionboom.loops import DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP
+    >>> r = evaluate_loops(rb.BoomModel(rb.nominal(), n_modes=4), DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP)
+    >>> r.tuned, r.requirement("stability").met
+    ('none', True)
+    """
+    t0 = time.perf_counter()
+    check_model(model)
+    if gimbal is None or wheel is None:
+        raise ParameterError("evaluate_loops measures both loops closed: give a GimbalLoop and a WheelLoop")
+    gimbal, wheel = check_loops(gimbal, wheel)
+    unknown = sorted(set(requirements) - set(_GIMBAL_KEYS + _WHEEL_KEYS + _SHARED_KEYS) - {"diagnose"})
+    if unknown:
+        raise ParameterError(f"unknown requirement(s) {', '.join(unknown)}; accepted: "
+                             f"{', '.join(k for k in _GIMBAL_KEYS + _WHEEL_KEYS + _SHARED_KEYS if k != 'diagnose')}")
+    requirements = {"delay": gimbal.delay, **requirements}
+    bandwidth = requirements.get("bandwidth_hz")
+    if bandwidth is not None:
+        bandwidth = check_finite("bandwidth_hz", bandwidth, positive=True)
+    ev, reqs = measure_pair(model, gimbal, wheel, requirements, bandwidth_hz=bandwidth,
+                            rolloff_factor=requirements.get("rolloff_factor"))
+    reason = "; ".join(f"{r.description}: {format_number(r.achieved)} against {r.relation} "
+                       f"{format_number(r.required)}" for r in reqs if not r.met)
+    return make_result("none", model, gimbal, wheel, ev, reqs, reason, "evaluated (both loops closed, nothing tuned)",
+                       time.perf_counter() - t0)
 
 
