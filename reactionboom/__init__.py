@@ -4,8 +4,13 @@ The names a designer uses in a notebook are here, as python-control's are at ``c
 
     import reactionboom as rb
     model = rb.BoomModel(rb.nominal())
-    result = rb.margins(model, "gimbal")
+    result = rb.margins(model, "gimbal", gimbal=rb.DEFAULT_GIMBAL_LOOP, wheel=rb.DEFAULT_WHEEL_LOOP)
     result.plot()                          # or rb.margins_plot(result, ax=axes)
+
+One rule for the loops: wherever a function takes ``gimbal=`` and ``wheel=`` control laws (the closed loop,
+its poles, responses, root loci, margins, Nyquist), a law not given is open (``None``); nothing closes a
+default loop behind your back.  The tuners are the one exception by purpose: the loop held fixed while the
+other is tuned defaults to its default law (pass ``None`` to tune against it open).
 
 Everything is imported on first use, so ``import reactionboom`` (and ``import reactionboom.beam``)
 loads neither python-control nor matplotlib (see docs/architecture.md).  Each name lives in the module
@@ -59,7 +64,7 @@ Errors (``errors``)
 
 ``rb.margins`` is both the module :mod:`reactionboom.margins` and, called, its function
 :func:`~reactionboom.margins.margins` (likewise ``rb.nyquist``): the module is made callable, so that
-``rb.margins(model)`` works whether or not something imported the module first.
+``rb.margins(model, ...)`` works whether or not something imported the module first.
 """
 
 from __future__ import annotations

@@ -1,5 +1,12 @@
 """The two control loops of the reaction-boom satellite, as named python-control systems.
 
+**One rule for every function that takes the laws** (``gimbal=``, ``wheel=``: :func:`closed_loop`,
+:func:`loop_transfer`, :func:`reactionboom.locus.closed_loop_poles`, :func:`reactionboom.locus.root_locus`,
+:func:`reactionboom.response.linear_response`, ``nonlinear_response``, :func:`reactionboom.margins.margins`,
+:func:`reactionboom.nyquist.nyquist`, :func:`reactionboom.tuning.pole_groups`): a law not given is open
+(``None``: zero torque); the defaults :data:`DEFAULT_GIMBAL_LOOP` and :data:`DEFAULT_WHEEL_LOOP` are used only
+where passed.  The tuners alone hold the loop they do not tune at its default law unless told otherwise.
+
 Control laws (the paper's, signs fixed by the physics and checked in ``tests/test_loops.py``)
 ---------------------------------------------------------------------------------------------
 Gimbal loop (the attitude loop; horizon sensor and gimbal-rate pick-off)::

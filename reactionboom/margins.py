@@ -66,8 +66,6 @@ from .errors import ParameterError
 from .frequency import ORIGIN_RADIUS, BodeData, Resolvent, bode_data, frequency_grid
 from .locus import closed_loop_poles
 from .loops import (
-    DEFAULT_GIMBAL_LOOP,
-    DEFAULT_WHEEL_LOOP,
     GimbalLoop,
     WheelLoop,
     check_loops,
@@ -500,13 +498,20 @@ def _gain_text(g: float) -> str:
 
 
 # --- the computation ------------------------------------------------------------------------------------
-def _check_loop(loop, gimbal, wheel) -> None:
+def check_broken_loop(loop, gimbal, wheel) -> tuple[GimbalLoop, WheelLoop]:
+    """The loops, checked, for breaking ``loop``: it must be one of :data:`LOOPS`, given (a loop not
+    given is open) and have a non-zero gain."""
     if loop not in LOOPS:
         raise ParameterError(f"loop must be 'gimbal' or 'wheel', got {loop!r}")
+    if (gimbal if loop == "gimbal" else wheel) is None:
+        raise ParameterError(f"the {loop} loop is not given (a loop not given is open): there is no loop to break; "
+                             f"pass {loop}=, e.g. reactionboom.loops.DEFAULT_{loop.upper()}_LOOP")
+    gimbal, wheel = check_loops(gimbal, wheel)
     gains = (gimbal.K_B, gimbal.D_B) if loop == "gimbal" else (wheel.K_W, wheel.D_W)
     if not any(gains):
         names = "K_B, D_B" if loop == "gimbal" else "K_W, D_W"
         raise ParameterError(f"the {loop} loop is open ({names} all zero): there is no loop to break")
+    return gimbal, wheel
 
 
 def _default_range(L: control.StateSpace, res: Resolvent) -> tuple[float, float]:
@@ -622,8 +627,8 @@ def _note(loop: str, stable: bool, unstable_poles: list[Pole], neutral: int, ope
     return text
 
 
-def margins(model: BoomModel, loop: str = "gimbal", *, gimbal: GimbalLoop | None = DEFAULT_GIMBAL_LOOP,
-            wheel: WheelLoop | None = DEFAULT_WHEEL_LOOP, points: int = DEFAULT_POINTS,
+def margins(model: BoomModel, loop: str = "gimbal", *, gimbal: GimbalLoop | None = None,
+            wheel: WheelLoop | None = None, points: int = DEFAULT_POINTS,
             wmin: float | None = None, wmax: float | None = None) -> Margins:
     """Margins of one loop broken at the plant input, from the state-space frequency response of ``L``.
 
@@ -634,9 +639,9 @@ def margins(model: BoomModel, loop: str = "gimbal", *, gimbal: GimbalLoop | None
     loop : str
         ``"gimbal"`` (``L`` broken at ``T_B``) or ``"wheel"`` (at ``T_W``).
     gimbal, wheel : GimbalLoop, WheelLoop or None
-        The loops (default :data:`~reactionboom.loops.DEFAULT_GIMBAL_LOOP`,
-        :data:`~reactionboom.loops.DEFAULT_WHEEL_LOOP`); ``None`` leaves the other loop open.  The
-        rate pick-off delay is the loop's Pade approximation, as in every linear system of the toolbox.
+        The loops; a loop not given is open (the toolbox's one rule, :mod:`reactionboom.loops`), so the
+        loop broken must be given (e.g. :data:`~reactionboom.loops.DEFAULT_GIMBAL_LOOP`).  The rate
+        pick-off delay is the loop's Pade approximation, as in every linear system of the toolbox.
     points : int
         Log-spaced base points of the grid (refined around every lightly damped pole and zero of ``L``).
     wmin, wmax : float, optional
@@ -656,15 +661,16 @@ def margins(model: BoomModel, loop: str = "gimbal", *, gimbal: GimbalLoop | None
     Examples
     --------
     >>> import reactionboom as rb
-    >>> m = margins(rb.BoomModel(rb.nominal(), n_modes=4), "gimbal")
+    >>> from reactionboom.loops import DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP
+    >>> m = margins(rb.BoomModel(rb.nominal(), n_modes=4), "gimbal", gimbal=DEFAULT_GIMBAL_LOOP,
+    ...             wheel=DEFAULT_WHEEL_LOOP)
     >>> m.stable, m.modes[0].label
     (True, 'flexible 1')
     >>> bool(1 < m.modes[0].gain_margin < 10 and 0 < m.disk.alpha < 2)
     True
     """
     check_model(model)
-    gimbal, wheel = check_loops(gimbal, wheel)
-    _check_loop(loop, gimbal, wheel)
+    gimbal, wheel = check_broken_loop(loop, gimbal, wheel)
     L = loop_transfer(model, loop, gimbal, wheel)
     res = Resolvent.of(L)
     if wmin is None or wmax is None:

@@ -53,8 +53,8 @@ from scipy.optimize import minimize_scalar
 from .errors import ParameterError
 from .frequency import ORIGIN_RADIUS, freqresp, frequency_grid
 from .locus import STABILITY_TOLERANCE
-from .loops import DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP, GimbalLoop, WheelLoop, check_loops, loop_transfer
-from .margins import DEFAULT_POINTS, LOOPS
+from .loops import GimbalLoop, WheelLoop, loop_transfer
+from .margins import DEFAULT_POINTS, check_broken_loop
 from .statespace import BoomModel
 from .units import HZ
 
@@ -269,8 +269,8 @@ def _closest_approach(L: control.StateSpace, omega: np.ndarray, G: np.ndarray) -
     return best, where, complex(freqresp(L, [where], input=0, output=0)[0])
 
 
-def nyquist(model: BoomModel, loop: str = "gimbal", *, gimbal: GimbalLoop | None = DEFAULT_GIMBAL_LOOP,
-            wheel: WheelLoop | None = DEFAULT_WHEEL_LOOP, omega=None, points: int = DEFAULT_POINTS) -> NyquistData:
+def nyquist(model: BoomModel, loop: str = "gimbal", *, gimbal: GimbalLoop | None = None,
+            wheel: WheelLoop | None = None, omega=None, points: int = DEFAULT_POINTS) -> NyquistData:
     """Nyquist curve of one loop broken at the plant input, python-control's encirclement count, the
     right-half-plane poles and the distance to ``-1`` (module docstring, "Method").
 
@@ -280,8 +280,8 @@ def nyquist(model: BoomModel, loop: str = "gimbal", *, gimbal: GimbalLoop | None
     loop : {"gimbal", "wheel"}
         Where ``L`` is broken: at the plant input ``T_B`` or ``T_W``.
     gimbal, wheel : GimbalLoop, WheelLoop or None
-        The controller, as in :func:`reactionboom.margins.margins` (the nominal loops by default;
-        ``None`` for a loop left open).
+        The controller, as in :func:`reactionboom.margins.margins`: a loop not given is open, so the loop
+        broken must be given (e.g. :data:`~reactionboom.loops.DEFAULT_GIMBAL_LOOP`).
     omega : array_like, optional
         Frequencies (rad/s), positive, of the positive imaginary axis; default
         :func:`~reactionboom.frequency.frequency_grid` of ``L`` over its default range (a decade below the
@@ -302,16 +302,12 @@ def nyquist(model: BoomModel, loop: str = "gimbal", *, gimbal: GimbalLoop | None
     Examples
     --------
     >>> import reactionboom as rb
-    >>> data = nyquist(rb.BoomModel(rb.nominal(), n_modes=4), "gimbal")
+    >>> data = nyquist(rb.BoomModel(rb.nominal(), n_modes=4), "gimbal", gimbal=rb.DEFAULT_GIMBAL_LOOP,
+    ...                wheel=rb.DEFAULT_WHEEL_LOOP)
     >>> data.encirclements, data.open_loop_unstable, data.closed_loop_unstable, data.criterion_holds
     (-2, 2, 0, True)
     """
-    gimbal, wheel = check_loops(gimbal, wheel)  # the model is checked by loop_transfer
-    if loop not in LOOPS:
-        raise ParameterError(f"loop must be 'gimbal' or 'wheel', got {loop!r}")
-    gains = (gimbal.K_B, gimbal.D_B) if loop == "gimbal" else (wheel.K_W, wheel.D_W)
-    if not any(gains):
-        raise ParameterError(f"the {loop} loop is open (its gains are all zero): there is no loop to break")
+    gimbal, wheel = check_broken_loop(loop, gimbal, wheel)  # the model is checked by loop_transfer
     L = loop_transfer(model, loop, gimbal, wheel)
     poles = np.linalg.eigvals(L.A)
     if omega is None:  # up to two decades above every pole, as margins (the wheel channel's own default

@@ -12,10 +12,14 @@ import pytest
 import reactionboom as rb
 from reactionboom.display import cell, html_table
 from reactionboom.locus import closed_loop_poles, root_locus
+from reactionboom.loops import DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP
 from reactionboom.margins import margins
 from reactionboom.nyquist import nyquist
 from reactionboom.poles import Pole, PoleLabel, PoleTable, poles_html, poles_table
 from reactionboom.tuning import tune_gimbal_loop
+
+#: The default laws, passed explicitly (a loop not given is open).
+NOMINAL = {"gimbal": DEFAULT_GIMBAL_LOOP, "wheel": DEFAULT_WHEEL_LOOP}
 
 
 class Tables(HTMLParser):
@@ -95,7 +99,7 @@ def test_poles_html_escapes_labels():
 
 
 def test_margins_repr_is_short_and_html_has_the_margins_and_modes(model):
-    m = margins(model, "gimbal")
+    m = margins(model, "gimbal", **NOMINAL)
     assert len(repr(m)) < 300
     summary, modes = Tables(m._repr_html_()).tables
     names = [r[0] for r in summary["rows"]]
@@ -118,7 +122,7 @@ def test_tuning_result_repr_and_html(model):
 
 
 def test_nyquist_repr_and_html(model):
-    data = nyquist(model, "gimbal", points=400)
+    data = nyquist(model, "gimbal", points=400, **NOMINAL)
     assert len(repr(data)) < 300
     (t,) = Tables(data._repr_html_()).tables
     rows = {r[0]: r[2] for r in t["rows"]}

@@ -277,7 +277,7 @@ def test_orbit_off_leaves_the_momentum_pole_out_of_the_verdict():
     """With the orbit off the total angular momentum is conserved: one closed-loop pole stays at the origin
     for every gain; the loop is otherwise stable and the margins hold."""
     model = rb.BoomModel(dataclasses.replace(rb.nominal(), orbit=Orbit(0.0)), n_modes=6)
-    result = margins(model, "gimbal")
+    result = margins(model, "gimbal", gimbal=G, wheel=W)
     assert result.neutral == 1 and result.stable and "origin" in result.note
     L = loop_transfer(model, "gimbal", G, W)
     lam = np.linalg.eigvals(control.feedback(result.gain_margin * L, 1).A)
@@ -305,6 +305,17 @@ def test_damp_table_is_the_closed_loop_eigenvalues_with_labels(model, results):
     assert len(f1) == 2 and 0 < f1[0]["damping_ratio"] < rb.nominal().damping.ratio  # the roll-off's phase lag
 
 
+def test_a_loop_not_given_is_open(model):
+    """The toolbox's one rule (reactionboom.loops): the wheel loop not given is the wheel loop open, in the
+    margins as in the closed loop (the same closed-loop poles as closed_loop(model, G) without a wheel)."""
+    implicit = margins(model, "gimbal", gimbal=G)
+    explicit = margins(model, "gimbal", gimbal=G, wheel=None)
+    closed = margins(model, "gimbal", gimbal=G, wheel=W)
+    assert [p.value for p in implicit.poles] == [p.value for p in explicit.poles]
+    n_wheel_states = closed_loop(model, G, W).nstates - closed_loop(model, G).nstates
+    assert n_wheel_states > 0 and len(closed.poles) - len(implicit.poles) == n_wheel_states
+
+
 def test_arguments_are_checked(model):
     with pytest.raises(ParameterError, match="'gimbal' or 'wheel'"):
         margins(model, "pitch")
@@ -312,6 +323,8 @@ def test_arguments_are_checked(model):
         margins(model, "gimbal", gimbal=GimbalLoop(K_B=0.0, D_B=0.0))
     with pytest.raises(ParameterError, match="no loop to break"):
         margins(model, "wheel", wheel=None)
+    with pytest.raises(ParameterError, match=r"not given .*loops\.DEFAULT_GIMBAL_LOOP"):
+        margins(model, "gimbal")  # a loop not given is open, the loop broken included
     with pytest.raises(ParameterError, match="BoomModel"):
         margins(rb.nominal(), "gimbal")
     with pytest.raises(ParameterError, match="GimbalLoop"):
@@ -485,7 +498,7 @@ def test_margins_fmin_fmax_take_quantities_and_need_a_figure(tmp_path, capsys):
     capsys.readouterr()
     assert main(["margins", "--modes", "4", "--fmin", "1 mHz"]) == 2  # no figure to frame
     assert main(["margins", "--modes", "4", "-o", str(path), "--force", "--fmin", "1", "--fmax", "0.1"]) == 2
-    r = margins(rb.BoomModel(rb.nominal(), n_modes=4), "gimbal")
+    r = margins(rb.BoomModel(rb.nominal(), n_modes=4), "gimbal", gimbal=G, wheel=W)
     lo, hi = default_band(r)
     f = r.bode.frequency_hz
     # a decade below the lowest crossing that matters, a decade above flexible 2's resonance (GM ~ 50 < 100)

@@ -26,6 +26,9 @@ from reactionboom.margins import margins
 from reactionboom.nyquist import NyquistData, nyquist
 from reactionboom.params import Orbit
 
+#: The default laws, passed explicitly (a loop not given is open).
+NOMINAL = {"gimbal": DEFAULT_GIMBAL_LOOP, "wheel": DEFAULT_WHEEL_LOOP}
+
 G, W = DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP
 
 
@@ -78,7 +81,7 @@ def _scaled(loop: str, k: float):
 # --- the count against the eigenvalues ------------------------------------------------------------------
 @pytest.mark.parametrize("loop, expected", [("gimbal", (-2, 2, 0)), ("wheel", (0, 0, 0))])
 def test_default_loops(model, loop, expected):
-    data = nyquist(model, loop)
+    data = nyquist(model, loop, **NOMINAL)
     _check_criterion(data, model, loop, G, W)
     assert (data.encirclements, data.open_loop_unstable, data.closed_loop_unstable) == expected
     assert data.stable and data.neutral == 0
@@ -86,7 +89,7 @@ def test_default_loops(model, loop, expected):
 
 @pytest.mark.parametrize("loop", ["gimbal", "wheel"])
 def test_destabilised_past_the_reported_gain_margin(model4, loop):
-    m = margins(model4, loop)
+    m = margins(model4, loop, **NOMINAL)
     assert m.stable
     # the gimbal loop's nearest margin is upward (a flexible mode), the wheel loop's downward
     k = 1.2 * m.gain_margin if loop == "gimbal" else m.lower_gain_margin / 1.2
@@ -118,14 +121,14 @@ def test_reversed_sign_gains(model4, loop, gimbal, wheel):
 def test_orbit_off_poles_at_the_origin(model_no_orbit, loop):
     # rigid modes at the origin (a Jordan block that round-off splits into +-5e-10) and the conserved
     # angular momentum: a closed-loop pole at the origin that no internal torque moves
-    data = nyquist(model_no_orbit, loop)
+    data = nyquist(model_no_orbit, loop, **NOMINAL)
     _check_criterion(data, model_no_orbit, loop, G, W)
     assert data.neutral == 1 and data.stable
     assert data.indent_radius < 0.1 * data.omega[0] * 1.0000001
 
 
 def test_the_indentation_passes_right_of_the_free_wheel_pole(model4):
-    data = nyquist(model4, "wheel")
+    data = nyquist(model4, "wheel", **NOMINAL)
     r = data.indent_radius
     near = data.contour[np.abs(data.contour) < 0.999 * r]
     assert len(near) == 0  # nothing inside the indentation
@@ -138,7 +141,7 @@ def test_the_indentation_passes_right_of_the_free_wheel_pole(model4):
 # --- the distance to -1 ----------------------------------------------------------------------------------
 @pytest.mark.parametrize("loop", ["gimbal", "wheel"])
 def test_min_distance_is_the_minimum_and_brackets_the_disk_margin(model4, loop):
-    data = nyquist(model4, loop)
+    data = nyquist(model4, loop, **NOMINAL)
     d = data.min_distance
     L = loop_transfer(model4, loop, G, W)
     # the closest point is L at the reported frequency, and no frequency of a dense grid comes closer
@@ -150,13 +153,13 @@ def test_min_distance_is_the_minimum_and_brackets_the_disk_margin(model4, loop):
     assert np.min(np.abs(1.0 + freqresp(L, dense, input=0, output=0))) >= d * (1 - 1e-9)
     assert data.sensitivity_peak == pytest.approx(1.0 / d, rel=1e-15)
     # S - T = 2 S - 1  =>  2/d - 1 <= ||S - T|| <= 2/d + 1  =>  2d/(2+d) <= alpha <= 2d/(2-d)
-    alpha = margins(model4, loop).disk.alpha
+    alpha = margins(model4, loop, **NOMINAL).disk.alpha
     assert 2 * d / (2 + d) * (1 - 1e-9) <= alpha <= 2 * d / (2 - d) * (1 + 1e-9)
 
 
 # --- the data object -------------------------------------------------------------------------------------
 def test_repr_report_and_json(model4):
-    data = nyquist(model4, "gimbal")
+    data = nyquist(model4, "gimbal", **NOMINAL)
     assert len(repr(data)) < 200 and "N=-2" in repr(data)
     text = data.report()
     assert "N = -2" in text and "Z = N + P: 0 = -2 + 2 holds" in text and "min |1 + L|" in text
@@ -173,7 +176,7 @@ def test_bad_input_is_refused(model4):
     with pytest.raises(ParameterError, match="open"):
         nyquist(model4, "gimbal", gimbal=None)
     with pytest.raises(ParameterError, match="omega"):
-        nyquist(model4, "gimbal", omega=[0.0, 1.0])
+        nyquist(model4, "gimbal", omega=[0.0, 1.0], **NOMINAL)
 
 
 # --- the plot --------------------------------------------------------------------------------------------
@@ -184,7 +187,7 @@ def test_plot_draws_the_data_in_the_stated_compression(model4):
     from reactionboom.plots.nyquist import DEFAULT_LINEAR_RADIUS as R
     from reactionboom.plots.nyquist import nyquist_plot
 
-    data = nyquist(model4, "wheel")
+    data = nyquist(model4, "wheel", **NOMINAL)
     plot = nyquist_plot(data)
     try:
         assert isinstance(plot, control.ControlPlot) and plot.lines.shape == (1, 1)

@@ -44,7 +44,7 @@ def bode(model4):
 
 @pytest.fixture(scope="module")
 def margins_result(model4):
-    return rb.margins(model4, "gimbal", points=300)
+    return rb.margins(model4, "gimbal", gimbal=rb.DEFAULT_GIMBAL_LOOP, wheel=rb.DEFAULT_WHEEL_LOOP, points=300)
 
 
 @pytest.fixture(scope="module")
