@@ -23,7 +23,8 @@ from ..errors import ConfigError
 from ..params import Config, nominal
 from .loop_tables import loop_tables
 from .reading import check_keys, read_toml
-from .satellite import MODEL_TABLE, config_from_dict
+from .satellite import MODEL_TABLE, UNCERTAINTY_TABLE, config_from_dict
+from .uncertainty import check_design_uncertainty, uncertainty_entries
 
 #: Keys of ``[model]``.
 MODEL_KEYS = ("n_modes", "basis")
@@ -64,6 +65,8 @@ class DesignFile:
         The ``[model]`` table.
     raw : dict
         The parsed TOML (for messages that quote a value as written).
+    uncertainty : tuple of ParameterRange
+        The ``[uncertainty]`` table (:mod:`reactionboom.config.uncertainty`), empty when not given.
     """
 
     source: str | None = None
@@ -71,6 +74,7 @@ class DesignFile:
     loop_values: dict = field(default_factory=dict)
     model: ModelOptions = field(default_factory=ModelOptions)
     raw: dict = field(default_factory=dict, repr=False)
+    uncertainty: tuple = ()
 
 
 def model_options(source: str, entries) -> ModelOptions:
@@ -87,8 +91,13 @@ def model_options(source: str, entries) -> ModelOptions:
 def design_file_from_dict(data, *, source: str = "<config>") -> DesignFile:
     """Validate a parsed document whole into a :class:`DesignFile`."""
     config = config_from_dict(data, source=source)  # refuses unknown tables and non-table entries
-    return DesignFile(source=source, config=config, loop_values=loop_tables(source, data),
-                      model=model_options(source, data.get(MODEL_TABLE, {})), raw=data)
+    loop_values = loop_tables(source, data)
+    uncertainty = ()
+    if UNCERTAINTY_TABLE in data:
+        uncertainty = uncertainty_entries(source, data[UNCERTAINTY_TABLE])
+        check_design_uncertainty(source, uncertainty, config, loop_values)
+    return DesignFile(source=source, config=config, loop_values=loop_values,
+                      model=model_options(source, data.get(MODEL_TABLE, {})), raw=data, uncertainty=uncertainty)
 
 
 def read_design_file(path=None) -> DesignFile:

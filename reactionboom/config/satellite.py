@@ -73,6 +73,8 @@ SCHEMA: dict[str, dict[str, tuple[int, int, int]]] = {
 OTHER_TABLES: tuple[str, ...] = ("gimbal_loop", "wheel_loop")
 #: The model table (:mod:`reactionboom.config.document`), likewise accepted and left to its reader.
 MODEL_TABLE = "model"
+#: The uncertain parameters (:mod:`reactionboom.config.uncertainty`), likewise accepted and left to their reader.
+UNCERTAINTY_TABLE = "uncertainty"
 
 _TUBE_KEYS = ("diameter", "thickness", "density", "modulus")
 _DIRECT_KEYS = ("mass_per_length", "bending_stiffness")
@@ -155,7 +157,7 @@ def config_from_dict(data: dict, *, source: str = "<config>", base: Config | Non
         Where missing values come from; :func:`reactionboom.nominal` by default.
     """
     base = nominal() if base is None else base
-    check_tables(source, data, (*SCHEMA, *OTHER_TABLES, MODEL_TABLE))
+    check_tables(source, data, (*SCHEMA, *OTHER_TABLES, MODEL_TABLE, UNCERTAINTY_TABLE))
     for table, entries in data.items():
         if table in SCHEMA and not isinstance(entries, dict):
             raise ConfigError(f"{source}: {table} must be a table [{table}], got {entries!r}")
