@@ -115,7 +115,8 @@ def test_nothing_imports_cli(path):
 
 
 BELOW_STATESPACE = ("errors", "units", "params", "law", "config/reading", "config/satellite", "config/loop_tables",
-                    "config/spec", "config/document", "config/uncertainty", "beam", "fem", "gyroscopic", "model", "convergence", "poles")
+                    "config/spec", "config/document", "config/uncertainty", "beam", "fem", "gyroscopic", "model",
+                    "convergence", "poles")
 
 
 @pytest.mark.parametrize("stem", BELOW_STATESPACE)

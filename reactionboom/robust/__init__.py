@@ -29,7 +29,14 @@ from .evaluate import BANDWIDTH_FRACTION, DESIGN_ONLY, SampleResult, evaluate_sa
 from .executors import CONNECT_TIMEOUT, connect
 from .sampling import METHODS, sample_values, unit_points
 from .study import DEFAULT_MIN_PASS, RequirementSummary, RobustStudy, clopper_pearson, run_study
-from .uncertainty import UncertainParameter, UncertaintySet, apply_values, design_value, load_uncertainty, uncertainty_set
+from .uncertainty import (
+    UncertainParameter,
+    UncertaintySet,
+    apply_values,
+    design_value,
+    load_uncertainty,
+    uncertainty_set,
+)
 
 __all__ = [
     "BANDWIDTH_FRACTION", "CONNECT_TIMEOUT", "DEFAULT_MIN_PASS", "DESIGN_ONLY", "METHODS", "RequirementSummary",
