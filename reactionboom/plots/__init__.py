@@ -14,7 +14,8 @@ Plot functions (imported on first use, with matplotlib)
     :func:`nyquist_plot` (:class:`~reactionboom.nyquist.NyquistData`),
     :func:`spin_axis_path_plot`, :func:`graphical_method_plot`, :func:`spin_axis_cases_plot`,
     :func:`linear_nonlinear_plot`, :func:`linearisation_error_plot`, :func:`reaction_torque_plot`
-    (:mod:`reactionboom.coaxial`)
+    (:mod:`reactionboom.coaxial`),
+    :func:`pass_fraction_plot` (:class:`~reactionboom.robust.RobustStudy`)
 Files
     :func:`save_figure` (a Figure or a ControlPlot to PNG, SVG or PDF), :func:`check_figure_path`
     (cheap: no matplotlib)
@@ -43,6 +44,7 @@ _PLOTS = {
     "linearisation_error_plot": "reactionboom.plots.coaxial",
     "reaction_torque_plot": "reactionboom.plots.coaxial",
     "nyquist_plot": "reactionboom.plots.nyquist",
+    "pass_fraction_plot": "reactionboom.plots.pass_fractions",
 }
 
 __all__ = ["FIGURE_SUFFIXES", "check_figure_path", "save_figure", *sorted(_PLOTS)]
