@@ -82,7 +82,10 @@ def read_results(path, names, requirements, values) -> dict[int, SampleResult]:
     text = path.read_text(encoding="utf-8")
     lines = text.splitlines(keepends=True)
     if lines and not lines[-1].endswith("\n"):
-        lines = lines[:-1]  # a torn last row
+        lines = lines[:-1]  # a torn last row: cut off (atomically), so the next batch starts a line
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.partial")
+        tmp.write_text("".join(lines), encoding="utf-8")
+        os.replace(tmp, path)
     reader = list(csv.reader(lines))
     expected = columns(names, requirements)
     if not reader or reader[0] != expected:
