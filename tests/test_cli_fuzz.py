@@ -32,7 +32,8 @@ EXAMPLES = int(os.environ.get("REACTIONBOOM_FUZZ_EXAMPLES", "80"))
 UNITS = ["m", "ft", "in", "kg", "slug", "s", "ms", "h", "rad", "deg", "rev/day", "Hz", "mHz", "rad/s", "N*m",
          "N*m/rad", "N*m*s", "psi", "kg*m^2", "slug*ft^2", "lb", "furlong", "m^-400", "", "kg/m^3"]
 TABLES = {**{t: list(keys) for t, keys in SCHEMA.items()}, **{t: list(keys) for t, keys in LOOP_SCHEMA.items()},
-          "model": ["n_modes", "basis"]}
+          "model": ["n_modes", "basis"], "uncertainty": ['"tip.mass"', '"damping.ratio"', '"boom.bending_stiffness"',
+                                                         '"gimbal_loop.delay"', '"x.y"']}
 
 numbers = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True, width=64),
@@ -92,13 +93,15 @@ COMMANDS = {
     "step": (["--kind", "--amplitude", "--duration", "--on-time", "--points", "--gains", "--delay", "--quantum"],
              ["--modes", "1", "--points", "5", "--duration", "100"]),
     "convergence": (["--max-modes", "--k"], ["--max-modes", "1", "--basis", "pin-free"]),
+    "robust": (["--samples", "--method", "--seed", "--min-pass"],
+               ["--samples", "1", "--modes", "1", "--no-margins"]),
     "spin": (["--body", "--torqued", "--torque", "--duration", "--time", "--points"],
              ["--body", "1,2,3", "--torque", "1", "--duration", "1"]),
 }
 CHOICES = {"--basis": ["pin-free", "cantilever", "nope"], "--loop": ["gimbal", "wheel", "both", "x"],
            "--input": ["T_B", "F_J", "x"], "--signal": ["theta", "omega_w", "x"],
            "--kind": ["attitude", "thrust", "disturbance"], "--no-roll-off": ["gimbal", "wheel"],
-           "--param": ["K_B", "D_W", "delay", "tip_mass", "x"]}
+           "--param": ["K_B", "D_W", "delay", "tip_mass", "x"], "--method": ["mc", "lhs", "sobol", "corners", "x"]}
 STRUCTURED = {"--gains": st.builds(lambda k, v: f"{k}={v}", st.sampled_from(["K_B", "D_B", "K_W", "D_W", "X"]),
                                    option_value),
               "--range": st.builds(lambda a, b: f"{a}:{b}", numbers.map(repr), numbers.map(repr)),
@@ -106,7 +109,8 @@ STRUCTURED = {"--gains": st.builds(lambda k, v: f"{k}={v}", st.sampled_from(["K_
                                   numbers.map(repr)),
               "--modes": st.one_of(st.integers(-1, 3).map(str), st.text(max_size=4)),  # 300000: MemoryError
               "--points": st.one_of(st.integers(-1, 6).map(str), st.text(max_size=4)),
-              "--max-modes": st.integers(-1, 2).map(str), "--k": st.integers(-1, 2).map(str)}
+              "--max-modes": st.integers(-1, 2).map(str), "--k": st.integers(-1, 2).map(str),
+              "--samples": st.integers(-1, 2).map(str)}
 
 
 @st.composite

@@ -38,6 +38,7 @@ ROOT = Path(__file__).resolve().parent.parent
 GOLDEN = Path(__file__).resolve().parent / "golden"
 DESIGN = str(ROOT / "examples" / "design.toml")
 SPEC = str(ROOT / "examples" / "poles_spec.toml")
+UNCERTAINTY = str(ROOT / "examples" / "uncertainty.toml")
 RTOL = 1e-4
 ATOL = 1e-10
 #: Keys that measure the computer, not the design (compared for presence only).
@@ -69,6 +70,8 @@ COMMANDS = {
     "step_thrust_design": ["step", "--kind", "thrust", "--config", DESIGN, "--json"],
     "step_disturbance": ["step", "--kind", "disturbance", "--json"],
     "convergence": ["convergence", "--max-modes", "4", "--json"],
+    "robust_design": ["robust", "--config", DESIGN, "--uncertainty", UNCERTAINTY, "--samples", "3", "--modes", "4",
+                      "--seed", "1", "--json"],
     "spin": ["spin", "--body", "2,1.5,10", "--body", "1,2,-5", "--torque", "0.5", "--duration", "3", "--json"],
 }
 

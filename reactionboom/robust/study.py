@@ -33,7 +33,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..progress import Progress, notify
 from . import results_file
-from .evaluate import BANDWIDTH_FRACTION, SampleResult, evaluate_sample
+from .evaluate import BANDWIDTH_FRACTION, LOOPS, MARGIN_NAMES, SampleResult, evaluate_sample
 from .executors import batches_of, check_workers, default_batch_size, run_batches
 from .sampling import METHODS, check_samples, check_seed, sample_values
 
@@ -197,6 +197,23 @@ class RobustStudy:
     def all_passed(self) -> int:
         return sum(1 for s in self.samples if _all_met(s, self.summaries))
 
+    def margin_values(self, loop: str, name: str) -> np.ndarray:
+        """The margin ``name`` (:data:`~reactionboom.robust.evaluate.MARGIN_NAMES`) of ``loop`` over the samples
+        (NaN where not measured)."""
+        return np.array([s.margin(loop, name) for s in self.samples], dtype=float)
+
+    def margin_ranges(self) -> dict:
+        """``{loop: {margin: (min, median, max)}}`` over the samples where it was measured (empty when
+        margins were not measured)."""
+        out = {}
+        for loop in LOOPS:
+            for name in MARGIN_NAMES:
+                v = self.margin_values(loop, name)
+                v = v[~np.isnan(v)]
+                if len(v):
+                    out.setdefault(loop, {})[name] = (float(np.min(v)), float(np.median(v)), float(np.max(v)))
+        return out
+
     def achieved(self, name: str) -> np.ndarray:
         """The achieved values of requirement ``name`` over the samples (NaN where not evaluated)."""
         self.summary(name)
@@ -256,6 +273,9 @@ class RobustStudy:
             if s.worst_index is not None and not s.holds:
                 params = ", ".join(f"{n} = {v:.6g}" for n, v in zip(self.names, s.worst_parameters, strict=True))
                 lines.append(f"worst for {s.name}: sample {s.worst_index} ({_fmt(s.worst_value)}): {params}")
+        for loop, ranges in self.margin_ranges().items():
+            lines.append(f"{loop} loop margins (min / median / max): " + "; ".join(
+                f"{name} {' / '.join(_fmt(x) for x in r)}" for name, r in ranges.items()))
         n_all = self.all_passed
         lines.append(f"every requirement met by {n_all} of {len(self.samples)} samples")
         lines.append("ROBUST: every requirement holds" if self.ok else
@@ -271,6 +291,8 @@ class RobustStudy:
             "errors": len(self.errors), "all_passed": self.all_passed,
             "requirements": {k: (v if isinstance(v, str) else _json(v)) for k, v in self.requirements.items()},
             "summaries": [s.as_dict() for s in self.summaries],
+            "margins": {loop: {name: {"min": _json(r[0]), "median": _json(r[1]), "max": _json(r[2])}
+                               for name, r in ranges.items()} for loop, ranges in self.margin_ranges().items()},
         }
 
 
