@@ -2,8 +2,10 @@
 ``$ command`` prints what the README shows.
 
 Matching of console output: line by line; a line ``...`` stands for any number of lines, ``...`` inside a
-line for any text; trailing blanks are ignored.  The blocks run in a scratch directory holding
-``design.toml`` (a copy of ``examples/design.toml``, the file the README's workflow writes), so the
+line for any text; trailing blanks are ignored.  A command exits 0 unless its block's last line is
+``[exit N]`` (then N).  The blocks run in a scratch directory holding
+``design.toml`` (a copy of ``examples/design.toml``, the file the README's workflow writes) and
+``uncertainty.toml`` (of ``examples/uncertainty.toml``), so the
 README's relative paths work.  Every block runs, the ``tune`` example too (about 8 s).
 """
 
@@ -35,6 +37,7 @@ for _lang, _body in ((lang, body) for lang, body in BLOCKS if lang == "console")
 @pytest.fixture
 def scratch(tmp_path, monkeypatch):
     shutil.copy(ROOT / "examples" / "design.toml", tmp_path / "design.toml")
+    shutil.copy(ROOT / "examples" / "uncertainty.toml", tmp_path / "uncertainty.toml")
     monkeypatch.chdir(tmp_path)
     return tmp_path
 
@@ -71,8 +74,11 @@ def test_console_block_prints_what_the_readme_shows(scratch, command, expected):
     assert argv[0] == "reactionboom"
     if "--write-config" in argv:  # as on a fresh machine: the file the command writes is not there yet
         (scratch / argv[argv.index("--write-config") + 1]).unlink(missing_ok=True)
+    status_line = re.search(r"(?m)^\[exit (\d)\]\n?\Z", expected)  # a last line "[exit 1]": the status shown
+    want_status = int(status_line[1]) if status_line else 0
+    expected = expected[:status_line.start()] if status_line else expected
     out = io.StringIO()
     with contextlib.redirect_stdout(out):
         status = main(argv[1:])
-    assert status == 0
+    assert status == want_status
     assert matches(expected, out.getvalue()), f"README shows:\n{expected}\nthe command prints:\n{out.getvalue()}"
