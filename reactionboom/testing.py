@@ -52,7 +52,10 @@ One TOML table per selection, with any of the bound keys (numbers in SI, or quan
 and optionally the design's ``[gimbal_loop]`` / ``[wheel_loop]`` tables (as in a configuration file;
 they override the ``--config`` file's).  The file is read by :mod:`reactionboom.config.spec`
 (:func:`load_spec`, :func:`spec_from_dict`, :class:`Spec`, :class:`SpecBound` are re-exported here).
-Unknown tables or keys, wrong units and bad values are
+A ``[robust]`` table (``samples``, ``seed``, ``min_pass``, ``method``) adds a robust study: every
+requirement of the tuners must hold for at least ``min_pass`` of ``samples`` satellites drawn from the
+spec's own ``[uncertainty]`` table, else the design file's (:func:`assert_robust` is the pytest form;
+docs/robust.md).  Unknown tables or keys, wrong units and bad values are
 refused with the file, the key, the value and what is accepted (exit status 2).  The report prints
 one line per bound, ``OK`` or ``FAIL`` with the numbers; a bound whose selection matches no pole is a
 ``FAIL`` (a spec for modes the design does not have is wrong).
@@ -403,6 +406,50 @@ def check_spec(spec: Spec, sys, *, model=None) -> SpecReport:
     return SpecReport(spec, tuple(lines))
 
 
+# --- robust studies (a spec's [robust] table) ----------------------------------------------------------
+class RobustCheckError(AssertionError):
+    """A design that does not meet its requirements on enough of the sampled satellites."""
+
+
+def check_robust(design, uncertainty=None, *, samples: int, seed: int = 0, min_pass: float = 0.99,
+                 method: str = "mc", n_modes: int | None = None, basis: str | None = None, requirements=None,
+                 margins: bool = False, workers: int | None = None):
+    """The :class:`~reactionboom.robust.RobustStudy` of ``design`` over ``uncertainty`` (an
+    :class:`~reactionboom.robust.UncertaintySet`, a file or dict for :func:`~reactionboom.robust.load_uncertainty`;
+    default the design file's ``[uncertainty]`` table); see :func:`reactionboom.robust.run_study`."""
+    from .robust import UncertaintySet, load_uncertainty, run_study
+
+    if not isinstance(uncertainty, UncertaintySet):
+        uncertainty = load_uncertainty(design if uncertainty is None else uncertainty, design=design)
+    return run_study(design, uncertainty, samples=None if method == "corners" else samples, method=method, seed=seed,
+                     min_pass=min_pass, n_modes=n_modes, basis=basis, requirements=requirements, margins=margins,
+                     workers=workers)
+
+
+def assert_robust(design, uncertainty=None, *, samples: int, seed: int = 0, min_pass: float = 0.99,
+                  method: str = "mc", n_modes: int | None = None, basis: str | None = None, requirements=None,
+                  workers: int | None = None):
+    """Assert every requirement of the tuners holds for at least ``min_pass`` of ``samples`` satellites.
+
+    The pytest form of a spec's ``[robust]`` table (``poles --closed-loop --check``): the study of
+    :func:`check_robust` (margins not measured: the requirements do not need them).  Raises
+    :class:`RobustCheckError` (an ``AssertionError``) whose message is the study's report: every
+    requirement with its pass fraction, interval and worst sample.  Returns the study.
+
+    Examples
+    --------
+    >>> from reactionboom.config import load_design
+    >>> study = assert_robust(load_design(), {"tip.mass": "+-1 %"}, samples=2, n_modes=2, min_pass=0.5)
+    >>> study.summary("stability").passed
+    2
+    """
+    study = check_robust(design, uncertainty, samples=samples, seed=seed, min_pass=min_pass, method=method,
+                         n_modes=n_modes, basis=basis, requirements=requirements, workers=workers)
+    if not study.ok:
+        raise RobustCheckError(study.report())
+    return study
+
+
 def _worst(poles, bound) -> LabelledPole:
     if bound == "min_damping":
         return min(poles, key=lambda p: p.damping)
@@ -418,11 +465,14 @@ __all__ = [
     "SPECIAL_SELECTIONS",
     "LabelledPole",
     "PoleCheckError",
+    "RobustCheckError",
     "Spec",
     "SpecBound",
     "SpecReport",
     "assert_poles_near",
     "assert_poles_within",
+    "assert_robust",
+    "check_robust",
     "check_spec",
     "labelled_poles",
     "load_spec",

@@ -315,3 +315,31 @@ def test_cli_study_json_and_exit_status(capsys, tmp_path):
                         "--modes", "4", "--no-margins", "--json", "--min-pass", "0.5")
     data = json.loads(out)
     assert code == (0 if data["ok"] else 1) and data["samples"] == 2 and data["n_modes"] == 4
+
+
+# --- the spec's [robust] table and reactionboom.testing -------------------------------------------------------
+def test_spec_robust_table_and_assert_robust(capsys, tmp_path, design):
+    from reactionboom.config import spec_from_dict
+    from reactionboom.testing import RobustCheckError, assert_robust
+
+    spec = spec_from_dict({"robust": {"samples": 2, "seed": 2, "min_pass": 0.5},
+                           "uncertainty": {"tip.mass": "+-1 %"}})
+    assert spec.robust.samples == 2 and spec.robust.method == "mc" and spec.bounds == ()
+    for bad, words in (({"robust": {"seed": 1}}, "gives no samples"), ({"robust": {"samples": 0}}, "samples = 0"),
+                       ({"robust": {"samples": 2, "min_pass": 2}}, "min_pass"),
+                       ({"robust": {"samples": 2, "method": "grid"}}, "method"),
+                       ({"uncertainty": {"tip.mass": "+-1 %"}}, "without [robust]")):
+        with pytest.raises(ConfigError, match=words.replace("[", r"\[").replace("]", r"\]")):
+            spec_from_dict(bad)
+    f = tmp_path / "spec.toml"
+    f.write_text('[robust]\nsamples = 2\nmin_pass = 0.01\n[uncertainty]\n"gimbal_loop.delay" = ["90 ms", "110 ms"]\n')
+    code, out, _ = _run(capsys, "poles", "--closed-loop", "--config", str(DESIGN_FILE), "--check", str(f),
+                        "--modes", "2", "--json")
+    data = json.loads(out)
+    assert code == 0 and data["robust"]["samples"] == 2 and data["robust"]["parameters"] == ["gimbal_loop.delay"]
+    code, _, err = _run(capsys, "poles", "--config", str(DESIGN_FILE), "--check", str(f), "--modes", "2")
+    assert code == 2 and "--closed-loop" in err
+    with pytest.raises(RobustCheckError, match=r"NOT ROBUST: .*min_flexible_damping"):
+        assert_robust(design, {"damping.ratio": [0.001, 0.002]}, samples=2, n_modes=2)
+    study = assert_robust(design, {"damping.ratio": [0.006, 0.007]}, samples=2, n_modes=2, min_pass=0.01)
+    assert study.summary("min_flexible_damping").passed == 2

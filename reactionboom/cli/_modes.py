@@ -149,10 +149,38 @@ def _check_poles(args) -> int:
     else:
         poles = model.poles()
         what = "open loop"
+    if spec.robust is not None and not args.closed_loop:
+        raise OptionError(f"{spec.source} gives a [robust] table: check it with --closed-loop")
     report = check_spec(spec, poles)
+    study = _robust_check(args, spec, model, gimbal, wheel) if spec.robust is not None else None
     if args.json:
-        print_json({**report.as_dict(), "model": f"{model.n_modes} {model.basis} modes", "design": what})
+        out = {**report.as_dict(), "model": f"{model.n_modes} {model.basis} modes", "design": what}
+        if study is not None:
+            out["robust"] = study.as_dict()
+        print_json(out)
     else:
         print(f"{spec.source}: {what}; {model.n_modes} {model.basis} modes")
-        print(report.report())
-    return 0 if report.ok else 1
+        if spec.bounds:
+            print(report.report())
+        if study is not None:
+            print(study.report())
+    return 0 if report.ok and (study is None or study.ok) else 1
+
+
+def _robust_check(args, spec, model, gimbal, wheel):
+    """A spec's ``[robust]`` table: the study of the design (its loops as checked) over the spec's
+    ``[uncertainty]``, else the design file's."""
+    import dataclasses
+
+    from ..robust.uncertainty import resolve_entries
+    from ..testing import check_robust
+
+    d = dataclasses.replace(design(args), config=model.config, gimbal=gimbal, wheel=wheel)
+    entries = spec.uncertainty or d.file.uncertainty
+    if not entries:
+        raise OptionError(f"{spec.source} gives a [robust] table but neither it nor the design file has an "
+                          "[uncertainty] table")
+    r = spec.robust
+    return check_robust(d, resolve_entries(entries, d, spec.source if spec.uncertainty else d.source),
+                        samples=r.samples, seed=r.seed, min_pass=r.min_pass, method=r.method, n_modes=model.n_modes,
+                        basis=model.basis)

@@ -15,7 +15,8 @@ from .. import units
 from ..errors import ConfigError
 from ..units import HZ
 from .loop_tables import LOOP_TABLES, loop_tables
-from .reading import read_toml, table_quantity
+from .reading import check_keys, read_toml, table_quantity
+from .uncertainty import UNCERTAINTY_TABLE, uncertainty_entries
 
 #: Names every selection understands besides labels.
 SPECIAL_SELECTIONS = ("all", "slow")
@@ -43,13 +44,38 @@ class SpecBound:
         return f"[{self.selection}] {self.bound} {self.limit:.6g}{unit}{extra}"
 
 
+#: The robust-study table of a spec and its keys.
+ROBUST_TABLE = "robust"
+ROBUST_KEYS = ("samples", "seed", "min_pass", "method")
+#: Sampling methods a spec's ``[robust]`` table may name (as the command line's ``robust --method``).
+ROBUST_METHODS = ("mc", "lhs", "sobol", "corners")
+
+
+@dataclass(frozen=True)
+class RobustSpec:
+    """A spec's ``[robust]`` table: a robust study the design must pass (:func:`reactionboom.testing.assert_robust`).
+
+    ``samples`` satellites drawn by ``method`` with ``seed``; every requirement must hold for at least
+    ``min_pass`` of them.  The uncertain parameters are the spec's own ``[uncertainty]`` table, else the
+    design file's.
+    """
+
+    samples: int
+    seed: int = 0
+    min_pass: float = 0.99
+    method: str = "mc"
+
+
 @dataclass(frozen=True)
 class Spec:
-    """A parsed spec file: the bounds and the loop tables as written (validated; if any)."""
+    """A parsed spec file: the bounds and the loop tables as written (validated; if any), and an optional
+    robust study (``[robust]``, with its own ``[uncertainty]`` if given)."""
 
     source: str
     bounds: tuple
     loop_tables: dict
+    robust: RobustSpec | None = None
+    uncertainty: tuple = ()
 
     @property
     def selections(self) -> list[str]:
@@ -97,11 +123,17 @@ def spec_from_dict(data: dict, *, source: str = "<spec>") -> Spec:
                 "\"flexible 3\"), gimbal_loop or wheel_loop")
     bounds = []
     loop_tables(source, data)  # validated now, applied by the loop layer
+    robust = _robust(source, data[ROBUST_TABLE]) if ROBUST_TABLE in data else None
+    uncertainty = uncertainty_entries(source, data[UNCERTAINTY_TABLE]) if UNCERTAINTY_TABLE in data else ()
+    if uncertainty and robust is None:
+        raise ConfigError(f"{source}: [{UNCERTAINTY_TABLE}] without [{ROBUST_TABLE}]: add a [{ROBUST_TABLE}] table "
+                          "(samples, seed, min_pass, method) to check the design over it")
     for table, entries in data.items():
-        if table in LOOP_TABLES:
+        if table in LOOP_TABLES or table in (ROBUST_TABLE, UNCERTAINTY_TABLE):
             continue
         if not valid_selection(table):
-            raise ConfigError(f"{source}: unknown table [{table}]; accepted tables: {accepted}")
+            raise ConfigError(f"{source}: unknown table [{table}]; accepted tables: "
+                              f"{accepted.replace(' or wheel_loop', ', wheel_loop, robust or uncertainty')}")
         if not isinstance(entries, dict):
             raise ConfigError(f"{source}: [{table}] must be a table of bounds, got {entries!r}")
         ignore = _ignored(source, table, entries, accepted)
@@ -113,10 +145,31 @@ def spec_from_dict(data: dict, *, source: str = "<spec>") -> Spec:
             bounds.append(SpecBound(table, key, _bound(source, table, key, entries[key]), ignore))
         if not keys:
             raise ConfigError(f"{source}: [{table}] gives no bound; accepted keys: {', '.join(BOUNDS)}")
-    if not bounds:
+    if not bounds and robust is None:
         raise ConfigError(f"{source}: the spec gives no bound; add a table such as [flexible] with "
                           "min_damping = 0.0025")
-    return Spec(source, tuple(bounds), {t: data[t] for t in LOOP_TABLES if t in data})
+    return Spec(source, tuple(bounds), {t: data[t] for t in LOOP_TABLES if t in data}, robust, uncertainty)
+
+
+def _robust(source: str, entries) -> RobustSpec:
+    entries = check_keys(source, ROBUST_TABLE, entries, ROBUST_KEYS)
+    where = f"{source}: [{ROBUST_TABLE}]"
+    if "samples" not in entries:
+        raise ConfigError(f"{where} gives no samples; add samples = 100 (a positive integer)")
+
+    def integer(key, least):
+        value = entries.get(key, least)
+        if isinstance(value, bool) or not isinstance(value, int) or value < least:
+            raise ConfigError(f"{where} {key} = {value!r}: expected an integer of at least {least}")
+        return value
+
+    min_pass = entries.get("min_pass", 0.99)
+    if isinstance(min_pass, bool) or not isinstance(min_pass, int | float) or not 0 < min_pass <= 1:
+        raise ConfigError(f"{where} min_pass = {min_pass!r}: expected a fraction in (0, 1]")
+    method = entries.get("method", "mc")
+    if method not in ROBUST_METHODS:
+        raise ConfigError(f"{where} method = {method!r}: expected one of {', '.join(ROBUST_METHODS)}")
+    return RobustSpec(integer("samples", 1), integer("seed", 0), float(min_pass), method)
 
 
 def load_spec(path) -> Spec:

@@ -210,6 +210,11 @@ def apply_values(design, changes: dict):
     return dataclasses.replace(design, config=config, gimbal=gimbal, wheel=wheel)
 
 
+def resolve_entries(entries: tuple[ParameterRange, ...], design, source: str | None = None) -> UncertaintySet:
+    """The :class:`UncertaintySet` of validated ``[uncertainty]`` entries about ``design``'s own values."""
+    return _resolve(entries, design, source or "<uncertainty>")
+
+
 def _resolve(entries: tuple[ParameterRange, ...], design, source: str) -> UncertaintySet:
     params = []
     for entry in entries:
