@@ -35,12 +35,19 @@ TARGET_RATIO = 3.0
 
 
 def best_and_median(fn, repeats: int) -> tuple[float, float]:
-    times = []
+    """Best and median wall time; CPU time (``time.process_time``) is the best on a shared machine, whose
+    wall time counts the other jobs: :data:`CPU` keeps the best CPU time of each call."""
+    times, cpu = [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    CPU.append(min(cpu))
     return min(times), statistics.median(times)
+
+
+CPU: list[float] = []
 
 
 def main() -> None:
@@ -69,15 +76,19 @@ def main() -> None:
     full, full_med = best_and_median(lambda: evaluate_sample(design, values, u, n_modes=args.modes), args.repeats)
     lean, _ = best_and_median(lambda: evaluate_sample(design, values, u, n_modes=args.modes, margins=False),
                               args.repeats)
-    print(f"{args.modes} modes, {model.dynamics.n_states if hasattr(model.dynamics, 'n_states') else '?'} "
-          f"plant states; best (median) of {args.repeats}")
+    print(f"{args.modes} modes; best (median) wall time of {args.repeats}")
     print(f"  closed-loop eigenvalues alone:            {1e3 * eig:8.2f} ms")
     print(f"  reference (eigenvalues + both margins):   {1e3 * ref:8.2f} ms ({1e3 * ref_med:.2f})")
     print(f"  one sample, with margins:                 {1e3 * full:8.2f} ms ({1e3 * full_med:.2f})")
     print(f"  one sample, requirements only:            {1e3 * lean:8.2f} ms")
     ratio = full / ref
-    print(f"  ratio sample / reference: {ratio:.2f} (target <= {TARGET_RATIO:g}: "
-          f"{'met' if ratio <= TARGET_RATIO else 'NOT met'})")
+    cpu_ref, _, cpu_full, cpu_lean = CPU
+    print(f"  CPU time: reference {1e3 * cpu_ref:.0f} ms, sample {1e3 * cpu_full:.0f} ms, requirements only "
+          f"{1e3 * cpu_lean:.0f} ms")
+    print(f"  ratio sample / reference: {ratio:.2f} wall, {cpu_full / cpu_ref:.2f} CPU (target <= {TARGET_RATIO:g}: "
+          f"{'met' if max(ratio, cpu_full / cpu_ref) <= TARGET_RATIO else 'NOT met'})")
+    print(f"  samples per hour on one quiet core (CPU time): {3600 / cpu_full:.0f} with margins, "
+          f"{3600 / cpu_lean:.0f} without")
 
     t0 = time.perf_counter()
     serial = run_study(design, u, samples=args.samples, seed=1, n_modes=args.modes)
