@@ -439,7 +439,8 @@ def assert_robust(design, uncertainty=None, *, samples: int, seed: int = 0, min_
     Examples
     --------
     >>> from reactionboom.config import load_design
-    >>> study = assert_robust(load_design(), {"tip.mass": "+-1 %"}, samples=2, n_modes=2, min_pass=0.5)
+    >>> study = assert_robust(load_design(), {"tip.mass": "+-1 %"}, samples=2, n_modes=2,
+    ...                       requirements={"rigid_damping": 0.6, "libration_damping": 0.4})
     >>> study.summary("stability").passed
     2
     """

@@ -140,6 +140,8 @@ COMMANDS_WITH_OUTPUTS = [
     ["step", "--csv", "{path}.csv"],
     ["tune", "--write-config", "{path}.toml"],
     ["spin", "--body", "1,2,3", "--torque", "1", "--duration", "1", "-o", "{path}"],
+    ["robust", "--samples", "1", "-o", "{path}"],
+    ["robust", "--samples", "1", "--csv", "{path}.csv"],
 ]
 
 

@@ -343,3 +343,14 @@ def test_spec_robust_table_and_assert_robust(capsys, tmp_path, design):
         assert_robust(design, {"damping.ratio": [0.001, 0.002]}, samples=2, n_modes=2)
     study = assert_robust(design, {"damping.ratio": [0.006, 0.007]}, samples=2, n_modes=2, min_pass=0.01)
     assert study.summary("min_flexible_damping").passed == 2
+
+
+def test_pass_fraction_plot(serial):
+    from reactionboom.plots import pass_fraction_plot
+
+    _, _, study = serial
+    cplt = pass_fraction_plot(study)
+    bars = cplt.lines[0, 0]
+    assert [b.get_width() for b in bars] == [s.fraction for s in study.summaries]
+    with pytest.raises(ParameterError):
+        pass_fraction_plot("not a study")
