@@ -354,3 +354,19 @@ def test_pass_fraction_plot(serial):
     assert [b.get_width() for b in bars] == [s.fraction for s in study.summaries]
     with pytest.raises(ParameterError):
         pass_fraction_plot("not a study")
+
+
+def test_an_interrupted_study_keeps_its_finished_samples(design, serial, tmp_path):
+    u, _, study = serial
+    csv = tmp_path / "interrupted.csv"
+
+    def interrupt(done, total, what):
+        if done == 1:  # after the first batch was written
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_study(design, u, samples=2, seed=11, n_modes=N, margins=False, batch_size=1, csv=csv, progress=interrupt)
+    assert len(csv.read_text().splitlines()) == 2  # the header and the finished sample
+    resumed = run_study(design, u, samples=2, seed=11, n_modes=N, margins=False, csv=csv)
+    # Monte Carlo sample i depends on (seed, i) only: the first two of the 4-sample study
+    assert [s.requirements for s in resumed.samples] == [s.requirements for s in study.samples[:2]]

@@ -71,10 +71,17 @@ def run_batches(task: Callable, batches: list, on_batch: Callable, *, workers: i
         _run_processes(task, batches, on_batch, workers)
 
 
+def _ignore_interrupt() -> None:
+    """Worker processes leave Ctrl-C to the parent, which cancels what has not started and keeps the rest."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _run_processes(task, batches, on_batch, workers: int) -> None:
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    pool = ProcessPoolExecutor(max_workers=min(workers, max(1, len(batches))))
+    pool = ProcessPoolExecutor(max_workers=min(workers, max(1, len(batches))), initializer=_ignore_interrupt)
     try:
         futures = [pool.submit(task, batch) for batch in batches]
         for future in as_completed(futures):
