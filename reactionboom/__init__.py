@@ -39,7 +39,9 @@ Time responses (``response``)
     :func:`matching_linear`, :func:`compare`
 Checks for a design's tests (``testing``)
     :func:`assert_poles_within`, :func:`assert_poles_near`, :class:`PoleCheckError`,
-    :func:`load_spec`, :func:`check_spec`
+    :func:`load_spec`, :func:`check_spec`, :func:`assert_robust`
+Robust studies (``robust``; the whole package is ``rb.robust``)
+    :func:`load_uncertainty` -> :class:`UncertaintySet`, :func:`run_study` -> :class:`RobustStudy`
 Modal-basis studies (``convergence``)
     :func:`convergence_table` -> :class:`ConvergenceTable`, :func:`inertia_sweep` ->
     :class:`InertiaSweep`
@@ -86,7 +88,9 @@ _MODULES = {
     "reactionboom.margins": ["Margins", "damp_table"],
     "reactionboom.tuning": ["tune_gimbal_loop", "tune_wheel_loop", "tune_loops", "TuningResult", "pole_groups"],
     "reactionboom.response": ["linear_response", "nonlinear_response", "Response", "matching_linear", "compare"],
-    "reactionboom.testing": ["assert_poles_within", "assert_poles_near", "PoleCheckError", "load_spec", "check_spec"],
+    "reactionboom.testing": ["assert_poles_within", "assert_poles_near", "PoleCheckError", "load_spec", "check_spec",
+                             "assert_robust"],
+    "reactionboom.robust": ["load_uncertainty", "UncertaintySet", "run_study", "RobustStudy"],
     "reactionboom.convergence": ["convergence_table", "ConvergenceTable", "inertia_sweep", "InertiaSweep"],
     "reactionboom.plots.figures": ["save_figure"],
     "reactionboom.plots.bode": ["bode_plot"],
@@ -106,7 +110,7 @@ _MODULES = {
 _EXPORTS = {name: module for module, names in _MODULES.items() for name in names}
 
 #: Subpackages reached as attributes (``rb.coaxial``, ``rb.plots``) and the callable module ``rb.margins``.
-_SUBMODULES = ("coaxial", "plots", "margins", "nyquist")
+_SUBMODULES = ("coaxial", "plots", "margins", "nyquist", "robust")
 
 #: Submodules named after their main function: called, they call it.
 _CALLABLE_MODULES = ("margins", "nyquist")
