@@ -243,8 +243,10 @@ def test_dask_local_cluster_gives_identical_results(design, serial):
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl, \
             distributed.Client(cl) as client:
         other = run_study(design, u, samples=4, seed=11, n_modes=N, margins=False, batch_size=1, client=client)
-    assert _fingerprint(other) == _fingerprint(study)
-    assert other.as_dict() == study.as_dict()
+        by_address = run_study(design, u, samples=4, seed=11, n_modes=N, margins=False, batch_size=2,
+                               scheduler=cl.scheduler_address)  # its own client, closed after
+    assert _fingerprint(other) == _fingerprint(study) == _fingerprint(by_address)
+    assert other.as_dict() == study.as_dict() == by_address.as_dict()
 
 
 def test_results_file_resumes_and_refuses_another_study(design, serial, tmp_path):
