@@ -1,6 +1,8 @@
 """Robust studies (reactionboom.robust): uncertainty sets, sampling, the study, executors, results file, CLI.
 
-4-mode models throughout (a sample costs about 0.35 s without margins on the 2-core test machine).
+4-mode models throughout (a sample costs about 0.3 s of CPU without margins).  The file takes about 45 s
+of CPU; on the shared 2-core development machine (load 10) it ran in 150 s of wall time, 60 s of it the
+Dask LocalCluster's start-up and the 10 s connect timeout of the unreachable scheduler.
 """
 
 from __future__ import annotations
