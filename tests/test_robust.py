@@ -189,6 +189,10 @@ def test_monte_carlo_agrees_with_a_brute_force_loop(design):
     assert s.worst_index == worst and s.worst_parameters == tuple(study.values[worst])
     assert "rigid_damping" in study.report() and json.dumps(study.as_dict(), allow_nan=False)
     assert repr(study).startswith("<RobustStudy 6 mc samples of 2 parameters")
+    assert "<table" in study._repr_html_() and "rigid_damping" in study._repr_html_()
+    ranked = study.worst_samples("rigid_damping", 3)
+    assert ranked[0].index == worst and [r.requirements["rigid_damping"][0] for r in ranked] == \
+        sorted(study.achieved("rigid_damping"))[:3]
 
 
 def test_statistics_helpers():

@@ -65,13 +65,21 @@ def unit_points(method: str, n: int | None, p: int, *, seed: int = 0) -> np.ndar
     n = check_samples(n)
     if method == "mc":
         return np.array([mc_point(seed, i, p) for i in range(n)])
+    engine = _qmc_engine(method, p, seed)
+    with warnings.catch_warnings():  # Sobol: a count that is not a power of two is documented and accepted
+        warnings.simplefilter("ignore", UserWarning)
+        return engine.random(n)
+
+
+def _qmc_engine(method: str, p: int, seed: int):
+    """The seeded :mod:`scipy.stats.qmc` engine (``rng=`` from scipy 1.15, ``seed=`` before it)."""
     from scipy.stats import qmc
 
-    if method == "lhs":
-        return qmc.LatinHypercube(d=p, rng=seed).random(n)
-    with warnings.catch_warnings():  # a count that is not a power of two: documented, accepted
-        warnings.simplefilter("ignore", UserWarning)
-        return qmc.Sobol(d=p, scramble=True, rng=seed).random(n)
+    kind = qmc.LatinHypercube if method == "lhs" else qmc.Sobol
+    try:
+        return kind(d=p, scramble=True, rng=seed)
+    except TypeError:  # scipy < 1.15
+        return kind(d=p, scramble=True, seed=seed)
 
 
 def sample_values(uncertainty, method: str = "mc", n: int | None = None, *, seed: int = 0, points=None) -> np.ndarray:
