@@ -300,7 +300,8 @@ def _worst(column, name) -> float:
 
 def robust_tune(design: Design, uncertainty=None, *, samples=8, seed: int = 0, members=None,
                 requirements: dict | None = None, n_modes: int | None = None, basis: str | None = None,
-                worst_case_objectives=(), max_rounds: int = MAX_ROUNDS) -> RobustTuning:
+                worst_case_objectives=(), max_rounds: int = MAX_ROUNDS,
+                nominal: TuningResult | None = None) -> RobustTuning:
     """Tune both loops so that the requirements hold on every member of a design set (module docstring).
 
     Parameters
@@ -326,6 +327,9 @@ def robust_tune(design: Design, uncertainty=None, *, samples=8, seed: int = 0, m
         time the set passes; a failing worst satellite joins the set.
     max_rounds : int
         Tunings at most (the nominal one included).
+    nominal : TuningResult, optional
+        The nominal tuning, when already made (``tune_loops`` of the design's model with ``requirements``);
+        default made here.
 
     Returns
     -------
@@ -372,7 +376,10 @@ def robust_tune(design: Design, uncertainty=None, *, samples=8, seed: int = 0, m
         return tuple(names), req, ach, met
 
     targets = dict(requirements)
-    nominal = tune_loops(model, **{**requirements, "diagnose": False})
+    if nominal is None:
+        nominal = tune_loops(model, **{**requirements, "diagnose": False})
+    elif not isinstance(nominal, TuningResult) or nominal.tuned != "both":
+        raise ParameterError("nominal must be the TuningResult of tune_loops (both loops)")
     names, required, nom_ach, nom_met = table(measure(nominal.gimbal, nominal.wheel))
     current, ach, met = nominal, nom_ach, nom_met
     history, reason, limiting = [], "", None

@@ -45,8 +45,8 @@ from ..model import DEFAULT_BASIS, DEFAULT_N_MODES
 from ..tuning import evaluate_loops
 from ..tuning.result import TuningResult, format_number, json_float
 
-__all__ = ["OBJECTIVES", "WorstCase", "box_points", "evaluator", "objective_value", "rebuild", "unit_box",
-           "worst_case"]
+__all__ = ["OBJECTIVES", "WorstCase", "box_points", "evaluator", "loop_responses", "objective_value", "rebuild",
+           "unit_box", "worst_case"]
 
 #: Named objectives: ``name: (requirement name or prefix, what it is, sense)``; ``sense`` is ``"min"``
 #: (the worst is the least value) or ``"max"``.  ``real_part`` is read from the closed-loop poles.
@@ -139,7 +139,10 @@ def box_points(lo, hi, n: int, *, seed: int = 0, corners: bool = True) -> np.nda
         if p < 31 and 2 ** p <= n:
             bits = (np.arange(2 ** p)[:, None] >> np.arange(p)[None, :]) & 1
         else:
-            bits = np.unique(rng.integers(0, 2, size=(n // 2, p)), axis=0)
+            chosen: set = set()
+            while len(chosen) < n // 2:  # distinct corners (2^p > n of them: a few redraws at most)
+                chosen.add(tuple(rng.integers(0, 2, size=p).tolist()))
+            bits = np.array(sorted(chosen))
         pts = np.where(bits == 1, hi, lo)
     rest = n - len(pts)
     if rest > 0:
@@ -354,3 +357,15 @@ def worst_case(design: Design, uncertainty, objective: str = "gain_margin", *, r
                      values=values, nominal_values=nominal_values, value=sign * best_score, checked=checked,
                      nominal_value=nominal_value, start_value=sign * start_score, start_points=len(start),
                      evaluations=evaluations, method=method, design=fresh, result=result)
+
+
+def loop_responses(pairs, frequency_hz, *, loop: str = "gimbal") -> np.ndarray:
+    """The loop transfer ``L(j 2 pi f)`` of each ``(model, gimbal, wheel)`` (broken at ``loop``'s plant input,
+    the other loop closed: :func:`reactionboom.loops.loop_transfer`), shape ``(len(pairs), len(f))``: the
+    input of :func:`reactionboom.plots.robust.bode_band_plot`."""
+    from ..frequency import freqresp
+    from ..loops import loop_transfer
+
+    omega = 2.0 * math.pi * np.asarray(frequency_hz, dtype=float).ravel()
+    return np.array([freqresp(loop_transfer(model, loop, gimbal, wheel), omega, input=0, output=0)
+                     for model, gimbal, wheel in pairs])

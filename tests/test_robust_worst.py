@@ -1,0 +1,199 @@
+"""Worst case and robust tuning (reactionboom.robust.worst, reactionboom.robust.robust_tuning).
+
+Every test runs on the 4-mode nominal model with two uncertain parameters (tip mass +-10 %, boom EI
++-20 %, uniform) given by the TEST FIXTURE :class:`StandInUncertainty` below -- a stand-in with the four
+methods of the study engine's ``UncertaintySet`` (``values``, ``bounds``, ``nominal``, ``apply``), kept
+here until the real one is merged.  One measurement is ~0.3 s, a tuning ~8 s: the counts are small.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from reactionboom.config.design import load_design
+from reactionboom.errors import ParameterError
+from reactionboom.params import Boom, Config, Section, TipMass, nominal
+from reactionboom.robust.robust_tuning import design_set, robust_tune
+from reactionboom.robust.worst import box_points, objective_value, rebuild, worst_case
+from reactionboom.statespace import BoomModel
+from reactionboom.tuning import evaluate_loops
+
+N_MODES = 4
+
+
+class StandInUncertainty:
+    """TEST FIXTURE (replace by reactionboom.robust.uncertainty.UncertaintySet at merge): tip mass and boom
+    bending stiffness, each uniform on +-``rel`` of the design's own value."""
+
+    names = ("tip.mass", "boom.bending_stiffness")
+
+    def __init__(self, design, rel=(0.1, 0.2)):
+        self._nominal = self.nominal(design)
+        self._rel = np.asarray(rel, dtype=float)
+
+    def values(self, unit):
+        return self._nominal * (1.0 + self._rel * (2.0 * np.atleast_2d(np.asarray(unit, dtype=float)) - 1.0))
+
+    def bounds(self):
+        return np.column_stack([self._nominal * (1 - self._rel), self._nominal * (1 + self._rel)])
+
+    def nominal(self, design):
+        return np.array([design.config.tip.mass, design.config.boom.EI])
+
+    def apply(self, design, values):
+        c = design.config
+        boom = Boom(length=c.boom.length, section=Section(mass_per_length=c.boom.mass_per_length, EI=float(values[1])))
+        return dataclasses.replace(design, config=dataclasses.replace(c, tip=TipMass(mass=float(values[0])), boom=boom))
+
+
+def fresh_model(tip_mass: float, ei: float) -> BoomModel:
+    """The satellite built by hand from the nominal parameters (nothing of the search reused)."""
+    c = nominal()
+    config = Config(boom=Boom(length=c.boom.length, section=Section(mass_per_length=c.boom.mass_per_length, EI=ei)),
+                    tip=TipMass(mass=tip_mass), vehicle=c.vehicle, wheel=c.wheel, orbit=c.orbit, damping=c.damping)
+    return BoomModel(config, n_modes=N_MODES)
+
+
+@pytest.fixture(scope="module")
+def design():
+    return load_design()
+
+
+@pytest.fixture(scope="module")
+def uncertainty(design):
+    return StandInUncertainty(design)
+
+
+# --- worst case ---------------------------------------------------------------------------------------
+N_RANDOM = 16  # random satellites the search must beat (the issue's 1e4 is the study engine's benchmark)
+
+
+def test_worst_case_beats_random_samples_and_is_checked_by_rebuilding(design, uncertainty):
+    rng = np.random.default_rng(20261217)
+    unit = rng.random((N_RANDOM, 2))
+    values = uncertainty.values(unit)
+    random = [evaluate_loops(fresh_model(m, ei), design.gimbal, design.wheel).requirement(
+        "min_gain_margin_gimbal").achieved for m, ei in values]
+    # the search does not start from these samples: its own 6-point Latin hypercube
+    found = worst_case(design, uncertainty, "gain_margin", n_modes=N_MODES, n_start=6, max_evaluations=16)
+    assert found.value <= min(random)
+    assert found.value < found.nominal_value
+    assert found.evaluations <= 6 + 16
+    # the check inside (the satellite rebuilt from a design file) and one here, by hand: the same floats in,
+    # the same arithmetic (one thread), so the same value to rounding
+    assert found.checked == pytest.approx(found.value, rel=1e-9)
+    tip, ei = found.values
+    by_hand = evaluate_loops(fresh_model(tip, ei), design.gimbal, design.wheel)
+    assert objective_value(by_hand, "gain_margin")[0] == pytest.approx(found.value, rel=1e-9)
+    assert found.design.config.tip.mass == tip and found.design.config.boom.EI == ei
+    # the least gain margin falls with a heavier tip and a softer boom: the worst corner
+    assert found.unit == pytest.approx([1.0, 0.0], abs=1e-3)
+    text = found.report()
+    assert "tip.mass" in text and "checked" in text
+    assert found.as_dict()["checked"] == found.checked
+    assert "WorstCase gain_margin" in repr(found) and "<table>" in found._repr_html_()
+
+
+def test_worst_case_from_given_start_points_and_objective_senses(design, uncertainty):
+    start = np.array([[0.5, 0.5], [0.0, 1.0]])
+    found = worst_case(design, uncertainty, "stability", n_modes=N_MODES, start=start, start_values=[-1.0, -0.5],
+                       max_evaluations=0)
+    # no search, the start values as given: the worst ("max") of them is the start point [0, 1]
+    assert found.sense == "max" and found.value == -0.5 and found.unit.tolist() == [0.0, 1.0]
+    assert found.evaluations == 0  # only the nominal measurement and the check, neither counted
+    assert found.checked < 0  # the real value there (the given one was made up)
+    with pytest.raises(ParameterError, match="equality requirement"):
+        objective_value(found.result, "bandwidth_hz")
+    with pytest.raises(ParameterError, match="unknown objective"):
+        objective_value(found.result, "nonsense")
+
+
+def test_rebuild_reads_back_the_same_design(design, uncertainty):
+    moved = uncertainty.apply(design, [7.0, 5.0])
+    again = rebuild(moved, n_modes=N_MODES)
+    assert again.config == moved.config and again.loops == moved.loops and again.model.n_modes == N_MODES
+
+
+def test_box_points_corners_then_latin_hypercube():
+    pts = box_points([0, 0], [1, 1], 6, seed=1)
+    assert sorted(map(tuple, pts[:4])) == [(0, 0), (0, 1), (1, 0), (1, 1)]
+    assert np.all((pts[4:] > 0) & (pts[4:] < 1))
+    assert np.array_equal(pts, box_points([0, 0], [1, 1], 6, seed=1))  # seeded
+    many = box_points(np.zeros(5), np.ones(5), 8, seed=0)  # 32 corners > 8: 4 of them, then 4 LHS points
+    assert np.all(np.isin(many[:4], (0.0, 1.0))) and many.shape == (8, 5)
+    with pytest.raises(ParameterError):
+        box_points([0], [1], 0)
+
+
+# --- robust tuning -------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def robust(design, uncertainty):
+    return robust_tune(design, uncertainty, samples=4, n_modes=N_MODES)
+
+
+def _measure_all(uncertainty, units, gimbal, wheel):
+    return [evaluate_loops(fresh_model(*v), gimbal, wheel) for v in uncertainty.values(units)]
+
+
+def test_robust_design_passes_where_the_nominal_fails(robust, uncertainty):
+    units = design_set(uncertainty, 4)
+    assert sorted(map(tuple, units)) == [(0, 0), (0, 1), (1, 0), (1, 1)]  # the corners
+    names = ("rigid_damping", "libration_damping", "min_flexible_damping", "min_gain_margin_gimbal", "stability")
+    # measured here, on satellites built by hand
+    nominal = _measure_all(uncertainty, units, robust.nominal.gimbal, robust.nominal.wheel)
+    robust_rows = _measure_all(uncertainty, units, robust.gimbal, robust.wheel)
+    assert not all(r.requirement(n).met for r in nominal for n in names)  # the nominal tuning fails some member
+    assert all(r.requirement(n).met for r in robust_rows for n in names)  # the robust one none
+    assert robust.feasible and not robust.reason
+    assert robust.rounds >= 2 and not np.all(robust.nominal_met) and np.all(robust.met)
+    # the result's own table is the same measurement
+    j = robust.names.index("rigid_damping")
+    assert robust.achieved[:, j] == pytest.approx([r.requirement("rigid_damping").achieved for r in robust_rows],
+                                                  rel=1e-9)
+    # the robust loops still meet every requirement on the nominal satellite, the bandwidth included
+    home = evaluate_loops(fresh_model(*uncertainty.nominal(load_design())), robust.gimbal, robust.wheel,
+                          bandwidth_hz=2e-4)
+    assert home.feasible, home.reason
+
+
+def test_price_is_the_difference_of_measured_values(robust, uncertainty):
+    model = fresh_model(*uncertainty.nominal(load_design()))
+    a = evaluate_loops(model, robust.nominal.gimbal, robust.nominal.wheel)
+    b = evaluate_loops(model, robust.gimbal, robust.wheel)
+    price = robust.price
+    for key in ("bandwidth_hz", "rigid_damping", "libration_damping", "min_gain_margin_gimbal"):
+        want = b.requirement(key).achieved - a.requirement(key).achieved
+        assert price[key][2] == pytest.approx(want, rel=1e-6, abs=1e-12 if key == "bandwidth_hz" else 1e-9)
+    # the targets were raised, and the robust loops damp more on the nominal satellite
+    assert robust.targets["rigid_damping"] > 0.7 or robust.targets["libration_damping"] > 0.5
+    assert price["rigid_damping"][2] > 0 or price["libration_damping"][2] > 0
+    text = robust.report()
+    assert "price on the nominal satellite" in text and "robust: every member" in text
+    d = robust.as_dict()
+    assert d["feasible"] and d["price"]["bandwidth_hz"]["difference"] == pytest.approx(price["bandwidth_hz"][2])
+    assert "<table>" in robust._repr_html_() and "RobustTuning robust" in repr(robust)
+
+
+def test_not_robust_names_the_requirement_and_the_parameter(design, uncertainty, robust):
+    # one tuning allowed: the nominal one (given: the fixture's), which fails on the corners; the limiting
+    # requirement is named, and the parameter that alone does the most damage to it
+    r = robust_tune(design, uncertainty, samples=4, n_modes=N_MODES, max_rounds=1, nominal=robust.nominal)
+    assert r.result is robust.nominal and r.rounds == 1
+    assert not r.feasible and "not robust after 1 tunings" in r.reason
+    lim = r.limiting
+    assert lim["requirement"] in ("rigid_damping", "libration_damping")
+    assert lim["parameter"] in uncertainty.names
+    # the one-at-a-time check, here: that parameter alone at the worst member's value does more damage
+    worst = r.values[lim["member"]]
+    base = uncertainty.nominal(design)
+    alone = []
+    for i in range(2):
+        v = base.copy()
+        v[i] = worst[i]
+        alone.append(evaluate_loops(fresh_model(*v), r.gimbal, r.wheel).requirement(lim["requirement"]).achieved)
+    assert uncertainty.names[int(np.argmin(alone))] == lim["parameter"]
+    assert math.isfinite(lim["parameter_value"])
