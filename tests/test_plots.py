@@ -309,3 +309,90 @@ def test_root_locus_plot_frames_the_moving_branches_and_marks_crossings(model4):
     box = ax.get_legend().get_window_extent()
     assert box.x0 >= ax.get_window_extent().x1  # the legend does not cover the data
     assert any("flexible 1 into the RHP at D_B = " in t.get_text() for t in ax.texts)
+
+
+# --- robustness pictures (reactionboom.plots.robust) ------------------------------------------------------
+def test_pole_cloud_plot_colours_by_met_and_zooms_on_the_flexible_modes():
+    from reactionboom.plots.robust import pole_cloud_plot
+
+    poles = np.array([[-1e-4 + 1e-3j, -1e-4 - 1e-3j, -2e-4 + 0.08j, -2e-4 - 0.08j],
+                      [-1.2e-4 + 1.1e-3j, -1.2e-4 - 1.1e-3j, 1e-5 + 0.085j, 1e-5 - 0.085j],
+                      [-0.9e-4 + 0.9e-3j, -0.9e-4 - 0.9e-3j, -3e-4 + 0.075j, -3e-4 - 0.075j]])
+    flexible = np.tile([False, False, True, True], (3, 1))
+    cplt = check_contract(pole_cloud_plot(poles, [True, False, True], flexible=flexible, title="cloud"), (1, 2))
+    met_line, failed_line = cplt.lines[0, 0]
+    np.testing.assert_array_equal(met_line.get_xdata(), np.concatenate([poles[0].real, poles[2].real]))
+    np.testing.assert_array_equal(failed_line.get_ydata(), poles[1].imag)
+    zoom_met, zoom_failed = cplt.lines[0, 1]
+    np.testing.assert_array_equal(zoom_met.get_ydata(), np.concatenate([poles[0, 2:].imag, poles[2, 2:].imag]))
+    assert np.all(np.abs(zoom_failed.get_ydata()) > 0.05)  # only the flexible pair
+    assert met_line.get_color() != failed_line.get_color()
+    ax = cplt.axes[0, 0]
+    assert ax.get_xlabel() == "real part (1/s)" and ax.get_ylabel() == "imaginary part (rad/s)"
+    assert "2 samples" in ax.get_legend().get_texts()[0].get_text()
+    # default zoom: the lightly damped poles (damping below 0.05): the flexible pairs here
+    default = pole_cloud_plot(poles)
+    assert len(default.lines[0, 1][0].get_xdata()) == 6
+    with pytest.raises(ParameterError):
+        pole_cloud_plot(poles, [True])
+
+
+def test_requirement_histograms_plot_counts_every_finite_sample_and_draws_the_requirement():
+    from reactionboom.plots.robust import requirement_histograms_plot
+
+    rng = np.random.default_rng(3)
+    values = np.column_stack([rng.normal(0.72, 0.02, 50), rng.lognormal(1.2, 0.2, 50)])
+    values[7, 1] = np.inf  # an infinite gain margin: not drawn, counted in the title
+    cplt = requirement_histograms_plot(values, [0.7, 2.0], names=["rigid_damping", "min_gain_margin_gimbal"],
+                                       relations=[">=", ">="], units=["", ""], title="histograms")
+    check_contract(cplt, (1, 2))
+    for j, (ax, artists) in enumerate(zip(cplt.axes.flat, cplt.lines.flat, strict=True)):
+        *bars, line = artists
+        assert sum(b.get_height() for b in bars) == np.sum(np.isfinite(values[:, j]))
+        assert list(line.get_xdata()) == [[0.7, 2.0][j]] * 2
+        assert ax.get_ylabel() == "samples" and ax.get_xlabel().endswith("(-)")
+    assert "1 of 50 not finite" in cplt.axes[0, 1].get_title()
+
+
+def test_bode_band_plot_envelope_brackets_every_sample(model4):
+    from reactionboom.plots.robust import bode_band_plot
+    from reactionboom.robust.worst import loop_responses
+
+    g, w = rb.DEFAULT_GIMBAL_LOOP, rb.DEFAULT_WHEEL_LOOP
+    base = rb.nominal()
+    models = [rb.BoomModel(base.__class__(**{**base.__dict__, "tip": rb.params.TipMass(mass=base.tip.mass * k)}),
+                           n_modes=4) for k in (0.9, 1.0, 1.1)]
+    f = np.logspace(-4, -1, 120)
+    L = loop_responses([(m, g, w) for m in models], f)
+    assert L.shape == (3, 120)
+    direct = rb.freqresp(rb.loops.loop_transfer(models[2], "gimbal", g, w), 2 * np.pi * f, input=0, output=0)
+    np.testing.assert_allclose(L[2], direct)
+    cplt = check_contract(bode_band_plot(f, L, nominal=L[1]), (2, 1))
+    upper, lower, nominal_line = cplt.lines[0, 0]
+    mag = 20 * np.log10(np.abs(L))
+    assert np.all(upper.get_ydata() >= mag - 1e-12) and np.all(lower.get_ydata() <= mag + 1e-12)
+    np.testing.assert_allclose(upper.get_ydata(), mag.max(axis=0))
+    np.testing.assert_allclose(nominal_line.get_ydata(), mag[1])
+    p_upper, p_lower, p_nominal = cplt.lines[1, 0]
+    assert np.all(p_lower.get_ydata() <= p_nominal.get_ydata() + 1e-9)
+    assert np.all(p_upper.get_ydata() >= p_nominal.get_ydata() - 1e-9)
+    # the band is widest near the first flexible resonance (0.0136 Hz nominal), where the tip mass moves it
+    spread = upper.get_ydata() - lower.get_ydata()
+    assert 0.008 < f[np.argmax(spread)] < 0.02 and spread.max() > 2 * spread[0]
+    assert cplt.axes[1, 0].get_xlabel() == "frequency (Hz)" and "(dB)" in cplt.axes[0, 0].get_ylabel()
+    assert "(deg)" in cplt.axes[1, 0].get_ylabel() and cplt.axes[0, 0].get_title()
+
+
+def test_sensitivity_plot_bars_are_the_given_values():
+    from reactionboom.plots.robust import sensitivity_plot
+
+    S = np.array([[0.8, -0.3, 0.05], [-0.6, 0.1, 0.4]])
+    names = ["boom.bending_stiffness", "tip.mass", "gimbal_loop.delay"]
+    cplt = check_contract(sensitivity_plot(names, S, requirements=["gain margin", "rigid damping"]), (1, 1))
+    widths = [b.get_width() for b in cplt.lines[0, 0]]
+    np.testing.assert_array_equal(widths, S.ravel())
+    ax = cplt.axes[0, 0]
+    assert [t.get_text() for t in ax.get_yticklabels()] == names
+    assert ax.get_xlabel() == "rank correlation (-)" and ax.get_title()
+    with pytest.raises(ParameterError):
+        sensitivity_plot(names[:2], S)

@@ -14,7 +14,9 @@ Plot functions (imported on first use, with matplotlib)
     :func:`nyquist_plot` (:class:`~reactionboom.nyquist.NyquistData`),
     :func:`spin_axis_path_plot`, :func:`graphical_method_plot`, :func:`spin_axis_cases_plot`,
     :func:`linear_nonlinear_plot`, :func:`linearisation_error_plot`, :func:`reaction_torque_plot`
-    (:mod:`reactionboom.coaxial`)
+    (:mod:`reactionboom.coaxial`),
+    :func:`pole_cloud_plot`, :func:`requirement_histograms_plot`, :func:`bode_band_plot`,
+    :func:`sensitivity_plot` (a robustness study's samples: :mod:`reactionboom.plots.robust`)
 Files
     :func:`save_figure` (a Figure or a ControlPlot to PNG, SVG or PDF), :func:`check_figure_path`
     (cheap: no matplotlib)
@@ -43,6 +45,10 @@ _PLOTS = {
     "linearisation_error_plot": "reactionboom.plots.coaxial",
     "reaction_torque_plot": "reactionboom.plots.coaxial",
     "nyquist_plot": "reactionboom.plots.nyquist",
+    "pole_cloud_plot": "reactionboom.plots.robust",
+    "requirement_histograms_plot": "reactionboom.plots.robust",
+    "bode_band_plot": "reactionboom.plots.robust",
+    "sensitivity_plot": "reactionboom.plots.robust",
 }
 
 __all__ = ["FIGURE_SUFFIXES", "check_figure_path", "save_figure", *sorted(_PLOTS)]

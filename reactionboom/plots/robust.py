@@ -106,7 +106,7 @@ def requirement_histograms_plot(values, required, *, names, relations=None, unit
     -------
     control.ControlPlot
         ``axes`` of shape ``(1, k)`` when ``ax`` is given, else ``(rows, 3)`` (unused panels hidden);
-        ``lines[i, j]`` the histogram's bar container, then the requirement line.  Non-finite values
+        ``lines[i, j]`` the histogram's bars (Rectangles), then the requirement line.  Non-finite values
         (an infinite gain margin) are not drawn; the panel's title counts them.
     """
     values = np.atleast_2d(np.asarray(values, dtype=float))
@@ -134,7 +134,7 @@ def requirement_histograms_plot(values, required, *, names, relations=None, unit
             span = hi - lo if hi > lo else max(abs(hi), 1.0) * 1e-3
             _, _, bars = a.hist(finite, bins=bins, range=(lo - 0.02 * span, hi + 0.02 * span),
                                          color="tab:blue", alpha=0.7)
-            lines[a].append(bars)
+            lines[a] += list(bars)
         if np.isfinite(required[j]):
             lines[a].append(a.axvline(required[j], color=_FAILED, ls="--", lw=1.5, label="required"))
             if relations is not None and finite.size:
@@ -252,8 +252,8 @@ def sensitivity_plot(names, sensitivities, *, requirements=None, ax=None, title:
     Returns
     -------
     control.ControlPlot
-        ``axes`` of shape (1, 1); ``lines[0, 0]`` one bar container per requirement, bar ``i`` the
-        parameter ``names[i]``.
+        ``axes`` of shape (1, 1); ``lines[0, 0]`` the bars (Rectangles), requirement by requirement,
+        bar ``i`` of each the parameter ``names[i]``.
     """
     names = list(names)
     S = np.atleast_2d(np.asarray(sensitivities, dtype=float))
@@ -277,4 +277,4 @@ def sensitivity_plot(names, sensitivities, *, requirements=None, ax=None, title:
     if k > 1 or requirements:
         a.legend(loc="best", fontsize=8)
     a.set_title(title or f"what drives the requirements ({measure})")
-    return control_plot(axes, {a: bars}, fig)
+    return control_plot(axes, {a: [rect for group in bars for rect in group]}, fig)
