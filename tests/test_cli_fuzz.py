@@ -87,7 +87,7 @@ COMMANDS = {
                ["--modes", "1", "--points", "3"]),
     "margins": (["--loop", "--gains", "--delay", "--no-roll-off"], ["--modes", "1"]),
     "tune": (["--loop", "--bandwidth-hz", "--settling-time", "--rigid-damping", "--delay", "--rolloff-factor",
-              "--wheel-speed-limit", "--disturbance-level", "--firing", "--min-gain-margin"],
+              "--wheel-speed-limit", "--disturbance-level", "--firing", "--min-gain-margin", "--design-samples"],
              ["--modes", "1", "--no-diagnose"]),
     "step": (["--kind", "--amplitude", "--duration", "--on-time", "--points", "--gains", "--delay", "--quantum"],
              ["--modes", "1", "--points", "5", "--duration", "100"]),

@@ -125,6 +125,7 @@ def test_box_points_corners_then_latin_hypercube():
     assert np.array_equal(pts, box_points([0, 0], [1, 1], 6, seed=1))  # seeded
     many = box_points(np.zeros(5), np.ones(5), 8, seed=0)  # 32 corners > 8: 4 of them, then 4 LHS points
     assert np.all(np.isin(many[:4], (0.0, 1.0))) and many.shape == (8, 5)
+    assert box_points([0, 0], [1, 1], 1).shape == (1, 2)  # no corner (2 // 2 = 1 would be half): one LHS point
     with pytest.raises(ParameterError):
         box_points([0], [1], 0)
 
@@ -197,3 +198,45 @@ def test_not_robust_names_the_requirement_and_the_parameter(design, uncertainty,
         alone.append(evaluate_loops(fresh_model(*v), r.gimbal, r.wheel).requirement(lim["requirement"]).achieved)
     assert uncertainty.names[int(np.argmin(alone))] == lim["parameter"]
     assert math.isfinite(lim["parameter_value"])
+
+
+# --- the command line: tune --uncertainty -------------------------------------------------------------
+def test_robust_tune_command_prints_writes_and_exits_by_the_verdict(design, tmp_path, capsys):
+    import argparse
+    import json
+
+    from reactionboom.cli._tune import robust_tune_command
+
+    tiny = StandInUncertainty(design, rel=(1e-4, 1e-4))  # satellites as good as nominal: one tuning suffices
+    out = tmp_path / "robust.toml"
+    args = argparse.Namespace(seed=None, write_config=str(out), force=False, json=True, uncertainty="<stand-in>")
+    status = robust_tune_command(args, design, tiny, samples=1, requirements={"diagnose": True}, n_modes=N_MODES,
+                                 basis="cantilever-tip")
+    printed = json.loads(capsys.readouterr().out)
+    assert status == 0 and printed["feasible"] and printed["members"] == 1 and printed["rounds"] == 1
+    assert printed["written"] == str(out)
+    again = load_design(out)
+    assert again.gimbal.K_B == printed["robust"]["gimbal_loop"]["K_B"] and again.model.n_modes == N_MODES
+
+
+def test_tune_design_samples_and_seed_need_uncertainty(capsys):
+    from reactionboom.cli import main
+
+    assert main(["tune", "--design-samples", "3", "--modes", "1"]) == 2
+    assert "--design-samples belongs to the design set of --uncertainty" in capsys.readouterr().err
+    assert main(["tune", "--uncertainty", "u.toml", "--loop", "gimbal", "--modes", "1"]) == 2
+    assert "give --loop both" in capsys.readouterr().err
+
+
+def test_tune_uncertainty_file(tmp_path, capsys):
+    # needs the study engine's reader (another branch): skipped until it is merged.  The file format is the
+    # issue's ("+-5 %" relative ranges by config path); check it against reactionboom.robust.uncertainty.
+    pytest.importorskip("reactionboom.robust.uncertainty")
+    from reactionboom.cli import main
+
+    path = tmp_path / "u.toml"
+    path.write_text('[uncertainty]\n"tip.mass" = "+-0.01 %"\n', encoding="utf-8")
+    status = main(["tune", "--uncertainty", str(path), "--design-samples", "1", "--modes", str(N_MODES),
+                   "--basis", "cantilever-tip", "--json"])
+    assert status == 0
+    assert '"feasible": true' in capsys.readouterr().out

@@ -85,6 +85,15 @@ def register(sub) -> None:
     b.add_argument("--min-flexible-damping", metavar="Z", type=float, default=None,
                    help="least damping ratio of every flexible mode (default 0.0025)")
     b.add_argument("--lowpass-order", type=int, choices=(1, 2), default=2, help="order of the low-pass filters")
+    r = p.add_argument_group("robust tuning")
+    r.add_argument("--uncertainty", metavar="FILE", default=None,
+                   help="tune both loops so that the requirements hold on a design set of satellites of this "
+                   "uncertainty file's box (reactionboom.robust.robust_tuning): the nominal targets are raised "
+                   "until every member passes; prints the price against the nominal tuning")
+    r.add_argument("--design-samples", metavar="N", type=int, default=None,
+                   help="members of the design set with --uncertainty: the box's corners, then a Latin hypercube "
+                   "(default 8)")
+    r.add_argument("--seed", metavar="S", type=int, default=None, help="seed of the design set (default 0)")
     add_model_options(p)
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
     p.add_argument("--write-config", metavar="FILE", default=None,
@@ -212,6 +221,8 @@ def run_tune(args) -> int:
     gimbal, wheel, shared = _requirements(args, config_loops)
     _check_unused(args, wheel, gimbal)
     _check_kept_loop(args, config_loops)
+    if args.uncertainty is not None or args.design_samples is not None or args.seed is not None:
+        return _run_robust(args, {**gimbal, **wheel, **shared})
     model = build_model(args)
     with progress_bar(args) as progress:
         if args.loop == "gimbal":
@@ -227,6 +238,67 @@ def run_tune(args) -> int:
         out = result.as_dict()
         out.update(basis=model.basis, n_modes=model.n_modes, written=args.write_config if written else None)
         print_json(out)
+    else:
+        print(result.report())
+    if written:
+        print(f"wrote {args.write_config} (read it with --config)", file=sys.stderr if args.json else sys.stdout)
+    return 0 if result.feasible else 1
+
+
+#: Design-set members of ``tune --uncertainty`` by default: the corners of a box of three parameters.
+DEFAULT_DESIGN_SAMPLES = 8
+
+
+def _run_robust(args, requirements: dict) -> int:
+    """``tune --uncertainty FILE``: read the file against the design, then :func:`robust_tune_command`."""
+    if args.uncertainty is None:
+        given = "--design-samples" if args.design_samples is not None else "--seed"
+        raise TuneOptionError(f"{given} belongs to the design set of --uncertainty: give --uncertainty FILE with it")
+    if args.loop != "both":
+        raise TuneOptionError("--uncertainty tunes both loops together: give --loop both (the default)")
+    samples = DEFAULT_DESIGN_SAMPLES if args.design_samples is None else args.design_samples
+    if samples < 1:
+        raise TuneOptionError(f"--design-samples must be at least 1, got {samples}")
+    import dataclasses
+
+    from ..robust.uncertainty import load_uncertainty
+    from ._design import model_options
+
+    nominal = dataclasses.replace(design(args), config=model_config(args))
+    uncertainty = load_uncertainty(args.uncertainty, design=nominal)
+    n_modes, basis = model_options(args)
+    return robust_tune_command(args, nominal, uncertainty, samples=samples, requirements=requirements,
+                               n_modes=n_modes, basis=basis)
+
+
+def robust_tune_command(args, nominal, uncertainty, *, samples: int, requirements: dict, n_modes: int,
+                        basis: str) -> int:
+    """Tune ``nominal`` (a Design) robustly over ``samples`` members of ``uncertainty`` (an UncertaintySet),
+    print the report (or ``--json``), write ``--write-config`` when robust (or ``--force``); exit 0 when
+    robust, 1 when not."""
+    from ..robust.robust_tuning import robust_tune
+
+    requirements = {k: v for k, v in requirements.items() if k != "diagnose"}
+    seed = 0 if args.seed is None else args.seed
+    result = robust_tune(nominal, uncertainty, samples=samples, seed=seed, requirements=requirements,
+                         n_modes=n_modes, basis=basis)
+    written = False
+    if args.write_config is not None:
+        if result.feasible or args.force:
+            from ..config.design import design_toml
+
+            header = (f"reactionboom tune --uncertainty {args.uncertainty}: {n_modes} {basis} modes\n"
+                      f"{result.config_comment()}")
+            write_text(args.write_config, design_toml(nominal.config, result.gimbal, result.wheel, n_modes=n_modes,
+                                                      basis=basis, comment=header),
+                       option="--write-config", force=args.force)
+            written = True
+        else:
+            print(f"reactionboom: {args.write_config} not written: the design is not robust "
+                  "(give --force to write it anyway)", file=sys.stderr)
+    if args.json:
+        print_json({**result.as_dict(), "basis": basis, "n_modes": n_modes,
+                    "written": args.write_config if written else None})
     else:
         print(result.report())
     if written:

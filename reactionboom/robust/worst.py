@@ -142,7 +142,7 @@ def box_points(lo, hi, n: int, *, seed: int = 0, corners: bool = True) -> np.nda
             chosen: set = set()
             while len(chosen) < n // 2:  # distinct corners (2^p > n of them: a few redraws at most)
                 chosen.add(tuple(rng.integers(0, 2, size=p).tolist()))
-            bits = np.array(sorted(chosen))
+            bits = np.array(sorted(chosen), dtype=int).reshape(-1, p)
         pts = np.where(bits == 1, hi, lo)
     rest = n - len(pts)
     if rest > 0:
