@@ -125,7 +125,7 @@ def test_box_points_corners_then_latin_hypercube():
     assert np.array_equal(pts, box_points([0, 0], [1, 1], 6, seed=1))  # seeded
     many = box_points(np.zeros(5), np.ones(5), 8, seed=0)  # 32 corners > 8: 4 of them, then 4 LHS points
     assert np.all(np.isin(many[:4], (0.0, 1.0))) and many.shape == (8, 5)
-    assert box_points([0, 0], [1, 1], 1).shape == (1, 2)  # no corner (2 // 2 = 1 would be half): one LHS point
+    assert box_points([0, 0], [1, 1], 1).shape == (1, 2)  # 4 corners > 1 point: 1 // 2 = 0 corners, one LHS point
     with pytest.raises(ParameterError):
         box_points([0], [1], 0)
 

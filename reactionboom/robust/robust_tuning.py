@@ -14,12 +14,13 @@ misses, re-tunes, and measures the set again, until every member passes:
   multiplied by the worst member's ratio ``required / achieved`` (gains and speeds scale), to the power
   :data:`AIM`, and by ``1 + MIN_RAISE`` (``1 - MIN_RAISE`` for the speed limit).
 
-Targets only go up (each round's measurement is on a design at least as demanding), so the loop ends:
-every member passes (*robust*), the tuner cannot meet the raised targets on the nominal satellite
-(*infeasible*: the requirement is named, its nominal target, and the tuner's reason), a damping target
-reaches 1, or :data:`MAX_ROUNDS` rounds.  The attitude bandwidth is the design's target, not a robust
-requirement (a different satellite has, rightly, a different bandwidth): it is kept, and given as a
-price only when the caller lowers it.
+Targets only go up.  The loop stops when every member passes (*robust*); when the raised targets break
+a requirement *as asked* on the nominal satellite (a raised target the tuner misses by a hair while the
+original holds is no failure); when a re-tuning no longer moves the worst member of any failing
+requirement (the tuner cannot give more, e.g. a gain margin the roll-off cannot buy at this bandwidth:
+the tuner's reason is quoted); when a damping target would reach 1; or after :data:`MAX_ROUNDS` tunings.
+The best round (fewest failing members) is returned.  The attitude bandwidth is the design's target, not
+a robust requirement (a different satellite has, rightly, a different bandwidth): it is kept.
 
 When a robust design is not reached, the *driving parameter* of the limiting requirement is found one at
 a time: the worst member's value of each uncertain parameter alone, the others nominal, on the last
@@ -28,10 +29,10 @@ tuned loops; the parameter that alone does the most damage is named.
 The members are the uncertainty set's satellites at points of its unit cube (:func:`design_set`: the
 box's corners and a Latin hypercube), or given designs or models.  A member's loops are the tuned ones,
 except for what the member changes in its loops (an uncertain pick-off delay): a field of the member's
-loops that differs from the nominal design's is the member's.  With ``worst_case=`` an objective (or
-several), each round that the set passes also searches the box for that objective's worst satellite
-(:func:`reactionboom.robust.worst.worst_case`, started from the set) and adds it to the set when it
-fails a requirement.
+loops that differs from the nominal design's is the member's.  With ``worst_case_objectives=``
+(objectives of :data:`reactionboom.robust.worst.OBJECTIVES`), each round that the set passes also
+searches the box for each objective's worst satellite (:func:`reactionboom.robust.worst.worst_case`,
+started from the set) and adds it to the set when it fails a requirement.
 
 The price is measured on the nominal satellite, the robust loops against the nominal tuning: attitude
 bandwidth, the damping of each group and the least flexible gain margin, each as the difference of the
