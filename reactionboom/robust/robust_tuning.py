@@ -146,7 +146,8 @@ class RobustTuning:
     rounds : int
         Tunings made (the nominal one included).
     history : tuple of dict
-        Per round: the targets, and how many members failed.
+        Per round: the targets, how many members failed, the requirements broken on the nominal satellite,
+        and (with ``worst_case_objectives``) the worst satellites added to the set after it.
     limiting : dict or None
         When not robust: ``requirement``, ``member``, ``parameter`` (one at a time), ``target``.
     reason : str
@@ -398,6 +399,7 @@ def robust_tune(design: Design, uncertainty=None, *, samples=8, seed: int = 0, m
                                    seed)
             if added:
                 pool += added
+                history[-1]["worst_cases_added"] = len(added)
                 names, required, ach, met = table(measure(current.gimbal, current.wheel))
                 _, _, nom_ach, nom_met = table(measure(nominal.gimbal, nominal.wheel))
                 failing = int(np.sum(~np.all(met, axis=1)))
