@@ -200,6 +200,27 @@ def test_not_robust_names_the_requirement_and_the_parameter(design, uncertainty,
     assert math.isfinite(lim["parameter_value"])
 
 
+def test_given_members_keep_what_they_change_in_their_loops(design, robust):
+    # a model member takes the tuned loops; a design member with its own pick-off delay (an uncertain loop
+    # parameter) keeps that delay with the tuned gains
+    slow = dataclasses.replace(design, gimbal=dataclasses.replace(design.gimbal, delay=0.3))
+    model = fresh_model(*StandInUncertainty(design).values([[1.0, 0.0]])[0])
+    r = robust_tune(design, members=[model, slow], n_modes=N_MODES, max_rounds=1, nominal=robust.nominal)
+    g, w = robust.nominal.gimbal, robust.nominal.wheel
+    want = [evaluate_loops(model, g, w), evaluate_loops(fresh_model(*StandInUncertainty(design).nominal(design)),
+                                                        dataclasses.replace(g, delay=0.3), w)]
+    j = r.names.index("min_gain_margin_gimbal")
+    assert r.achieved[:, j].tolist() == [x.requirement("min_gain_margin_gimbal").achieved for x in want]
+    assert want[1].requirement("min_gain_margin_gimbal").achieved != \
+        evaluate_loops(fresh_model(*StandInUncertainty(design).nominal(design)), g, w).requirement(
+            "min_gain_margin_gimbal").achieved  # the delay matters: the member's was used
+    assert r.parameters == () and r.units is None
+    if not r.feasible:
+        assert r.limiting["member"] in (0, 1) and "parameter" not in r.limiting
+    with pytest.raises(ParameterError, match="member satellites"):
+        robust_tune(design, n_modes=N_MODES, nominal=robust.nominal)
+
+
 # --- the command line: tune --uncertainty -------------------------------------------------------------
 def test_robust_tune_command_prints_writes_and_exits_by_the_verdict(design, tmp_path, capsys):
     import argparse
