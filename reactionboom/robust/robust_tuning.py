@@ -27,9 +27,10 @@ a time: the worst member's value of each uncertain parameter alone, the others n
 tuned loops; the parameter that alone does the most damage is named.
 
 The members are the uncertainty set's satellites at points of its unit cube (:func:`design_set`: the
-box's corners and a Latin hypercube), or given designs or models.  A member's loops are the tuned ones,
-except for what the member changes in its loops (an uncertain pick-off delay): a field of the member's
-loops that differs from the nominal design's is the member's.  With ``worst_case_objectives=``
+box's corners and a Latin hypercube), each the set's values applied to the tuned design (so an uncertain
+loop parameter, the pick-off delay, is the member's and the gains are the tuned ones); or given designs
+or models, with the tuned loops except what a given design changes in its loops (a field of its loops
+that differs from the nominal design's is its own).  With ``worst_case_objectives=``
 (objectives of :data:`reactionboom.robust.worst.OBJECTIVES`), each round that the set passes also
 searches the box for each objective's worst satellite (:func:`reactionboom.robust.worst.worst_case`,
 started from the set) and adds it to the set when it fails a requirement.
@@ -361,12 +362,17 @@ def robust_tune(design: Design, uncertainty=None, *, samples=8, seed: int = 0, m
 
     def measure(gimbal, wheel):
         rows = []
+        tuned = dataclasses.replace(design, gimbal=gimbal, wheel=wheel)
         for i, m in enumerate(pool):
             if isinstance(m.satellite, BoomModel):
                 mod, (g, w) = m.satellite, (gimbal, wheel)
             else:
-                mod = models.setdefault(i, m.satellite.boom_model(n_modes=n_modes, basis=basis))
-                g, w = _member_loops(m.satellite, design, gimbal, wheel)
+                if i not in models:  # the satellite does not change with the loops: built once
+                    models[i] = m.satellite.boom_model(n_modes=n_modes, basis=basis)
+                mod = models[i]
+                # the set's members: its values applied to the tuned design; given ones: their loop changes kept
+                g, w = (uncertainty.apply(tuned, m.values).loops if m.values is not None else
+                        _member_loops(m.satellite, design, gimbal, wheel))
             rows.append(evaluate_loops(mod, g, w, **checks))
         return rows
 
@@ -526,9 +532,9 @@ def _limit(requirement, ach, names, pool, uncertainty, design, result, checks, n
     for i in range(len(uncertainty.names)):
         v = base.copy()
         v[i] = member.values[i]
-        one = uncertainty.apply(design, v)
-        g, w = _member_loops(one, design, result.gimbal, result.wheel)
-        value = _achieved(evaluate_loops(one.boom_model(n_modes=n_modes, basis=basis), g, w, **checks), requirement)
+        one = uncertainty.apply(dataclasses.replace(design, gimbal=result.gimbal, wheel=result.wheel), v)
+        value = _achieved(evaluate_loops(one.boom_model(n_modes=n_modes, basis=basis), one.gimbal, one.wheel,
+                                         **checks), requirement)
         damage.append(value if requirement in ("wheel_speed_limit", "stability") else -value)
     i = int(np.nanargmax(damage))
     out["parameter"] = uncertainty.names[i]
