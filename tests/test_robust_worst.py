@@ -221,21 +221,42 @@ def test_given_members_keep_what_they_change_in_their_loops(design, robust):
         robust_tune(design, n_modes=N_MODES, nominal=robust.nominal)
 
 
+def test_a_failing_gimbal_margin_is_bought_with_bandwidth(design, uncertainty):
+    # the soft-boom satellite (EI -20 %) misses a 5x gimbal margin with the nominal tuning (4.79); the tuner's
+    # roll-off already gives the most flexible slack, so the bandwidth target is lowered (slope -3)
+    r = robust_tune(design, uncertainty, samples=[[0.5, 0.0]], n_modes=N_MODES,
+                    requirements={"min_gain_margin": 5.0})
+    j = r.names.index("min_gain_margin_gimbal")
+    assert not r.nominal_met[0, j] and r.feasible and r.rounds == 2
+    assert r.targets["bandwidth_hz"] < 2e-4 and r.targets.get("min_gain_margin") == 5.0
+    member = fresh_model(*uncertainty.values([[0.5, 0.0]])[0])
+    assert evaluate_loops(member, r.gimbal, r.wheel).requirement("min_gain_margin_gimbal").achieved >= 5.0
+    home = fresh_model(*uncertainty.nominal(design))
+    a, b = (evaluate_loops(home, x.gimbal, x.wheel).requirement("bandwidth_hz").achieved for x in (r.nominal, r.result))
+    assert r.price["bandwidth_hz"][2] == pytest.approx(b - a, rel=1e-6) and b < a  # the price: bandwidth
+    assert "bandwidth_hz 0.0002 -> " in r.report()
+
+
 # --- the command line: tune --uncertainty -------------------------------------------------------------
-def test_robust_tune_command_prints_writes_and_exits_by_the_verdict(design, tmp_path, capsys):
+def test_robust_tune_command_prints_writes_and_exits_by_the_verdict(design, robust, tmp_path, capsys, monkeypatch):
     import argparse
     import json
 
+    import reactionboom.robust.robust_tuning as rt
     from reactionboom.cli._tune import robust_tune_command
 
-    tiny = StandInUncertainty(design, rel=(1e-4, 1e-4))  # satellites as good as nominal: one tuning suffices
+    # the command's plumbing (print, write, exit status), not the tuner: tune_loops gives the fixture's nominal
+    # tuning (the same model and requirements), and satellites as good as nominal need no second tuning
+    calls = []
+    monkeypatch.setattr(rt, "tune_loops", lambda model, **req: calls.append(req) or robust.nominal)
+    tiny = StandInUncertainty(design, rel=(1e-4, 1e-4))
     out = tmp_path / "robust.toml"
     args = argparse.Namespace(seed=None, write_config=str(out), force=False, json=True, uncertainty="<stand-in>")
     status = robust_tune_command(args, design, tiny, samples=1, requirements={"diagnose": True}, n_modes=N_MODES,
                                  basis="cantilever-tip")
     printed = json.loads(capsys.readouterr().out)
     assert status == 0 and printed["feasible"] and printed["members"] == 1 and printed["rounds"] == 1
-    assert printed["written"] == str(out)
+    assert printed["written"] == str(out) and calls == [{"diagnose": False}]  # the command drops --no-diagnose
     again = load_design(out)
     assert again.gimbal.K_B == printed["robust"]["gimbal_loop"]["K_B"] and again.model.n_modes == N_MODES
 

@@ -10,17 +10,27 @@ misses, re-tunes, and measures the set again, until every member passes:
   target goes up by the worst member's shortfall ``required - achieved`` (damping ratios move additively
   under small parameter changes), times :data:`AIM` (a little beyond), plus :data:`MIN_RAISE` of the
   requirement (so that a member missing by a hair is not chased by ever smaller steps);
-* gain margins (``min_gain_margin``) and the peak wheel speed (``wheel_speed_limit``): the target is
+* the gimbal loop's flexible gain margin: the tuner already places the roll-off for the most flexible
+  slack, so a larger margin is bought with lower gains -- a lower attitude bandwidth.  With the margin
+  taken as ``bandwidth ** slope``, the log of the bandwidth target steps by ``AIM log(required /
+  achieved) / slope`` (and the target by ``1 - MIN_RAISE``): ``slope`` the secant of the last two rounds
+  when the bandwidth moved, else :data:`DEFAULT_MARGIN_SLOPE` (-3: measured on the nominal 4-mode
+  satellite, tuned at 2e-4 Hz then 1.8e-4 Hz, margin 6.68 then 9.15; the rigid-body gains alone would
+  give -2);
+  with ``lower_bandwidth=False`` (or a settling-time requirement) the tuner's ``min_gain_margin`` is
+  raised instead, like the wheel loop's:
+* the wheel loop's gain margin and the peak wheel speed (``wheel_speed_limit``): the target is
   multiplied by the worst member's ratio ``required / achieved`` (gains and speeds scale), to the power
-  :data:`AIM`, and by ``1 + MIN_RAISE`` (``1 - MIN_RAISE`` for the speed limit).
+  :data:`AIM`, and by ``1 + MIN_RAISE`` (the limit: divided, and ``1 - MIN_RAISE``).
 
-Targets only go up.  The loop stops when every member passes (*robust*); when the raised targets break
+Targets only tighten.  The loop stops when every member passes (*robust*); when the raised targets break
 a requirement *as asked* on the nominal satellite (a raised target the tuner misses by a hair while the
 original holds is no failure); when a re-tuning no longer moves the worst member of any failing
 requirement (the tuner cannot give more, e.g. a gain margin the roll-off cannot buy at this bandwidth:
 the tuner's reason is quoted); when a damping target would reach 1; or after :data:`MAX_ROUNDS` tunings.
 The best round (fewest failing members) is returned.  The attitude bandwidth is the design's target, not
-a robust requirement (a different satellite has, rightly, a different bandwidth): it is kept.
+a robust requirement (a different satellite has, rightly, a different bandwidth): it is kept unless a
+gimbal gain margin needs it lower, and then it is the price.
 
 When a robust design is not reached, the *driving parameter* of the limiting requirement is found one at
 a time: the worst member's value of each uncertain parameter alone, the others nominal, on the last
@@ -53,6 +63,7 @@ from ..errors import ParameterError
 from ..statespace import BoomModel
 from ..tuning import evaluate_loops, tune_loops
 from ..tuning.defaults import (
+    DEFAULT_BANDWIDTH_HZ,
     DEFAULT_LIBRATION_DAMPING,
     DEFAULT_MIN_FLEXIBLE_DAMPING,
     DEFAULT_MIN_GAIN_MARGIN,
@@ -63,7 +74,8 @@ from ..tuning.defaults import (
 from ..tuning.result import TuningResult, format_number, json_float
 from .worst import box_points, unit_box, worst_case
 
-__all__ = ["AIM", "MAX_ROUNDS", "MIN_RAISE", "ROBUST_REQUIREMENTS", "RobustTuning", "design_set", "robust_tune"]
+__all__ = ["AIM", "DEFAULT_MARGIN_SLOPE", "MAX_ROUNDS", "MIN_RAISE", "ROBUST_REQUIREMENTS", "RobustTuning",
+           "design_set", "robust_tune"]
 
 #: The requirements checked on every member: requirement name -> (tuner keyword, default target, kind).
 #: ``kind`` ``"add"``: a damping ratio, raised by the shortfall; ``"mul"``: a factor or a limit, scaled.
@@ -85,6 +97,9 @@ AIM = 1.25
 #: requirement, :data:`reactionboom.tuning.DESIGN_MARGIN`): a member that misses by a hair is not chased
 #: by ever smaller steps.
 MIN_RAISE = DESIGN_MARGIN
+#: ``d log(gimbal flexible gain margin) / d log(attitude bandwidth)`` of the tuned loops, before a secant is
+#: known (module docstring).
+DEFAULT_MARGIN_SLOPE = -3.0
 #: Rounds of re-tuning at most.
 MAX_ROUNDS = 6
 
@@ -228,7 +243,7 @@ class RobustTuning:
                  f"(nominal tuning {self.nominal.wheel.K_W:.6g}, {self.nominal.wheel.D_W:.6g})"]
         raised = [f"{k} {format_number(self.requirements.get(k, _default(k)))} -> {format_number(v)}"
                   for k, v in self.targets.items() if v != self.requirements.get(k, _default(k))]
-        lines.append("nominal targets raised: " + ("; ".join(raised) if raised else "none"))
+        lines.append("nominal targets changed: " + ("; ".join(raised) if raised else "none"))
         lines.append(f"{'requirement':24s} {'required':>10s} {'worst nominal':>14s} {'fail':>5s} "
                      f"{'worst robust':>13s} {'fail':>5s}   (of {m} members)")
         for name, req, w0, f0, w1, f1 in self._table():
@@ -281,6 +296,8 @@ def _plain(v):
 
 
 def _default(key):
+    if key == "bandwidth_hz":
+        return DEFAULT_BANDWIDTH_HZ
     for k, default, _ in ROBUST_REQUIREMENTS.values():
         if k == key:
             return default
@@ -303,7 +320,7 @@ def _worst(column, name) -> float:
 
 def robust_tune(design: Design, uncertainty=None, *, samples=8, seed: int = 0, members=None,
                 requirements: dict | None = None, n_modes: int | None = None, basis: str | None = None,
-                worst_case_objectives=(), max_rounds: int = MAX_ROUNDS,
+                worst_case_objectives=(), max_rounds: int = MAX_ROUNDS, lower_bandwidth: bool = True,
                 nominal: TuningResult | None = None) -> RobustTuning:
     """Tune both loops so that the requirements hold on every member of a design set (module docstring).
 
@@ -330,6 +347,9 @@ def robust_tune(design: Design, uncertainty=None, *, samples=8, seed: int = 0, m
         time the set passes; a failing worst satellite joins the set.
     max_rounds : int
         Tunings at most (the nominal one included).
+    lower_bandwidth : bool
+        Buy a failing gimbal gain margin with a lower attitude bandwidth (module docstring); not with a
+        ``settling_time`` requirement.  ``False``: raise the tuner's ``min_gain_margin`` instead.
     nominal : TuningResult, optional
         The nominal tuning, when already made (``tune_loops`` of the design's model with ``requirements``);
         default made here.
@@ -340,6 +360,7 @@ def robust_tune(design: Design, uncertainty=None, *, samples=8, seed: int = 0, m
     """
     t0 = time.perf_counter()
     requirements = dict(requirements or {})
+    lower_bandwidth = lower_bandwidth and requirements.get("settling_time") is None
     parameters = () if uncertainty is None else tuple(uncertainty.names)
     pool = []
     if uncertainty is not None:
@@ -391,7 +412,7 @@ def robust_tune(design: Design, uncertainty=None, *, samples=8, seed: int = 0, m
     names, required, nom_ach, nom_met = table(measure(nominal.gimbal, nominal.wheel))
     current, ach, met = nominal, nom_ach, nom_met
     history, reason, limiting = [], "", None
-    best, previous = None, None
+    best, previous, previous_met = None, None, None
     rounds = 1
     while True:
         home = _nominal_failures(current, requirements)
@@ -425,21 +446,25 @@ def robust_tune(design: Design, uncertainty=None, *, samples=8, seed: int = 0, m
             limiting = _limit(names[j], ach, names, pool, uncertainty, design, current, checks, n_modes, basis,
                               targets)
             break
-        if previous is not None and previous.shape == ach.shape and not _improved(names, ach, met, previous):
+        if previous is not None and previous.shape == ach.shape and \
+                not _improved(names, ach, met, previous, previous_met):
             key = ROBUST_REQUIREMENTS[names[j]][0]
-            reason = (f"raising the nominal target of {key or names[j]} does not help the worst member any more "
+            lever = "lowering the bandwidth" if key == "min_gain_margin" and lower_bandwidth else \
+                f"raising the nominal target of {key or names[j]}"
+            reason = (f"{lever} does not help the worst member any more "
                       f"({names[j]} still fails on {int(np.sum(~met[:, j]))} members)"
                       + (f"; the tuner: {current.reason}" if current.reason else ""))
             limiting = _limit(names[j], ach, names, pool, uncertainty, design, current, checks, n_modes, basis,
                               targets)
             break
-        new = _raise_targets(targets, names, required, ach, met)
+        slope = _margin_slope(history, names, previous, ach, requirements)
+        new = _raise_targets(targets, names, required, ach, met, lower_bandwidth=lower_bandwidth, slope=slope)
         if new is None:
             reason = f"{names[j]} would need a nominal damping target of 1 or more"
             limiting = _limit(names[j], ach, names, pool, uncertainty, design, current, checks, n_modes, basis,
                               targets)
             break
-        previous = ach
+        previous, previous_met = ach, met
         targets = new
         current = tune_loops(model, **{**targets, "diagnose": False})
         rounds += 1
@@ -480,10 +505,11 @@ def _nominal_failures(result: TuningResult, requirements: dict) -> list:
     return out
 
 
-def _improved(names, ach, met, previous) -> bool:
-    """Whether the last re-tuning moved the worst member of some failing requirement towards it."""
+def _improved(names, ach, met, previous, previous_met) -> bool:
+    """Whether the last re-tuning moved the worst member of some requirement failing before or now towards
+    it."""
     for j, name in enumerate(names):
-        if np.all(met[:, j]):
+        if np.all(met[:, j]) and np.all(previous_met[:, j]):
             continue
         now, before = _worst(ach[:, j], name), _worst(previous[:, j], name)
         if name in ("wheel_speed_limit", "stability"):
@@ -494,24 +520,47 @@ def _improved(names, ach, met, previous) -> bool:
     return False
 
 
-def _raise_targets(targets, names, required, ach, met):
+def _margin_slope(history, names, previous, ach, requirements) -> float:
+    """``d log(worst gimbal margin) / d log(bandwidth)`` between the last two rounds when the bandwidth
+    moved (a secant, at least -8), else (or when it is above -1) :data:`DEFAULT_MARGIN_SLOPE`."""
+    if previous is None or len(history) < 2 or "min_gain_margin_gimbal" not in names or \
+            previous.shape != ach.shape:
+        return DEFAULT_MARGIN_SLOPE
+    j = names.index("min_gain_margin_gimbal")
+    b0 = history[-2]["targets"].get("bandwidth_hz", requirements.get("bandwidth_hz", DEFAULT_BANDWIDTH_HZ))
+    b1 = history[-1]["targets"].get("bandwidth_hz", requirements.get("bandwidth_hz", DEFAULT_BANDWIDTH_HZ))
+    g0, g1 = float(np.min(previous[:, j])), float(np.min(ach[:, j]))
+    if b0 == b1 or not (math.isfinite(g0) and math.isfinite(g1)) or g0 <= 0 or g1 <= 0:
+        return DEFAULT_MARGIN_SLOPE
+    secant = math.log(g1 / g0) / math.log(b1 / b0)
+    # a secant of the wrong sign or flat: something else moved the margin too (a raised damping target)
+    return DEFAULT_MARGIN_SLOPE if secant > -1.0 else float(max(secant, -8.0))
+
+
+def _raise_targets(targets, names, required, ach, met, *, lower_bandwidth: bool, slope: float = -3.0):
     """The raised nominal targets (module docstring), or ``None`` when a damping target would reach 1."""
     new = dict(targets)
     for j, name in enumerate(names):
         key, default, kind = ROBUST_REQUIREMENTS[name]
         if key is None or np.all(met[:, j]):
             continue
-        current = new.get(key, targets.get(key, default))
+        current = new.get(key, default)
         worst = _worst(ach[:, j], name)
         if kind == "add":
             value = current + AIM * (required[j] - worst) + MIN_RAISE * required[j]
             if value >= 1.0:
                 return None
+            new[key] = max(current, float(value))
         elif name == "wheel_speed_limit":
-            value = current * (required[j] / worst) ** AIM * (1.0 - MIN_RAISE)
+            new[key] = min(current, float(current * (required[j] / worst) ** AIM * (1.0 - MIN_RAISE)))
+        elif name == "min_gain_margin_gimbal" and lower_bandwidth:
+            # the margin ~ bandwidth ** slope (module docstring): a step in log bandwidth
+            bandwidth = new.get("bandwidth_hz", DEFAULT_BANDWIDTH_HZ)
+            step = AIM * math.log(required[j] / max(worst, 1e-300)) / slope
+            new["bandwidth_hz"] = min(bandwidth, float(bandwidth * math.exp(step) * (1.0 - MIN_RAISE)))
         else:
             value = current * (required[j] / max(worst, 1e-300)) ** AIM * (1.0 + MIN_RAISE)
-        new[key] = max(new.get(key, default), float(value))
+            new[key] = max(current, float(value))
     return new
 
 
