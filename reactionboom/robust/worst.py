@@ -20,7 +20,8 @@ pole group, the largest real part -- for given loops:
 
 The measurement is :func:`reactionboom.tuning.evaluate_loops` (every requirement of the tuners); the
 objective is one of :data:`OBJECTIVES` or any requirement's name, its sense ("worst") the direction that
-breaks the requirement (least for ``>=``, largest for ``<=`` and ``<``).
+breaks the requirement (least for ``>=``, largest for ``<=`` and ``<``).  A measurement that gives NaN
+counts as the least bad value (the search moves away from it).
 
 The uncertainty set is any object with ``names`` (config paths), ``values(unit)`` (points of the unit
 cube, shape ``(n, p)``, to SI values), ``bounds()``, ``nominal(design)`` and ``apply(design, values)``
@@ -176,7 +177,8 @@ class WorstCase:
     start_value : float
         The worst objective among the start points.
     start_points, evaluations : int
-        The start points measured, and the measurements in all (start, search; not the check).
+        The start points, and the distinct satellites measured (start points unless their values were
+        given, and the search; not the nominal satellite nor the check).
     method : str
     design : Design
         The rebuilt worst satellite with its loops.
