@@ -583,8 +583,23 @@ def _disk_margin(evaluate, omega: np.ndarray, G: np.ndarray) -> DiskMargin:
 
 
 def _mode_margins(model: BoomModel, loop: str, crossings: list[PhaseCrossing]) -> list[ModeMargin]:
-    flexible = sorted(((p.label, abs(p.value)) for p in model.poles()
-                       if p.label.startswith("flexible") and p.value.imag > 0), key=lambda m: m[1])
+    flexible = [(p.label, abs(p.value)) for p in model.poles() if p.label.startswith("flexible") and p.value.imag > 0]
+    return _banded_margins(flexible, loop, crossings)
+
+
+def response_margins(evaluate, omega: np.ndarray, response: np.ndarray, *, loop: str, flexible, dc=None):
+    """``(phase crossings, gain crossings, per-mode margins, disk margin)`` of a loop transfer known by its
+    values ``response`` on the grid ``omega`` (rad/s, ascending) and an evaluator ``evaluate(w) -> complex``:
+    the computation of :func:`margins` for any frequency response (the sampled loop's ``L(e^{j w T})``,
+    :mod:`reactionboom.sampled_margins`).  ``flexible``: ``[(label, w), ...]``, the frequencies (rad/s) the
+    flexible modes' bands are centred on; ``dc``: ``L`` at ``w = 0`` when finite."""
+    phase = _phase_crossings(evaluate, omega, response, dc)
+    return (phase, _gain_crossings(evaluate, omega, response), _banded_margins(flexible, loop, phase),
+            _disk_margin(evaluate, omega, response))
+
+
+def _banded_margins(flexible, loop: str, crossings: list[PhaseCrossing]) -> list[ModeMargin]:
+    flexible = sorted(flexible, key=lambda m: m[1])
     if not flexible:
         return []
     w = np.array([f for _, f in flexible])
@@ -603,7 +618,9 @@ def _mode_margins(model: BoomModel, loop: str, crossings: list[PhaseCrossing]) -
     return out
 
 
-def _note(loop: str, stable: bool, unstable_poles: list[Pole], neutral: int, open_loop_unstable: int) -> str:
+def margin_note(loop: str, stable: bool, unstable_poles, neutral: int, open_loop_unstable: int) -> str:
+    """What the margins mean (:attr:`Margins.note`): stable or not, the unstable poles' labels, poles at the
+    origin, unstable poles of ``L``."""
     if stable:
         text = f"closed loop stable: the margins are distances to instability of the {loop} loop"
         if neutral:
@@ -679,14 +696,13 @@ def margins(model: BoomModel, loop: str = "gimbal", *, gimbal: GimbalLoop | None
     lam = np.linalg.eigvals(L.A)
     at_origin = np.abs(lam) <= res.origin_radius
     dc = None if np.any(at_origin) else complex(res(np.array([0.0]))[0, 0, 0])
-    phase = _phase_crossings(evaluate, bode.omega, bode.response, dc)
+    phase, gain, _, disk = response_margins(evaluate, bode.omega, bode.response, loop=loop, flexible=(), dc=dc)
     n_rhp = int(np.sum(~at_origin & (lam.real > STABILITY_TOLERANCE * np.abs(lam))))
     poles = closed_loop_poles(model, gimbal, wheel)
     stable, unstable, neutral = _stability(poles, _origin_radius(closed_loop(model, gimbal, wheel).A))
     return Margins(
-        loop, stable, n_rhp, tuple(phase), tuple(_gain_crossings(evaluate, bode.omega, bode.response)),
-        tuple(_mode_margins(model, loop, phase)), _disk_margin(evaluate, bode.omega, bode.response), tuple(poles), bode,
-        _note(loop, stable, unstable, neutral, n_rhp), neutral,
+        loop, stable, n_rhp, tuple(phase), tuple(gain), tuple(_mode_margins(model, loop, phase)), disk,
+        tuple(poles), bode, margin_note(loop, stable, unstable, neutral, n_rhp), neutral,
     )
 
 
