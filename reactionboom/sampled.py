@@ -532,17 +532,18 @@ def sampled_closed_loop(model: BoomModel, controller: DiscreteController, *, del
 
 
 def sampled_loop_transfer(model: BoomModel, controller: DiscreteController, loop: str = "gimbal", *,
-                          delay: str = "exact") -> control.StateSpace:
+                          delay: str = "exact", delta: bool = False) -> control.StateSpace:
     """The discrete loop transfer broken at the plant input of one loop (the torque computed at ``t_k``),
     the other loop closed: ``L = -(torque returned) / (torque injected)``, output ``L_gimbal`` or
-    ``L_wheel`` (the continuous :func:`reactionboom.loops.loop_transfer`'s convention, ``1 + L``)."""
+    ``L_wheel`` (the continuous :func:`reactionboom.loops.loop_transfer`'s convention, ``1 + L``);
+    ``delta=True``: ``A - I`` in place of ``A`` (as :func:`sampled_closed_loop`)."""
     if loop not in ("gimbal", "wheel"):
         raise ParameterError(f"loop must be 'gimbal' or 'wheel', got {loop!r}")
     plant = sampled_plant(model, controller.gimbal, controller.period,
-                          computation_delay=controller.computation_delay, delay=delay)
+                          computation_delay=controller.computation_delay, delay=delay, delta=delta)
     port = "T_B" if loop == "gimbal" else "T_W"
     names = ("returned", "T_W") if loop == "gimbal" else ("T_B", "returned")
-    ctrl = controller.state_space(outputs=names)
+    ctrl = controller.state_space(outputs=names, delta=delta)
     flip = _static([[-1.0]], ["returned"], f"L_{loop}", "sign", controller.period)
     return _connect([plant, ctrl, flip], [port], [f"L_{loop}"], f"sampled_loop_{loop}")
 
