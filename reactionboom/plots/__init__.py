@@ -12,6 +12,8 @@ Plot functions (imported on first use, with matplotlib)
     :func:`response_plot` (:class:`~reactionboom.response.Response`),
     :func:`convergence_plot`, :func:`inertia_sweep_plot` (:mod:`reactionboom.convergence`),
     :func:`nyquist_plot` (:class:`~reactionboom.nyquist.NyquistData`),
+    :func:`sampled_plot` (:class:`~reactionboom.sampled_margins.SampledDesign`), :func:`sample_rate_plot`
+    (:class:`~reactionboom.rate_study.RateStudy`),
     :func:`spin_axis_path_plot`, :func:`graphical_method_plot`, :func:`spin_axis_cases_plot`,
     :func:`linear_nonlinear_plot`, :func:`linearisation_error_plot`, :func:`reaction_torque_plot`
     (:mod:`reactionboom.coaxial`)
@@ -43,6 +45,8 @@ _PLOTS = {
     "linearisation_error_plot": "reactionboom.plots.coaxial",
     "reaction_torque_plot": "reactionboom.plots.coaxial",
     "nyquist_plot": "reactionboom.plots.nyquist",
+    "sampled_plot": "reactionboom.plots.sampled",
+    "sample_rate_plot": "reactionboom.plots.sampled",
 }
 
 __all__ = ["FIGURE_SUFFIXES", "check_figure_path", "save_figure", *sorted(_PLOTS)]
