@@ -616,7 +616,9 @@ def map_poles(w: np.ndarray, period: float, reference, n_delay: int = 0) -> list
     rows, cols = linear_sum_assignment(cost) if len(ref) and len(rest) else ([], [])
 
     def s_of(i):
-        return complex(np.log1p(w[i]) / T) if z[i] != 0 else complex(-math.inf, 0.0)
+        if z[i] == 0:
+            return complex(-math.inf, 0.0)
+        return complex(np.log1p(w[i]) / T)
 
     out = [SampledPole(complex(z[i]), s_of(i), f"delay {k + 1}", "delay", T) for k, i in enumerate(delay_idx)]
     matched = set()

@@ -77,7 +77,7 @@ class _Evaluator:
 
 def _mapped(values: np.ndarray, T: float) -> np.ndarray:
     """``s = log1p(w) / T`` for ``w = z - 1`` (principal branch)."""
-    with np.errstate(divide="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore"):
         return np.log1p(np.asarray(values, complex)) / T
 
 
