@@ -154,6 +154,20 @@ def _tustin(abcd, T: float, prewarp: float):
     return (np.eye(n) + E, Bd, Cd, Dd), E
 
 
+def _zeros(abcd) -> np.ndarray:
+    """Finite zeros of a SISO section of order <= 2 from its matrices (``eig(A - B C / D)`` when ``D != 0``;
+    ``-C adj-part B / (C B)`` for relative degree 1), not from polynomial roots, whose round-off leading
+    coefficients would invent zeros at infinity's doorstep."""
+    A, B, C, D = abcd
+    d, cb = float(D[0, 0]), float((C @ B)[0, 0])
+    if d != 0.0:
+        return np.linalg.eigvals(A - B @ C / d)
+    if A.shape[0] == 2 and abs(cb) > 1e-12 * np.linalg.norm(C) * np.linalg.norm(B):
+        K = np.array([[-A[1, 1], A[0, 1]], [A[1, 0], -A[0, 0]]])
+        return np.array([-float((C @ K @ B)[0, 0]) / cb])
+    return np.zeros(0)
+
+
 def _matched(abcd, T: float):
     """Matched pole-zero, realised on ``A_d = e^{A T}`` and ``B_d`` of the ZOH (whose poles are the matched
     ones), with ``C_d, D_d`` solved to put the zeros at ``e^{q T}`` and ``-1``; polynomials in ``w = z - 1``
@@ -161,12 +175,11 @@ def _matched(abcd, T: float):
     A, B = abcd[0], abcd[1]
     n = A.shape[0]
     E, G = _flow(A, B, T)
-    num, den = _tf(abcd)
-    num = np.trim_zeros(num, "f") if np.any(num) else np.zeros(1)
-    zeros, poles = np.roots(num), np.roots(den)
-    wz = np.concatenate([np.expm1(zeros * T), -2.0 * np.ones(len(poles) - len(zeros))])
+    zeros = _zeros(abcd)
+    wz = np.concatenate([np.expm1(zeros * T), -2.0 * np.ones(n - len(zeros))])
     wp = np.linalg.eigvals(E)
-    dc = np.polyval(num, 0.0) / np.polyval(den, 0.0)
+    num, den = _tf(abcd)
+    dc = num[-1] / den[-1]
     gain = dc * np.real(np.prod(-wp)) / np.real(np.prod(-wz))
     target = gain * np.real(np.poly(wz))  # N(w), descending, length n + 1
     Dd = np.array([[target[0]]])
@@ -179,12 +192,22 @@ def _matched(abcd, T: float):
     return (np.eye(n) + E, G, Cd, Dd), E
 
 
-def _coefficients(discrete) -> tuple[np.ndarray, np.ndarray]:
-    """``(b, a)`` in powers of ``z^-1``, length 3 (a first-order section padded)."""
-    num, den = scipy.signal.ss2tf(*discrete)
-    num, den = np.asarray(num[0], float), np.asarray(den, float)
-    b, a = num / den[0], den / den[0]
-    return np.pad(b, (0, 3 - len(b))), np.pad(a, (0, 3 - len(a)))
+def _coefficients(discrete, delta) -> tuple[np.ndarray, np.ndarray]:
+    """``(b, a)`` in powers of ``z^-1``, length 3 (a first-order section padded), from the polynomials in
+    ``w = z - 1`` of the delta realisation ``E = A_d - I`` (``det(w I - E)`` and ``C adj(w I - E) B + D det``):
+    no cancellation, where forming ``det(z I - A_d)`` near ``z = 1`` would lose digits to round-off."""
+    _, B, C, D = (np.asarray(x, float) for x in discrete)
+    E = np.asarray(delta, float)
+    d = float(D[0, 0])
+    if E.shape[0] == 1:
+        e = float(E[0, 0])
+        n1, n0 = d, float((C @ B)[0, 0]) - d * e
+        return np.array([n1, n0 - n1, 0.0]), np.array([1.0, -e - 1.0, 0.0])
+    K = np.array([[-E[1, 1], E[0, 1]], [E[1, 0], -E[0, 0]]])  # adj(w I - E) = w I + K
+    tr, det = float(np.trace(E)), float(E[0, 0] * E[1, 1] - E[0, 1] * E[1, 0])
+    n2, n1, n0 = d, float((C @ B)[0, 0]) - d * tr, float((C @ K @ B)[0, 0]) + d * det
+    d1, d0 = -tr, det
+    return np.array([n2, n1 - 2.0 * n2, n2 - n1 + n0]), np.array([1.0, d1 - 2.0, 1.0 - d1 + d0])
 
 
 def _section(name: str, path: str, abcd, T: float, method: str, prewarp: float) -> Section:
@@ -196,7 +219,7 @@ def _section(name: str, path: str, abcd, T: float, method: str, prewarp: float) 
     else:
         discrete, delta = _matched(abcd, T)
     discrete = tuple(np.atleast_2d(np.asarray(x, float)) for x in discrete)
-    b, a = _coefficients(discrete)
+    b, a = _coefficients(discrete, delta)
     num, den = _tf(abcd)
     return Section(name, path, abcd, discrete, b, a, num, den, np.asarray(delta, float))
 
