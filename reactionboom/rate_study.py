@@ -29,7 +29,7 @@ import numpy as np
 from . import units
 from .errors import ParameterError, check_finite
 from .loops import GimbalLoop, WheelLoop, check_loops, check_model
-from .sampled import check_computation_delay, check_method, default_prewarp
+from .sampled import check_computation_delay, check_method, check_period, default_prewarp
 from .sampled_margins import sampled_design
 from .statespace import BoomModel
 from .tuning.defaults import (
@@ -250,6 +250,8 @@ def rate_study(model: BoomModel, gimbal: GimbalLoop, wheel: WheelLoop, *, fmin: 
     fmax = 10.0 * flex[-1][0] if fmax is None else check_finite("fmax", fmax, positive=True)
     if not fmin < fmax:
         raise ParameterError(f"fmin must be below fmax, got {fmin!r} and {fmax!r} Hz")
+    check_period(1.0 / fmin)
+    check_period(1.0 / fmax)
     req = {"rigid_damping": rigid_damping, "libration_damping": libration_damping,
            "min_flexible_damping": min_flexible_damping, "min_gain_margin": min_gain_margin}
     rates = np.geomspace(fmin, fmax, points)

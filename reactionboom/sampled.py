@@ -78,6 +78,11 @@ DELAY_TREATMENTS = ("exact", "pade")
 CONTROLLER_OUTPUTS = ("T_B", "T_W")
 #: Delays within this fraction of a sample count as whole samples (round-off of ``tau / T``).
 _WHOLE = 1e-9
+#: Most samples a delay (computation or pick-off) may span: each is a state of the sampled plant.
+MAX_DELAY_SAMPLES = 1000
+#: Accepted sample periods (s): 1 ns to 1e6 s (about 12 days); beyond them ``e^{A T}`` under- or overflows
+#: for this plant's frequencies (1e-5 to 1e2 rad/s).
+PERIOD_RANGE = (1e-9, 1e6)
 
 
 # --- sections ------------------------------------------------------------------------------------------
@@ -322,7 +327,11 @@ def _static(D, inputs, output: str, name: str, dt) -> control.StateSpace:
 
 
 def check_period(period) -> float:
-    return check_finite("sample period", period, positive=True)
+    T = check_finite("sample period", period, positive=True)
+    if not PERIOD_RANGE[0] <= T <= PERIOD_RANGE[1]:
+        raise ParameterError(f"sample period {T:.6g} s is outside {PERIOD_RANGE[0]:g} to {PERIOD_RANGE[1]:g} s "
+                             f"(a rate of {1 / PERIOD_RANGE[1]:g} to {1 / PERIOD_RANGE[0]:g} Hz)")
+    return T
 
 
 def check_method(method) -> str:
@@ -378,7 +387,7 @@ def discretize(gimbal: GimbalLoop, wheel: WheelLoop, period: float, *, method: s
         prewarp = check_finite("prewarp frequency", prewarp, nonnegative=True)
         if prewarp * T >= math.pi:
             raise ParameterError(f"the pre-warping frequency {prewarp / (2 * math.pi):.6g} Hz is not below the "
-                                 f"Nyquist frequency {0.5 / T:.6g} Hz")
+                                 f"Nyquist frequency {0.5 / T:.6g} Hz (give another, 0 for none, or another method)")
     else:
         prewarp = math.nan
     sections = []
@@ -429,6 +438,12 @@ def sampled_plant(model: BoomModel, gimbal: GimbalLoop, period: float, *, comput
         raise ParameterError(f"unknown delay treatment {delay!r}; accepted: {', '.join(DELAY_TREATMENTS)}")
     T = check_period(period)
     computation_delay = check_computation_delay(computation_delay)
+    for what, samples in (("computation delay", computation_delay),
+                          ("rate pick-off delay", gimbal.delay / T if delay == "exact" else 0.0)):
+        if samples > MAX_DELAY_SAMPLES:
+            raise ParameterError(f"the {what} spans {samples:.6g} samples of {T:.6g} s, more than {MAX_DELAY_SAMPLES} "
+                                 "(each is a state of the sampled plant): choose a slower rate"
+                                 + (" or --pickoff-delay pade" if what.startswith("rate") else ""))
     plant = model.linearize()
     A, B, C, D = (np.asarray(x, float) for x in (plant.A, plant.B, plant.C, plant.D))
     if np.any(D):

@@ -94,11 +94,18 @@ COMMANDS = {
     "convergence": (["--max-modes", "--k"], ["--max-modes", "1", "--basis", "pin-free"]),
     "spin": (["--body", "--torqued", "--torque", "--duration", "--time", "--points"],
              ["--body", "1,2,3", "--torque", "1", "--duration", "1"]),
+    "discretize": (["--rate", "--method", "--prewarp", "--computation-delay", "--pickoff-delay", "--gains"],
+                   ["--modes", "1", "--rate", "10"]),
+    "sample-rate": (["--fmin", "--fmax", "--method", "--prewarp", "--computation-delay", "--pickoff-delay",
+                     "--min-gain-margin"], ["--modes", "1", "--points", "2"]),
+    "export": (["--rate", "--method", "--format", "--prewarp", "--computation-delay", "--name"],
+               ["--modes", "1", "--rate", "10", "--format", "json", "-o", "c.json"]),
 }
 CHOICES = {"--basis": ["pin-free", "cantilever", "nope"], "--loop": ["gimbal", "wheel", "both", "x"],
            "--input": ["T_B", "F_J", "x"], "--signal": ["theta", "omega_w", "x"],
            "--kind": ["attitude", "thrust", "disturbance"], "--no-roll-off": ["gimbal", "wheel"],
-           "--param": ["K_B", "D_W", "delay", "tip_mass", "x"]}
+           "--param": ["K_B", "D_W", "delay", "tip_mass", "x"], "--method": ["zoh", "tustin", "matched", "x"],
+           "--pickoff-delay": ["exact", "pade", "x"], "--format": ["json", "mat", "c", "x"]}
 STRUCTURED = {"--gains": st.builds(lambda k, v: f"{k}={v}", st.sampled_from(["K_B", "D_B", "K_W", "D_W", "X"]),
                                    option_value),
               "--range": st.builds(lambda a, b: f"{a}:{b}", numbers.map(repr), numbers.map(repr)),

@@ -70,6 +70,11 @@ COMMANDS = {
     "step_disturbance": ["step", "--kind", "disturbance", "--json"],
     "convergence": ["convergence", "--max-modes", "4", "--json"],
     "spin": ["spin", "--body", "2,1.5,10", "--body", "1,2,-5", "--torque", "0.5", "--duration", "3", "--json"],
+    "discretize_design": ["discretize", "--config", DESIGN, "--modes", "4", "--rate", "10Hz", "--check", SPEC,
+                          "--json"],
+    "discretize_zoh_delay": ["discretize", "--config", DESIGN, "--modes", "4", "--rate", "2Hz", "--method", "zoh",
+                             "--computation-delay", "0.5", "--json"],
+    "sample_rate_design": ["sample-rate", "--config", DESIGN, "--modes", "2", "--points", "5", "--json"],
 }
 
 

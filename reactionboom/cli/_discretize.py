@@ -17,7 +17,7 @@ from ._common import (
     print_json,
     write_figure,
 )
-from ._design import add_model_options, build_model, loops_from_args
+from ._design import add_gains_option, add_model_options, build_model, loops_from_args
 
 #: Discretisation methods (as reactionboom.sampled.METHODS, which importing would cost the start-up).
 METHODS = ("zoh", "tustin", "matched")
@@ -99,6 +99,7 @@ def register(sub) -> None:
         "to the sampled poles. Frequencies in Hz.",
     )
     add_sampling_options(p)
+    add_gains_option(p)
     add_model_options(p)
     p.add_argument("--check", metavar="SPEC", default=None,
                    help="a pole spec (as poles --check) checked on the sampled closed loop: exit 1 when it fails")

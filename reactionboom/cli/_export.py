@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ._common import OptionError, add_force_option, announce, check_outputs, output_file
-from ._design import add_model_options, build_model, loops_from_args
+from ._design import add_gains_option, add_model_options, build_model, loops_from_args
 from ._discretize import add_sampling_options, check_bandwidth, rate_option, sampling_from_args
 
 #: Export formats (reactionboom.export.FORMATS) and the file suffix each expects.
@@ -24,6 +24,7 @@ def register(sub) -> None:
         "unless --force.",
     )
     add_sampling_options(p)
+    add_gains_option(p)
     add_model_options(p)
     p.add_argument("--format", choices=list(SUFFIXES), required=True, help="json, mat or c")
     p.add_argument("-o", "--output", metavar="FILE", required=True,

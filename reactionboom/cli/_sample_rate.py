@@ -13,7 +13,7 @@ from ._common import (
     progress_bar,
     write_figure,
 )
-from ._design import add_model_options, build_model, loops_from_args
+from ._design import add_gains_option, add_model_options, build_model, loops_from_args
 from ._discretize import add_sampling_options, sampling_from_args
 
 
@@ -37,6 +37,7 @@ def register(sub) -> None:
                    help="requirement on the flexible-mode gain margins (default the tuner's, 2)")
     p.add_argument("--min-flexible-damping", metavar="Z", type=float, default=None,
                    help="requirement on the flexible damping (default the tuner's, 0.0025)")
+    add_gains_option(p)
     add_model_options(p)
     p.add_argument("-o", "--output", metavar="FILE", default=None, help="write the plot (.png, .svg or .pdf)")
     add_force_option(p)
