@@ -78,6 +78,9 @@ DELAY_TREATMENTS = ("exact", "pade")
 CONTROLLER_OUTPUTS = ("T_B", "T_W")
 #: Delays within this fraction of a sample count as whole samples (round-off of ``tau / T``).
 _WHOLE = 1e-9
+#: Discrete poles within this of z = 0 are at z = 0 (64 eps: round-off of a zero eigenvalue of a closed
+#: loop whose state matrix has entries of order one); their s = ln z / T would be noise.
+_ZERO_Z = 64 * np.finfo(float).eps
 #: Most samples a delay (computation or pick-off) may span: each is a state of the sampled plant.
 MAX_DELAY_SAMPLES = 1000
 #: Accepted sample periods (s): 1 ns to 1e6 s (about 12 days); beyond them ``e^{A T}`` under- or overflows
@@ -654,11 +657,12 @@ def map_poles(w: np.ndarray, period: float, reference, n_delay: int = 0) -> list
     rows, cols = linear_sum_assignment(cost) if len(ref) and len(rest) else ([], [])
 
     def s_of(i):
-        if z[i] == 0:
+        if abs(z[i]) <= _ZERO_Z:  # a structural pole at z = 0 (a delay state nothing feeds back): s = -inf
             return complex(-math.inf, 0.0)
         return complex(np.log1p(w[i]) / T)
 
-    out = [SampledPole(complex(z[i]), s_of(i), f"delay {k + 1}", "delay", T) for k, i in enumerate(delay_idx)]
+    out = [SampledPole(complex(z[i]) if abs(z[i]) > _ZERO_Z else 0j, s_of(i), f"delay {k + 1}", "delay", T)
+           for k, i in enumerate(delay_idx)]
     matched = set()
     for r, c in zip(rows, cols, strict=True):
         i = rest[int(c)]
