@@ -249,3 +249,61 @@ def test_discretize_check_and_figure(tmp_path, capsys):
     assert "all 5 bounds hold" in out and fig.exists()
     assert main(["discretize", "--config", DESIGN, "--modes", "2", "--rate", "10Hz", "-o", str(fig),
                  "--method", "zoh"]) == 2  # exists and differs: refused without --force
+
+
+def test_sampled_loop_matches_a_hybrid_simulation_with_fractional_delays(design):
+    """The sampled closed loop against an independent hybrid simulation: the continuous plant integrated
+    by scipy's DOP853 (rtol 1e-12) between the sampling instants and the switching instants of the
+    computation delay, the discrete controller stepped at the samples, the pick-off read from the dense
+    solution at ``t_k - tau``.  ``tau / T = 1.43`` and ``c = 0.6`` exercise both fractional formulas.
+    Bound: the integrator's error, 1e-9 of the largest output (measured 2e-15 to 6e-15)."""
+    from scipy.integrate import solve_ivp
+
+    model, gimbal, wheel, _ = design
+    T = 0.07
+    g = dataclasses.replace(gimbal, delay=1.43 * T)
+    c = discretize(g, wheel, T, method="tustin", model=model, computation_delay=0.6)
+    cl = sampled_closed_loop(model, c)
+    N = 60
+    theta_c = 1e-3
+    ref = np.asarray(control.forced_response(cl, T=np.arange(N) * T, U=np.vstack([np.full(N, theta_c),
+                                                                                     np.zeros((2, N))])).outputs)
+    plant = model.linearize()
+    A, B, C = (np.asarray(x) for x in (plant.A, plant.B, plant.C))
+    ctrl = c.state_space()
+    Ac, Bc, Cc, Dc = (np.asarray(x) for x in (ctrl.A, ctrl.B, ctrl.C, ctrl.D))
+    out = list(plant.output_labels)
+    x, xc = np.zeros(A.shape[0]), np.zeros(Ac.shape[0])
+    applied = np.zeros(2)
+    pieces = []  # (t0, t1, dense solution)
+
+    def flow(t0, t1, x0, torques):
+        u = np.zeros(B.shape[1])
+        u[:2] = torques
+        sol = solve_ivp(lambda t, y: A @ y + B @ u, (t0, t1), x0, method="DOP853", rtol=1e-12, atol=1e-16,
+                        dense_output=True)
+        pieces.append((t0, t1, sol.sol))
+        return sol.y[:, -1]
+
+    def state_at(t):
+        if t <= 0:
+            return np.zeros(A.shape[0])
+        for t0, t1, sol in pieces:
+            if t0 <= t <= t1:
+                return sol(t)
+        raise AssertionError(t)
+
+    got = np.zeros((8, N))
+    for k in range(N):
+        t = k * T
+        y = C @ x
+        rate = (C @ state_at(t - g.delay))[out.index("eps_dot")]
+        meas = np.array([theta_c, y[out.index("theta")], y[out.index("eps")], rate, y[out.index("omega_w")]])
+        torque = Cc @ xc + Dc @ meas
+        xc = Ac @ xc + Bc @ meas
+        got[:6, k], got[6:, k] = y, torque
+        x = flow(t, t + 0.6 * T, x, applied)  # the previous torques until the computation is done
+        applied = torque
+        x = flow(t + 0.6 * T, t + T, x, applied)
+    scale = np.max(np.abs(ref), axis=1, keepdims=True)
+    assert np.all(np.abs(got - ref) <= 1e-9 * np.maximum(scale, 1e-300)), np.max(np.abs(got - ref) / scale, axis=1)
