@@ -307,3 +307,42 @@ def test_sampled_loop_matches_a_hybrid_simulation_with_fractional_delays(design)
         x = flow(t + 0.6 * T, t + T, x, applied)
     scale = np.max(np.abs(ref), axis=1, keepdims=True)
     assert np.all(np.abs(got - ref) <= 1e-9 * np.maximum(scale, 1e-300)), np.max(np.abs(got - ref) / scale, axis=1)
+
+
+def test_rate_study_finds_the_slowest_rate_and_the_folding(design):
+    from reactionboom.rate_study import RATE_RTOL, rate_study
+
+    model, gimbal, wheel, _ = design
+    st = rate_study(model, gimbal, wheel, fmin=0.05, fmax=5.0, points=4)
+    assert st.slowest_rate_hz is not None and 0.05 < st.slowest_rate_hz <= 5.0
+    rates = st.rates_hz
+    assert rates == sorted(rates)
+    above = [p for p in st.points if p.rate_hz >= st.slowest_rate_hz]
+    below = max((p for p in st.points if p.rate_hz < st.slowest_rate_hz), key=lambda p: p.rate_hz)
+    assert all(p.meets for p in above) and not below.meets
+    assert st.slowest_rate_hz / below.rate_hz - 1 <= 2 * RATE_RTOL  # bisected
+    top_label, top = st.mode_labels[-1], st.mode_frequencies_hz[-1]
+    folded = dict((lab, a) for lab, _, a in st.alias_hz(1.5 * top))
+    assert abs(folded[top_label] - 0.5 * top) < 1e-12 * top  # f folds to |f - f_s| at f_s = 1.5 f
+    assert top_label not in dict((lab, a) for lab, _, a in st.alias_hz(2.5 * top))
+    d = st.as_dict()
+    assert d["slowest_rate_hz"] == st.slowest_rate_hz and len(d["points"]) == len(st.points)
+    assert "slowest rate keeping every requirement" in st.report()
+
+
+def test_plots_of_the_sampled_loop(design):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from reactionboom.rate_study import rate_study
+
+    model, gimbal, wheel, _ = design
+    sd = sampled_design(model, gimbal, wheel, 0.5, method="zoh")
+    cp = sd.plot()
+    assert cp.axes.shape == (1, 2) and len(cp.lines[0, 0]) == 2 and cp.lines[0, 1]
+    st = rate_study(model, gimbal, wheel, fmin=0.5, fmax=2.0, points=2)
+    cp = st.plot()
+    assert cp.axes.shape == (1, 3) and len(cp.lines[0, 2]) == len(st.mode_labels) + 1
+    import matplotlib.pyplot as plt
+
+    plt.close("all")
