@@ -73,8 +73,7 @@ from .statespace import BoomModel
 METHODS = ("zoh", "tustin", "matched")
 #: Treatments of the rate pick-off delay in the sampled loop.
 DELAY_TREATMENTS = ("exact", "pade")
-#: Inputs of the controller (measured signals; the rate input is ``eps_dot_delayed`` when the pick-off
-#: has a delay).
+#: Outputs of the controller (its inputs: :attr:`DiscreteController.inputs`).
 CONTROLLER_OUTPUTS = ("T_B", "T_W")
 #: Delays within this fraction of a sample count as whole samples (round-off of ``tau / T``).
 _WHOLE = 1e-9

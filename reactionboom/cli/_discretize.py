@@ -88,6 +88,21 @@ def check_bandwidth(rate_hz: float, margins_by_loop: dict) -> None:
                           "gain crossing): no sampled controller can keep the loop")
 
 
+def sampled_setup(args):
+    """``(rate Hz, sampling options, gimbal, wheel, model, continuous margins)`` of a sampling command, with
+    the rate checked against the loops' bandwidth."""
+    from ..margins import margins
+
+    rate = rate_option(args)
+    options = sampling_from_args(args, 1.0 / rate)
+    gimbal, wheel = loops_from_args(args)
+    model = build_model(args)
+    gains = {"gimbal": (gimbal.K_B, gimbal.D_B), "wheel": (wheel.K_W, wheel.D_W)}
+    cont = {lp: margins(model, lp, gimbal=gimbal, wheel=wheel) for lp in gains if any(gains[lp])}
+    check_bandwidth(rate, cont)
+    return rate, options, gimbal, wheel, model, cont
+
+
 def register(sub) -> None:
     p = sub.add_parser(
         "discretize",
@@ -111,17 +126,10 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from ..margins import margins
     from ..sampled_margins import sampled_design
 
     check_outputs(("-o", args.output, "figure"))
-    rate = rate_option(args)
-    options = sampling_from_args(args, 1.0 / rate)
-    gimbal, wheel = loops_from_args(args)
-    model = build_model(args)
-    cont = {lp: margins(model, lp, gimbal=gimbal, wheel=wheel)
-            for lp, gains in (("gimbal", (gimbal.K_B, gimbal.D_B)), ("wheel", (wheel.K_W, wheel.D_W))) if any(gains)}
-    check_bandwidth(rate, cont)
+    rate, options, gimbal, wheel, model, cont = sampled_setup(args)
     result = sampled_design(model, gimbal, wheel, 1.0 / rate, delay=args.pickoff_delay, continuous=False, **options)
     result = dataclasses.replace(result, continuous_margins=cont)
     from ._design import design

@@ -5,8 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from ._common import OptionError, add_force_option, announce, check_outputs, output_file
-from ._design import add_gains_option, add_model_options, build_model, loops_from_args
-from ._discretize import add_sampling_options, check_bandwidth, rate_option, sampling_from_args
+from ._design import add_gains_option, add_model_options
+from ._discretize import add_sampling_options, sampled_setup
 
 #: Export formats (reactionboom.export.FORMATS) and the file suffix each expects.
 SUFFIXES = {"json": ".json", "mat": ".mat", "c": ".h"}
@@ -48,7 +48,6 @@ def _requirements(source) -> list[str]:
 
 def run(args) -> int:
     from ..export import c_header, controller_document, to_json, write_mat
-    from ..margins import margins
     from ..sampled import discretize, sampled_plant
 
     check_outputs(("-o", args.output, "file"))
@@ -57,13 +56,7 @@ def run(args) -> int:
         raise OptionError(f"-o {args.output}: a --format {args.format} file must end in {suffix}")
     if not args.name.isidentifier() or not args.name.isascii():
         raise OptionError(f"--name {args.name!r}: expected a C identifier")
-    rate = rate_option(args)
-    options = sampling_from_args(args, 1.0 / rate)
-    gimbal, wheel = loops_from_args(args)
-    model = build_model(args)
-    cont = {lp: margins(model, lp, gimbal=gimbal, wheel=wheel)
-            for lp, gains in (("gimbal", (gimbal.K_B, gimbal.D_B)), ("wheel", (wheel.K_W, wheel.D_W))) if any(gains)}
-    check_bandwidth(rate, cont)
+    rate, options, gimbal, wheel, model, _ = sampled_setup(args)
     controller = discretize(gimbal, wheel, 1.0 / rate, model=model, **options)
     document = controller_document(controller, model=model, source=args.config, requirements=_requirements(args.config))
     with output_file(args.output, option="-o", force=args.force) as tmp:
