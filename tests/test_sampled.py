@@ -346,3 +346,40 @@ def test_plots_of_the_sampled_loop(design):
     import matplotlib.pyplot as plt
 
     plt.close("all")
+
+
+@pytest.mark.parametrize("argv", [
+    ["discretize", "--rate", "10", "-o", "{path}"],
+    ["sample-rate", "--points", "2", "-o", "{path}"],
+    ["export", "--rate", "10", "--format", "json", "-o", "{path}.json"],
+])
+@pytest.mark.parametrize("where", ["missing directory", "a directory"])
+def test_output_paths_fail_first_in_one_line(tmp_path, capsys, monkeypatch, argv, where):
+    import reactionboom.statespace
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("the command computed before checking its outputs")
+
+    monkeypatch.setattr(reactionboom.statespace.BoomModel, "__init__", refuse)
+    if where == "a directory":
+        target = str(tmp_path / "adir.png")
+        for suffix in ("", ".json"):
+            Path(target + suffix).mkdir()
+    else:
+        target = str(tmp_path / "nowhere" / "plot.png")
+    assert main([a.format(path=target) for a in argv]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1
+    assert ("is a directory" in err) if where == "a directory" else ("no such directory" in err)
+
+
+def test_help_of_the_sampling_commands_does_not_import_control():
+    import subprocess
+    import sys
+
+    code = ("import sys\nfrom reactionboom.cli import main\n"
+            "for argv in (['discretize', '--help'], ['export', '--bogus'], ['sample-rate', '--help']):\n"
+            "    try:\n        main(argv)\n    except SystemExit:\n        pass\n"
+            "print(sorted({m.split('.')[0] for m in sys.modules} & {'control', 'matplotlib'}))")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert result.stdout.strip().splitlines()[-1] == "[]", result.stdout + result.stderr
