@@ -5,7 +5,7 @@ Bounds, stated before the numbers they check:
 * **Order of convergence of the closed-loop poles: 1 for every method.**  The zero-order hold acts like a
   delay of ``T / 2`` in the loop (its phase ``-w T / 2``), so the sampled loop's poles move by ``O(T)``
   whatever the controller's discretisation; the measured order ``log2(e(T) / e(T/2))`` must lie in
-  ``[0.9, 1.1]`` (measured 0.98-1.01 from 40 to 320 Hz, 4 modes; matched 1.16 from 20 to 40 Hz, still
+  ``[0.9, 1.1]`` (measured 0.992-1.003 from 40 to 320 Hz, 4 modes; 1.01-1.12 from 20 to 40 Hz, still
   pre-asymptotic).  The delta form keeps the round-off of
   the slow poles (``|z - 1|`` down to 1e-7) below 1e-9 relative, far under the errors (1e-6 to 1e-5).
 * **Order of the controller alone** (its frequency response at three times the first resonance against
@@ -73,7 +73,7 @@ def test_sampled_poles_converge_to_the_continuous_ones_with_order_one(design, me
     rates = (40.0, 80.0, 160.0, 320.0)
     errors = np.array([_pole_error(model, gimbal, wheel, reference, r, method) for r in rates])
     orders = np.log2(errors[:-1] / errors[1:])
-    assert errors[-1] < 5e-6  # at 320 Hz (measured 1.8e-6 to 3.6e-6)
+    assert errors[-1] < 5e-6  # at 320 Hz (measured 1.6e-6 to 3.6e-6)
     assert np.all((0.9 <= orders) & (orders <= 1.1)), (method, errors, orders)
 
 
