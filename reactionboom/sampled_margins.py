@@ -309,7 +309,7 @@ class SampledDesign:
             lines.append(f"{r['label']:<14}{f:>13}{z:>11}{cf:>13}{cz:>11}{math.hypot(r['z_real'], r['z_imag']):>11.6g}")
         n_delay = sum(1 for p in self.poles if p.label.startswith("delay "))
         if n_delay:
-            lines.append(f"({n_delay} poles of the delay states left out, |z| <= "
+            lines.append(f"({n_delay} pole{'s' if n_delay > 1 else ''} of the delay states left out, |z| <= "
                          f"{max(abs(p.z) for p in self.poles if p.label.startswith('delay ')):.3g})")
         lines.append("margins: sampled (continuous)")
         for loop, m in self.margins.items():
