@@ -93,9 +93,15 @@ def test_controller_alone_converges_with_the_methods_order(design, method, order
 
 def test_tustin_prewarping_is_exact_at_the_prewarp_frequency(design):
     model, gimbal, wheel, _ = design
+    from reactionboom.loops import Notch, RollOff
+
     w = default_prewarp(model)
+    notched = dataclasses.replace(gimbal, roll_off=RollOff(lowpass_frequency=2e-3, notches=(Notch(0.3),)))
+    sections = [*discretize(gimbal, wheel, 1.0, method="tustin", model=model).sections,
+                *discretize(notched, wheel, 1.0, method="tustin", model=model).sections]
+    assert len(sections) == 5
     c = discretize(gimbal, wheel, 1.0, method="tustin", model=model)
-    for s in c.sections:
+    for s in sections:
         Ad, Bd, Cd, Dd = s.discrete
         z = np.exp(1j * w * c.period)
         Hd = (Cd @ np.linalg.solve(z * np.eye(len(Ad)) - Ad, Bd) + Dd)[0, 0]
