@@ -153,7 +153,7 @@ EXPLORE = "REACTIONBOOM_FUZZ_RANDOM" in os.environ  # new inputs each run, no sh
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much,
                                  HealthCheck.function_scoped_fixture])
 @given(invocations())
-def test_every_command_exits_0_1_or_2_in_one_line(record_property, case):
+def _one_invocation(case):
     argv, document = case
     with tempfile.TemporaryDirectory() as tmp:
         if document is not None:
@@ -185,9 +185,13 @@ def test_every_command_exits_0_1_or_2_in_one_line(record_property, case):
     assert status in (0, 1, 2), (argv, document, status)
     if status == 2:
         assert err.getvalue().count("\n") == 1, (argv, document, err.getvalue())
-    record_property("fuzz_inputs", len(TRIED))
 
 
-def test_report_how_many_inputs_were_tried():
+def test_every_command_exits_0_1_or_2_in_one_line(record_property):
+    """The property over hypothesis's inputs, then how many it tried (one test, so that pytest-xdist cannot
+    put the count on another worker than the inputs)."""
+    TRIED.clear()
+    _one_invocation()
     print(f"\nCLI property test: {len(TRIED)} inputs tried")
+    record_property("fuzz_inputs", len(TRIED))
     assert len(TRIED) >= min(EXAMPLES, 10)
