@@ -81,12 +81,11 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import control
 import numpy as np
-import scipy.linalg
 
+from .delayline import hold_matrices, simulate
 from .errors import ParameterError, ReactionBoomError, check_finite
-from .loops import CLOSED_LOOP_INPUTS, CLOSED_LOOP_OUTPUTS, GimbalLoop, WheelLoop, check_loops, check_model, closed_loop
+from .loops import GimbalLoop, WheelLoop, check_loops, check_model, closed_loop
 from .progress import Progress, notify
 from .statespace import BoomModel
 
@@ -317,16 +316,6 @@ def _operating_point(model: BoomModel) -> dict:
 
 
 # --- linear -------------------------------------------------------------------------------------------
-def _hold_matrices(A, B, h):
-    """``(Phi, G1, G2)`` of ``expm([[A, B, 0], [0, 0, I/h], [0, 0, 0]] h)``: zero-order hold ``G1``,
-    first-order hold ``(G1 - G2, G2)``."""
-    n, m = A.shape[0], B.shape[1]
-    big = np.zeros((n + 2 * m, n + 2 * m))
-    big[:n, :n], big[:n, n : n + m], big[n : n + m, n + m :] = A * h, B * h, np.eye(m)
-    E = scipy.linalg.expm(big)
-    return E[:n, :n], E[:n, n : n + m], E[:n, n + m :]
-
-
 def propagate(A, b, t, *, on_time: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """States ``x(t_k)`` (rows) and input ``u(t_k)`` of ``x_dot = A x + b u`` from ``x(0) = 0`` for a unit
     step (or, with ``on_time``, a unit pulse of that length) at ``t = 0``, on the uniform grid ``t``.
@@ -338,7 +327,7 @@ def propagate(A, b, t, *, on_time: float | None = None) -> tuple[np.ndarray, np.
     points = len(t)
     h = t[1] - t[0]
     n = len(b)
-    Phi, G1, _ = _hold_matrices(A, b[:, None], h)
+    Phi, G1, _ = hold_matrices(A, b[:, None], h)
     gamma = G1[:, 0]
     x = np.zeros((points, n))
     u = np.ones(points)
@@ -352,8 +341,8 @@ def propagate(A, b, t, *, on_time: float | None = None) -> tuple[np.ndarray, np.
             x[k + 1] = Phi @ x[k] + gamma
         elif k == k_off:  # the pulse ends inside this step: two exact sub-steps
             a = on_time - k * h
-            Pa, Ga, _ = _hold_matrices(A, b[:, None], a) if a > 0 else (np.eye(n), np.zeros((n, 1)), None)
-            Pb, _, _ = _hold_matrices(A, b[:, None], h - a)
+            Pa, Ga, _ = hold_matrices(A, b[:, None], a) if a > 0 else (np.eye(n), np.zeros((n, 1)), None)
+            Pb, _, _ = hold_matrices(A, b[:, None], h - a)
             x[k + 1] = Pb @ (Pa @ x[k] + Ga[:, 0])
         else:
             x[k + 1] = Phi @ x[k]
@@ -416,102 +405,6 @@ def linear_response(model: BoomModel, gimbal: GimbalLoop | None = None, wheel: W
     method = f"linear, exact propagation, pick-off delay as Pade order {gimbal.pade_order}" if gimbal.delay else \
         "linear, exact propagation"
     return Response(kind, amplitude, on_time, t, signals, method, operating_point=_operating_point(model))
-
-
-def simulate(model: BoomModel, timepts, gimbal: GimbalLoop | None = None, wheel: WheelLoop | None = None, *,
-             inputs=None, initial_state=None, outputs=CLOSED_LOOP_OUTPUTS, steps_per_delay: int = 20):
-    """Linear closed-loop response with the rate pick-off's delay exact (a delay line, not Pade).
-
-    The loop without the delay is discretised exactly for inputs linear between samples (first-order
-    hold) on a uniform step ``h = delay / m``; the delayed rate is then a stored sample, so the only
-    approximation is the hold between samples (error ``O(h^2)``).
-
-    Parameters
-    ----------
-    model : BoomModel
-    timepts : array_like
-        Uniformly spaced times (s), from 0.
-    gimbal, wheel : GimbalLoop, WheelLoop or None
-    inputs : dict, optional
-        ``{"theta_c": values, "F_J": values, "T_D": values}``, each a scalar or an array over
-        ``timepts``; missing inputs are zero.
-    initial_state : array_like, optional
-        Initial state of the loop without the delay (plant, rate filter, angle filter); the delay line
-        starts from zero.
-    outputs : sequence of str
-    steps_per_delay : int
-        ``m``, the internal steps per delay (at least).
-
-    Returns
-    -------
-    control.TimeResponseData
-    """
-    check_model(model)
-    gimbal, wheel = check_loops(gimbal, wheel)
-    t = np.asarray(timepts, dtype=float)
-    if t.ndim != 1 or len(t) < 2 or not np.all(np.isfinite(t)):
-        raise ParameterError("timepts must be a 1-D array of at least two finite times")
-    dt = np.diff(t)
-    if not np.allclose(dt, dt[0], rtol=1e-9, atol=0) or dt[0] <= 0:
-        raise ParameterError("timepts must be uniformly spaced and increasing")
-    if isinstance(steps_per_delay, bool) or not isinstance(steps_per_delay, int) or steps_per_delay < 1:
-        raise ParameterError(f"steps_per_delay must be a positive integer, got {steps_per_delay!r}")
-    tau = gimbal.delay
-    ext = list(CLOSED_LOOP_INPUTS) + (["eps_dot_delayed"] if tau > 0 else [])
-    outputs = list(outputs)
-    names = outputs if "eps_dot" in outputs else [*outputs, "eps_dot"]
-    sys = closed_loop(model, gimbal, wheel, inputs=ext, outputs=names, delay_input=True, name="closed_loop_delay_free")
-    sub, m = _fine_steps(dt[0], tau, steps_per_delay)
-    h = dt[0] / sub
-    n_fine = (len(t) - 1) * sub + 1
-    tf = t[0] + h * np.arange(n_fine)
-    u = np.zeros((len(ext), n_fine))
-    inputs = {} if inputs is None else dict(inputs)
-    for name, value in inputs.items():
-        if name not in CLOSED_LOOP_INPUTS:
-            raise ParameterError(f"unknown input {name!r}; accepted: {', '.join(CLOSED_LOOP_INPUTS)}")
-        value = np.broadcast_to(np.asarray(value, dtype=float), t.shape)
-        u[CLOSED_LOOP_INPUTS.index(name)] = np.interp(tf, t, value)
-    A, B, C, D = sys.A, sys.B, sys.C, sys.D
-    n = A.shape[0]
-    Phi, G1, G2 = _hold_matrices(A, B, h)  # first-order hold
-    Gam0, Gam1 = G1 - G2, G2
-    x = np.zeros((n, n_fine))
-    if initial_state is not None:
-        x0 = np.asarray(initial_state, dtype=float)
-        if x0.shape != (n,):
-            raise ParameterError(f"initial_state must have {n} entries (the loop's states without the delay), "
-                                 f"got shape {x0.shape}")
-        x[:, 0] = x0
-    rate_row = C[names.index("eps_dot")]  # D is zero for the plant's outputs
-    y_rate = np.zeros(n_fine)
-    y_rate[0] = rate_row @ x[:, 0]
-    for k in range(n_fine - 1):
-        if m:
-            u[-1, k] = y_rate[k - m] if k >= m else 0.0
-            u[-1, k + 1] = y_rate[k + 1 - m] if k + 1 >= m else 0.0
-        x[:, k + 1] = Phi @ x[:, k] + Gam0 @ u[:, k] + Gam1 @ u[:, k + 1]
-        y_rate[k + 1] = rate_row @ x[:, k + 1]
-    y = (C @ x + D @ u)[: len(outputs)]
-    keep = slice(0, n_fine, sub)
-    return control.TimeResponseData(
-        t, y[:, keep], x[:, keep], u[: len(CLOSED_LOOP_INPUTS), keep], output_labels=list(outputs),
-        state_labels=sys.state_labels, input_labels=list(CLOSED_LOOP_INPUTS), sysname="closed_loop_exact_delay",
-    )
-
-
-def _fine_steps(dt: float, tau: float, steps_per_delay: int) -> tuple[int, int]:
-    """``(sub, m)``: internal steps per output step and per delay, ``h = dt / sub = tau / m``."""
-    if tau == 0.0:
-        return 1, 0
-    for m in range(steps_per_delay, 100 * steps_per_delay + 1):
-        q = dt * m / tau
-        if q > 0.5 and abs(q - round(q)) < 1e-9 * max(q, 1.0):
-            return round(q), m
-    raise ParameterError(
-        f"the output step {dt:g} s and the delay {tau:g} s must be commensurate: choose timepts whose "
-        "step times a small integer is a multiple of the delay"
-    )
 
 
 def _linear_exact_delay(model, gimbal, wheel, kind, amplitude, t, on_time) -> Response:
@@ -579,7 +472,7 @@ class _NonlinearLoop:
         A[:nx] += (A_r - self.A_p) @ np.eye(nx, n) + (B_r - self.B_p) @ self.C_u
         B[:nx] += (B_r - self.B_p) @ self.D_u
         E = np.eye(n, nx)
-        Phi, G1, G2 = _hold_matrices(A, np.hstack([B, E]), self.h)
+        Phi, G1, G2 = hold_matrices(A, np.hstack([B, E]), self.h)
         n_ext, n_in = len(KINDS), self.n_in
         self.Phi = Phi
         self.G_ext = G1[:, :n_ext]  # zero-order hold: the excitations are piecewise constant

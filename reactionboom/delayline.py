@@ -1,0 +1,125 @@
+"""The linear closed loop with the rate pick-off's delay exact: a delay line instead of a Pade approximation.
+
+:func:`simulate` discretises the delay-free loop exactly for inputs linear between samples (first-order
+hold, :func:`hold_matrices`) on a step ``h = delay / m``, so the delayed rate is a stored sample.
+:mod:`reactionboom.response` steps the nonlinear loop with the same holds and re-exports :func:`simulate`.
+"""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+import scipy.linalg
+
+from .errors import ParameterError
+from .loops import CLOSED_LOOP_INPUTS, CLOSED_LOOP_OUTPUTS, GimbalLoop, WheelLoop, check_loops, check_model, closed_loop
+from .statespace import BoomModel
+
+
+def hold_matrices(A, B, h):
+    """``(Phi, G1, G2)`` of ``expm([[A, B, 0], [0, 0, I/h], [0, 0, 0]] h)``: zero-order hold ``G1``,
+    first-order hold ``(G1 - G2, G2)``."""
+    n, m = A.shape[0], B.shape[1]
+    big = np.zeros((n + 2 * m, n + 2 * m))
+    big[:n, :n], big[:n, n : n + m], big[n : n + m, n + m :] = A * h, B * h, np.eye(m)
+    E = scipy.linalg.expm(big)
+    return E[:n, :n], E[:n, n : n + m], E[:n, n + m :]
+
+
+def simulate(model: BoomModel, timepts, gimbal: GimbalLoop | None = None, wheel: WheelLoop | None = None, *,
+             inputs=None, initial_state=None, outputs=CLOSED_LOOP_OUTPUTS, steps_per_delay: int = 20):
+    """Linear closed-loop response with the rate pick-off's delay exact (a delay line, not Pade).
+
+    The loop without the delay is discretised exactly for inputs linear between samples (first-order
+    hold) on a uniform step ``h = delay / m``; the delayed rate is then a stored sample, so the only
+    approximation is the hold between samples (error ``O(h^2)``).
+
+    Parameters
+    ----------
+    model : BoomModel
+    timepts : array_like
+        Uniformly spaced times (s), from 0.
+    gimbal, wheel : GimbalLoop, WheelLoop or None
+    inputs : dict, optional
+        ``{"theta_c": values, "F_J": values, "T_D": values}``, each a scalar or an array over
+        ``timepts``; missing inputs are zero.
+    initial_state : array_like, optional
+        Initial state of the loop without the delay (plant, rate filter, angle filter); the delay line
+        starts from zero.
+    outputs : sequence of str
+    steps_per_delay : int
+        ``m``, the internal steps per delay (at least).
+
+    Returns
+    -------
+    control.TimeResponseData
+    """
+    check_model(model)
+    gimbal, wheel = check_loops(gimbal, wheel)
+    t = np.asarray(timepts, dtype=float)
+    if t.ndim != 1 or len(t) < 2 or not np.all(np.isfinite(t)):
+        raise ParameterError("timepts must be a 1-D array of at least two finite times")
+    dt = np.diff(t)
+    if not np.allclose(dt, dt[0], rtol=1e-9, atol=0) or dt[0] <= 0:
+        raise ParameterError("timepts must be uniformly spaced and increasing")
+    if isinstance(steps_per_delay, bool) or not isinstance(steps_per_delay, int) or steps_per_delay < 1:
+        raise ParameterError(f"steps_per_delay must be a positive integer, got {steps_per_delay!r}")
+    tau = gimbal.delay
+    ext = list(CLOSED_LOOP_INPUTS) + (["eps_dot_delayed"] if tau > 0 else [])
+    outputs = list(outputs)
+    names = outputs if "eps_dot" in outputs else [*outputs, "eps_dot"]
+    sys = closed_loop(model, gimbal, wheel, inputs=ext, outputs=names, delay_input=True, name="closed_loop_delay_free")
+    sub, m = _fine_steps(dt[0], tau, steps_per_delay)
+    h = dt[0] / sub
+    n_fine = (len(t) - 1) * sub + 1
+    tf = t[0] + h * np.arange(n_fine)
+    u = np.zeros((len(ext), n_fine))
+    inputs = {} if inputs is None else dict(inputs)
+    for name, value in inputs.items():
+        if name not in CLOSED_LOOP_INPUTS:
+            raise ParameterError(f"unknown input {name!r}; accepted: {', '.join(CLOSED_LOOP_INPUTS)}")
+        value = np.broadcast_to(np.asarray(value, dtype=float), t.shape)
+        u[CLOSED_LOOP_INPUTS.index(name)] = np.interp(tf, t, value)
+    A, B, C, D = sys.A, sys.B, sys.C, sys.D
+    n = A.shape[0]
+    Phi, G1, G2 = hold_matrices(A, B, h)  # first-order hold
+    Gam0, Gam1 = G1 - G2, G2
+    x = np.zeros((n, n_fine))
+    if initial_state is not None:
+        x0 = np.asarray(initial_state, dtype=float)
+        if x0.shape != (n,):
+            raise ParameterError(f"initial_state must have {n} entries (the loop's states without the delay), "
+                                 f"got shape {x0.shape}")
+        x[:, 0] = x0
+    rate_row = C[names.index("eps_dot")]  # D is zero for the plant's outputs
+    y_rate = np.zeros(n_fine)
+    y_rate[0] = rate_row @ x[:, 0]
+    for k in range(n_fine - 1):
+        if m:
+            u[-1, k] = y_rate[k - m] if k >= m else 0.0
+            u[-1, k + 1] = y_rate[k + 1 - m] if k + 1 >= m else 0.0
+        x[:, k + 1] = Phi @ x[:, k] + Gam0 @ u[:, k] + Gam1 @ u[:, k + 1]
+        y_rate[k + 1] = rate_row @ x[:, k + 1]
+    y = (C @ x + D @ u)[: len(outputs)]
+    keep = slice(0, n_fine, sub)
+    return control.TimeResponseData(
+        t, y[:, keep], x[:, keep], u[: len(CLOSED_LOOP_INPUTS), keep], output_labels=list(outputs),
+        state_labels=sys.state_labels, input_labels=list(CLOSED_LOOP_INPUTS), sysname="closed_loop_exact_delay",
+    )
+
+
+def _fine_steps(dt: float, tau: float, steps_per_delay: int) -> tuple[int, int]:
+    """``(sub, m)``: internal steps per output step and per delay, ``h = dt / sub = tau / m``."""
+    if tau == 0.0:
+        return 1, 0
+    for m in range(steps_per_delay, 100 * steps_per_delay + 1):
+        q = dt * m / tau
+        if q > 0.5 and abs(q - round(q)) < 1e-9 * max(q, 1.0):
+            return round(q), m
+    raise ParameterError(
+        f"the output step {dt:g} s and the delay {tau:g} s must be commensurate: choose timepts whose "
+        "step times a small integer is a multiple of the delay"
+    )
+
+
+__all__ = ["hold_matrices", "simulate"]
