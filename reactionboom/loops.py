@@ -81,6 +81,10 @@ MAX_PADE_ORDER = 10
 CLOSED_LOOP_INPUTS = ("theta_c", "F_J", "T_D")
 #: Default outputs of the closed loop: the plant's outputs and the two control torques.
 CLOSED_LOOP_OUTPUTS = (*OUTPUTS, "T_B", "T_W")
+#: Sensor-error inputs of the closed loop (zero unless listed in ``inputs``): the attitude sensor's
+#: ``theta_noise`` (rad, read by both loops) and the rate pick-off's ``eps_dot_noise`` (rad/s, before
+#: its delay and roll-off).
+SENSOR_INPUTS = ("theta_noise", "eps_dot_noise")
 #: Internal signals that may also be asked for as outputs.
 INTERNAL_SIGNALS = ("eps_dot_delayed", "eps_dot_measured", "root_angle", "root_angle_measured")
 
@@ -365,6 +369,9 @@ def _gain(D, inputs, output: str, name: str) -> control.StateSpace:
 def _rate_path(gimbal: GimbalLoop, *, exact_delay: bool = False) -> tuple[list, str]:
     """Blocks from ``eps_dot`` to the rate signal the gimbal controller reads, and that signal's name."""
     blocks, signal = [], "eps_dot"
+    if not exact_delay:  # the pick-off reads eps_dot + eps_dot_noise (an input, zero unless asked for)
+        blocks.append(_gain([[1.0, 1.0]], ["eps_dot", "eps_dot_noise"], "eps_dot_sensed", "rate_sensor"))
+        signal = "eps_dot_sensed"
     if gimbal.delay > 0.0:
         if exact_delay:
             signal = "eps_dot_delayed"  # an external input, fed by the simulation's delay line
@@ -377,7 +384,7 @@ def _rate_path(gimbal: GimbalLoop, *, exact_delay: bool = False) -> tuple[list, 
 
 
 def _angle_path(wheel: WheelLoop) -> tuple[list, str]:
-    blocks = [_gain([[1.0, 1.0]], ["theta", "eps"], "root_angle", "root_angle_sensor")]
+    blocks = [_gain([[1.0, 1.0, 1.0]], ["theta", "eps", "theta_noise"], "root_angle", "root_angle_sensor")]
     return blocks, _filtered(blocks, wheel.roll_off, "angle_filter", "root_angle", "root_angle_measured")
 
 
@@ -399,8 +406,8 @@ def _blocks(model, gimbal, wheel, *, break_at=None, exact_delay=False):
     sign_W = -1.0 if break_at == "wheel" else 1.0
     out_B = "L_gimbal" if break_at == "gimbal" else "T_B"
     out_W = "L_wheel" if break_at == "wheel" else "T_W"
-    gimbal_ctrl = _gain(sign_B * np.array([[gimbal.K_B, -gimbal.K_B, -gimbal.D_B]]),
-                        ["theta", "theta_c", rate_signal], out_B, "gimbal_controller")
+    gimbal_ctrl = _gain(sign_B * np.array([[gimbal.K_B, -gimbal.K_B, -gimbal.D_B, gimbal.K_B]]),
+                        ["theta", "theta_c", rate_signal, "theta_noise"], out_B, "gimbal_controller")
     wheel_ctrl = _gain(sign_W * np.array([[wheel.K_W, -wheel.K_W * wheel.D_W]]),
                        [angle_signal, "omega_w"], out_W, "wheel_controller")
     dynamic = [plant, *rate_blocks, *[b for b in angle_blocks if b.nstates]]
@@ -440,7 +447,7 @@ def closed_loop(model: BoomModel, gimbal: GimbalLoop | None = None, wheel: Wheel
         The loops; ``None`` leaves a loop open (zero torque).
     inputs, outputs : sequence of str
         Signal names (defaults :data:`CLOSED_LOOP_INPUTS`, :data:`CLOSED_LOOP_OUTPUTS`; also
-        :data:`INTERNAL_SIGNALS` as outputs).
+        :data:`INTERNAL_SIGNALS` as outputs; :data:`SENSOR_INPUTS` as inputs).
     delay_input : bool
         Leave the rate pick-off's delay out (when the gimbal loop has one): its output
         ``eps_dot_delayed`` is then an input of the loop, to be listed in ``inputs`` (the delay-free
