@@ -85,6 +85,7 @@ import numpy as np
 
 from .delayline import hold_matrices, simulate
 from .errors import ParameterError, ReactionBoomError, check_finite
+from .limits import SATURATIONS, LimitReport, Limits, limit_hit
 from .loops import GimbalLoop, WheelLoop, check_loops, check_model, closed_loop
 from .progress import Progress, notify
 from .statespace import BoomModel
@@ -143,6 +144,12 @@ class Response:
         Absolute values of the signals at the operating point.
     step : float
         The nonlinear integrator's step (s); 0 for a linear response.
+    limits : LimitReport or None
+        The actuator and sensor limits of a nonlinear response and when each was hit
+        (:mod:`reactionboom.limits`); ``None`` without limits.
+    states : ndarray or None
+        A nonlinear response's plant states at the samples (deviations, the order of
+        :meth:`BoomDynamics.state_names`), for :func:`reactionboom.limits.bookkeeping`.
     """
 
     kind: str
@@ -155,6 +162,8 @@ class Response:
     quantum: float = 0.0
     operating_point: dict = field(default_factory=dict)
     step: float = 0.0
+    limits: LimitReport | None = None
+    states: np.ndarray | None = field(default=None, repr=False)
 
     def __getitem__(self, name: str) -> np.ndarray:
         if name == "time":
@@ -237,7 +246,7 @@ class Response:
         if self.kind == "attitude":
             ts = self.summary()["theta_settling_time"]
             lines.append(f"attitude 2% settling time: {'not settled' if ts is None else f'{ts:.6g} s'}")
-        return "\n".join(lines)
+        return "\n".join(lines + ([] if self.limits is None else self.limits.lines()))
 
     def summary(self) -> dict:
         """Signed extremes (``<signal>_peak``: :meth:`extreme`) and final values of every signal, and the
@@ -250,6 +259,8 @@ class Response:
             out[f"{n}_final"] = self.final(n)
         ts = self.settling_time("theta") if self.kind == "attitude" else math.nan
         out["theta_settling_time"] = None if not math.isfinite(ts) else ts
+        if self.limits is not None:
+            out["limits"] = self.limits.as_dict()
         return out
 
     def plot(self, **kwargs):
@@ -429,16 +440,21 @@ class _NonlinearLoop:
     + r``, ``c = f_r - A_r dx_r - B_r du_r``.
     """
 
-    def __init__(self, model: BoomModel, gimbal: GimbalLoop, wheel: WheelLoop, *, quantum: float, step: float):
+    def __init__(self, model: BoomModel, gimbal: GimbalLoop, wheel: WheelLoop, *, quantum: float, step: float,
+                 limits: Limits | None = None):
         self.dyn = model.dynamics
         self.quantum = quantum
+        self.limits = limits = Limits() if limits is None else limits
+        self.attitude_quantum = limits.attitude_quantum or 0.0
+        self.limited = limits.saturates or self.attitude_quantum > 0
         tau = gimbal.delay
         self.m = max(1, round(tau / step)) if tau > 0 else 0
         self.h = tau / self.m if self.m else step
         self.external_rate = tau > 0 or quantum > 0
         # with a delay or a quantum the pick-off's output is an input of the delay-free loop
         rate_loop = dataclasses.replace(gimbal, delay=max(tau, 1.0)) if self.external_rate else gimbal
-        ext = list(KINDS.values()) + (["eps_dot_delayed"] if self.external_rate else [])
+        ext = list(KINDS.values()) + (["eps_dot_delayed"] if self.external_rate else []) + \
+            (["theta_noise"] if self.attitude_quantum else [])  # the attitude sensor's error, held over a step
         sys = closed_loop(model, rate_loop, wheel, inputs=ext, outputs=list(SIGNALS), delay_input=self.external_rate,
                           name="closed_loop_nonlinear")
         plant = model.linearize()
@@ -455,6 +471,7 @@ class _NonlinearLoop:
         self.D_u[2, 1] = self.D_u[3, 2] = 1.0  # F_J and T_D act on the plant directly
         self.rate_row = self.C[SIGNALS.index("eps_dot")]
         self.x0, self.u0 = model.equilibrium()
+        self.states, self.sub, self.flags, self.demand, self._prev = None, 1, None, None, None
         self.linearize_at(np.zeros(nx), np.zeros(4), exact=(plant.A, plant.B))
 
     def linearize_at(self, dx_r: np.ndarray, du_r: np.ndarray, *, exact=None) -> None:
@@ -480,6 +497,8 @@ class _NonlinearLoop:
             self.g0, self.g1 = (G1[:, n_ext] - G2[:, n_ext], G2[:, n_ext]) if self.m else (G1[:, n_ext], 0 * G1[:, 0])
         self.Gr0, self.Gr1 = G1[:, n_in:] - G2[:, n_in:], G2[:, n_in:]
         self.g_c = G1[:, n_in:] @ self.c
+        self.H0, self.H1 = self.Gr0 @ B_r[:, :2], self.Gr1 @ B_r[:, :2]  # torque corrections, first-order hold
+        self.g_att = G1[:, n_in - 1] if self.attitude_quantum else None
 
     def _f(self, dx: np.ndarray, du: np.ndarray) -> np.ndarray:
         """``f(x0 + dx, u0 + du)`` for a batch (K, nx), (K, 4) (:meth:`BoomDynamics.rhs`, batched)."""
@@ -512,8 +531,36 @@ class _NonlinearLoop:
         return self._f(dx, du) - self.c - dx @ self.A_r.T - du @ self.B_r.T
 
     def plant_inputs(self, z: np.ndarray, w: np.ndarray) -> np.ndarray:
-        """``du = (T_B, T_W, F_J, T_D)`` from the loop's states and inputs (excitations, measured rate)."""
-        return z @ self.C_u.T + w @ self.D_u.T
+        """``du = (T_B, T_W, F_J, T_D)`` from the loop's states and inputs (excitations, measured rate,
+        attitude error), the torques as applied (:attr:`applied` of the last limited sweep)."""
+        du = z @ self.C_u.T + w @ self.D_u.T
+        if self.limited and self._prev is not None and len(self._prev[2]) == len(du) and self._prev[2].any():
+            du[:, :2] += self._prev[2]
+        return du
+
+    def _applied(self, z: np.ndarray, w: np.ndarray):
+        """At one point: the torque correction ``d = applied - commanded`` (2,), the limits hit (3,) and the
+        demands ``|T_B|, |T_W|`` (commanded, absolute) and ``|omega_w|`` (absolute)."""
+        T = self.u0[:2] + self.C_u[:2] @ z + self.D_u[:2] @ w
+        omega = self.x0[self.nx - 1] + z[self.nx - 1]
+        T_B, T_W, *hits = self.limits.applied(float(T[0]), float(T[1]), float(omega), self.dyn.I_w)
+        return np.array([T_B, T_W]) - T, hits, (abs(T[0]), abs(T[1]), abs(omega))
+
+    def attitude_error(self, z: np.ndarray) -> float:
+        """The attitude sensor's quantisation error ``Q(theta) - theta`` (absolute attitude)."""
+        q, theta = self.attitude_quantum, self.x0[0] + z[0]
+        return q * round(theta / q) - theta
+
+    def accept(self, k0: int, z: np.ndarray) -> None:
+        """Keep the states of a converged window at the samples (every ``sub``-th step), and its limit flags."""
+        if self.states is None:
+            return
+        K = len(z) - 1
+        first = -k0 % self.sub
+        self.states[(k0 + first) // self.sub : (k0 + K) // self.sub + 1] = z[first :: self.sub, : self.nx]
+        if self.limited:
+            self.flags[k0 : k0 + K + 1] = self._last[0]
+            self.demand[k0 : k0 + K + 1] = self._last[1]
 
     def sweep(self, z0, w_ext, r, k0: int, rates: np.ndarray, v0: float):
         """One pass of the linear loop over a window of ``K`` steps from global step ``k0``.
@@ -525,6 +572,8 @@ class _NonlinearLoop:
         """
         K = len(w_ext) - 1
         F = w_ext[:-1] @ self.G_ext.T + r[:-1] @ self.Gr0.T + r[1:] @ self.Gr1.T + self.g_c
+        if self.limited:
+            return self._sweep_limited(z0, w_ext, F, k0, rates, v0)
         z = np.empty((K + 1, self.n))
         z[0] = z0
         Phi = self.Phi
@@ -551,6 +600,52 @@ class _NonlinearLoop:
         y = z @ self.C.T + w @ self.D.T
         return z, y, rate, w
 
+    def _sweep_limited(self, z0, w_ext, F, k0: int, rates: np.ndarray, v0: float):
+        """:meth:`sweep` with the limits (module :mod:`reactionboom.limits`): the same steps, plus the torque
+        correction ``d`` (held first-order: its end value from the previous sweep of this window) and the
+        attitude error (held over the step) where they are non-zero, so unreached limits change nothing."""
+        K = len(w_ext) - 1
+        n_ext, m, row, measure = len(KINDS), self.m, self.rate_row, self.measure
+        z, rate, v, e = np.empty((K + 1, self.n)), np.empty(K + 1), np.zeros(K + 1), np.zeros(K + 1)
+        d, hits, demand = np.zeros((K + 1, 2)), np.zeros((K + 1, 3), dtype=bool), np.zeros((K + 1, 3))
+        prev = self._prev[2] if self._prev is not None and self._prev[:2] == (k0, K) else None
+        w = np.zeros((K + 1, self.n_in))
+        w[:, :n_ext] = w_ext
+        i_att = self.n_in - 1
+
+        def point(k):
+            if self.attitude_quantum:
+                e[k] = w[k, i_att] = self.attitude_error(z[k])
+            d[k], hits[k], demand[k] = self._applied(z[k], w[k])
+
+        z[0], rate[0] = z0, row @ z0
+        if self.external_rate:
+            v[0] = w[0, n_ext] = v0
+        point(0)
+        for k in range(K):
+            zn = Phi_z = self.Phi @ z[k] + F[k]
+            if self.external_rate:
+                if m:
+                    j = k + 1 - m
+                    v[k + 1] = w[k + 1, n_ext] = measure(rate[j] if j >= 0 else (rates[k0 + j] if k0 + j >= 0 else 0.0))
+                    zn = Phi_z + self.g0 * v[k] + self.g1 * v[k + 1]
+                else:
+                    zn = Phi_z + self.g0 * v[k]
+            if e[k]:
+                zn = zn + self.g_att * e[k]
+            dg = d[k] if prev is None else prev[k + 1]
+            if d[k].any() or dg.any():
+                zn = zn + self.H0 @ d[k] + self.H1 @ dg
+            z[k + 1], rate[k + 1] = zn, row @ zn
+            if self.external_rate and not m:
+                v[k + 1] = w[k + 1, n_ext] = measure(rate[k + 1])
+            point(k + 1)
+        y = z @ self.C.T + w @ self.D.T
+        if d.any():
+            y[:, [SIGNALS.index("T_B"), SIGNALS.index("T_W")]] += d
+        self._prev, self._last = (k0, K, d), (hits, demand)
+        return z, y, rate, w
+
 
 def default_step(model: BoomModel, gimbal: GimbalLoop) -> float:
     """The nonlinear integrator's default step (s): ``STEP_FACTOR / omega_max`` (the fastest open-loop
@@ -567,7 +662,7 @@ def nonlinear_response(model: BoomModel, gimbal: GimbalLoop | None = None, wheel
                        kind: str = "attitude", amplitude: float | None = None, duration: float | None = None,
                        points: int = DEFAULT_POINTS, on_time: float | None = None, quantum: float = 0.0,
                        step: float | None = None, rtol: float = 1e-10, window: int = 256,
-                       progress: Progress | None = None) -> Response:
+                       limits: Limits | None = None, progress: Progress | None = None) -> Response:
     """Nonlinear closed-loop response: the full equations of motion, the exact pick-off delay and the
     rate quantum (method and accuracy in the module docstring).
 
@@ -581,7 +676,7 @@ def nonlinear_response(model: BoomModel, gimbal: GimbalLoop | None = None, wheel
         is rounded up to a whole number of steps per sample; a pulse ends at the step nearest
         ``on_time``.
     quantum : float
-        Rate quantum ``q`` of the pick-off (rad/s); 0 for none.
+        Rate quantum ``q`` of the pick-off (rad/s); 0 for none (or ``limits.rate_quantum``).
     step : float, optional
         Integrator step ``h`` (s); default :func:`default_step`.  With a delay, ``h`` is shortened to
         divide it (``delay = m h``).
@@ -591,6 +686,9 @@ def nonlinear_response(model: BoomModel, gimbal: GimbalLoop | None = None, wheel
     window : int
         Initial window of the relaxation (steps); halved when a window converges slowly, doubled when
         fast.
+    limits : Limits, optional
+        Actuator and sensor limits (:mod:`reactionboom.limits`): torque and wheel-speed saturation, the
+        attitude sensor's quantum; the response's :attr:`Response.limits` says when each was hit.
     progress : callable, optional
         ``progress(done, total, what)`` after each converged window, ``done`` of ``total`` integrator
         steps (:mod:`reactionboom.progress`); ``None`` is silent.
@@ -603,18 +701,39 @@ def nonlinear_response(model: BoomModel, gimbal: GimbalLoop | None = None, wheel
     gimbal, wheel = check_loops(gimbal, wheel)
     kind, amplitude, duration, points, on_time = _check_excitation(kind, amplitude, duration, points, on_time)
     quantum = check_finite("quantum", quantum, nonnegative=True)
+    if limits is not None and not isinstance(limits, Limits):
+        raise ParameterError(f"limits must be a reactionboom.limits.Limits, got {type(limits).__name__}")
+    if limits is not None and limits.rate_quantum is not None:
+        if quantum and quantum != limits.rate_quantum:
+            raise ParameterError(f"quantum {quantum:g} rad/s and limits.rate_quantum {limits.rate_quantum:g} rad/s "
+                                 "differ; give one")
+        quantum = limits.rate_quantum
     step = default_step(model, gimbal) if step is None else check_finite("step", step, positive=True)
-    loop = _NonlinearLoop(model, gimbal, wheel, quantum=quantum, step=step)
+    loop = _NonlinearLoop(model, gimbal, wheel, quantum=quantum, step=step, limits=limits)
     h = loop.h
     sub = max(1, math.ceil(duration / (points - 1) / h - 1e-9))
-    w_ext = _excitation(kind, amplitude, on_time, h, sub * (points - 1))
+    n_steps = sub * (points - 1)
+    loop.sub, loop.states = sub, np.zeros((points, loop.nx))
+    loop.flags, loop.demand = np.zeros((n_steps + 1, 3), dtype=bool), np.zeros((n_steps + 1, 3))
+    w_ext = _excitation(kind, amplitude, on_time, h, n_steps)
     y_all, sweeps = _integrate(loop, w_ext, rtol=rtol, window=window, progress=progress)
     y = y_all[::sub]
     signals = {n: y[:, i] for i, n in enumerate(SIGNALS)}
     method = (f"nonlinear equations of motion, exponential integrator, step {h:.4g} s, {sweeps} relaxation sweeps; "
               f"pick-off delay exact ({loop.m} steps), rate quantum {quantum:g} rad/s")
+    report = None if limits is None else _limit_report(model, limits, loop)
     return Response(kind, amplitude, on_time, h * sub * np.arange(points), signals, method, nonlinear=True,
-                    quantum=quantum, operating_point=_operating_point(model), step=h)
+                    quantum=quantum, operating_point=_operating_point(model), step=h, limits=report,
+                    states=loop.states)
+
+
+def _limit_report(model: BoomModel, limits: Limits, loop: _NonlinearLoop) -> LimitReport:
+    """When and how long each limit set was hit (integrator resolution), the wheel's momentum against its
+    capacity."""
+    hits = tuple(limit_hit(name, getattr(limits, name), float(loop.demand[:, i].max()), loop.flags[:, i], loop.h)
+                 for i, name in enumerate(SATURATIONS) if getattr(limits, name) is not None)
+    I_w = model.config.wheel.inertia
+    return LimitReport(limits, hits, limits.capacity(I_w), I_w * float(loop.demand[:, 2].max()))
 
 
 def _excitation(kind: str, amplitude: float, on_time, h: float, n_steps: int) -> np.ndarray:
@@ -679,8 +798,9 @@ def _integrate(loop: _NonlinearLoop, w_ext: np.ndarray, *, rtol: float, window: 
         scale = np.maximum(scale, np.max(np.abs(y), axis=0))
         y_out[k0 : k0 + K + 1] = y
         rates[k0 : k0 + K + 1] = rate
-        z0, v0 = z[-1], wv[-1, -1] if loop.external_rate else 0.0
-        du0 = loop.plant_inputs(z[-1:], wv[-1:])[0]
+        loop.accept(k0, z)
+        z0, v0 = z[-1], wv[-1, len(KINDS)] if loop.external_rate else 0.0
+        du0 = loop.plant_inputs(z, wv)[-1]
         r0, r_slope = r[-1], r[-1] - r[-2]
         k0 += K
         notify(progress, k0, n_steps, "nonlinear response")
