@@ -261,16 +261,14 @@ class Bookkeeping:
         return float(np.max(np.abs(self.energy - self.energy[0] - self.work)))
 
 
-def _cumtrapz(t, f):
-    return np.concatenate([[0.0], np.cumsum(0.5 * (f[1:] + f[:-1]) * np.diff(t))])
-
-
 def bookkeeping(model, resp) -> Bookkeeping:
     """Momentum and energy of a nonlinear response of ``model`` (:class:`Bookkeeping`).
 
     Needs the orbit off (``[orbit] rate = 0``: then ``theta`` is cyclic and there is no potential but
     the strain energy) and a response with its states (:attr:`reactionboom.response.Response.states`).
-    The plant's inputs are the applied torques of the response and its excitation.
+    The plant's inputs are the applied torques of the response (trapezoidal rule) and its excitation
+    (held over each step, as the integrator holds it), so sample the response at every integrator step
+    (``points = duration / step + 1``) for the book-keeping to be second order in the step.
     """
     d = model.dynamics
     if d.omega0 != 0.0:
@@ -296,14 +294,23 @@ def bookkeeping(model, resp) -> Bookkeeping:
     kinetic = 0.5 * np.einsum("ki,kij,kj->k", v, M, v)
     W = q[:, 2:]
     strain = 0.5 * np.einsum("ki,ij,kj->k", W, d.modes.stiffness, W)
-    Q = d.generalized_forces(q, u)
-    u_ext = u.copy()
-    u_ext[:, :2] = 0.0
-    Q_ext = d.generalized_forces(q, u_ext)
+    # the torques are continuous (trapezoidal rule); the excitation is held over each step, as the
+    # integrator holds it (its value at a step's start at both ends)
+    held = u[:-1].copy()
+    ext = held.copy()
+    ext[:, :2] = 0.0
+    dt = np.diff(t)
+    impulse = 0.5 * (d.generalized_forces(q[:-1], ext) + d.generalized_forces(q[1:], ext))[:, 0] * dt
     Wd = v[:, 2 : n + 2]
-    power = np.einsum("kj,kj->k", Q, v) - np.einsum("ki,ij,kj->k", Wd, d.damping_matrix, Wd)
-    return Bookkeeping(t, momentum, _cumtrapz(t, Q_ext[:, 0]), kinetic + strain, _cumtrapz(t, power))
+    loss = np.einsum("ki,ij,kj->k", Wd, d.damping_matrix, Wd)
+    held_end = held.copy()
+    held_end[:, :2] = u[1:, :2]
+    p0 = np.einsum("kj,kj->k", d.generalized_forces(q[:-1], held), v[:-1]) - loss[:-1]
+    p1 = np.einsum("kj,kj->k", d.generalized_forces(q[1:], held_end), v[1:]) - loss[1:]
+    work = 0.5 * (p0 + p1) * dt
+    return Bookkeeping(t, momentum, np.concatenate([[0.0], np.cumsum(impulse)]), kinetic + strain,
+                       np.concatenate([[0.0], np.cumsum(work)]))
 
 
-__all__ = ["LIMIT_NAMES", "LIMIT_UNITS", "SATURATIONS", "SPEED_LIMITER_TIME", "Bookkeeping", "LimitHit", "LimitReport", "Limits",
-           "bookkeeping", "limit_hit"]
+__all__ = ["LIMIT_NAMES", "LIMIT_UNITS", "SATURATIONS", "SPEED_LIMITER_TIME", "Bookkeeping", "LimitHit",
+           "LimitReport", "Limits", "bookkeeping", "limit_hit"]
