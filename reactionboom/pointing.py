@@ -159,16 +159,26 @@ def discrete_covariance(sys, covariance) -> tuple[np.ndarray, np.ndarray]:
 
 def sampled_noise(A, B, intensity, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """``(Phi, Q)``: the exact sampling at ``dt`` of ``x_dot = A x + B w`` (``w`` white of intensity ``W``):
-    ``x_{k+1} = Phi x_k + v_k``, ``v_k`` white of covariance ``Q = int_0^dt e^{A t} B W B^T e^{A^T t} dt``
-    (Van Loan's block exponential)."""
+    ``x_{k+1} = Phi x_k + v_k``, ``v_k`` white of covariance ``Q = int_0^dt e^{A t} B W B^T e^{A^T t} dt``.
+
+    Van Loan's block exponential on a sub-step ``h = dt / 2^k`` short enough (``h |lambda|_max <= 1``) that its
+    ``e^{-A h}`` block cannot overflow, then doubled ``k`` times (``Q(2h) = Q(h) + Phi(h) Q(h) Phi(h)^T``).
+    """
     A = np.asarray(A, dtype=float)
     n = A.shape[0]
-    G = np.asarray(B, dtype=float) @ np.atleast_2d(intensity) @ np.asarray(B, dtype=float).T
+    Bm = np.asarray(B, dtype=float)
+    G = Bm @ np.atleast_2d(intensity) @ Bm.T
+    radius = float(np.max(np.abs(np.linalg.eigvals(A)))) if n else 0.0
+    k = max(0, math.ceil(math.log2(max(radius * dt, 1.0))))
+    h = dt / 2**k
     M = np.zeros((2 * n, 2 * n))
     M[:n, :n], M[:n, n:], M[n:, n:] = -A, G, A.T
-    E = scipy.linalg.expm(M * dt)
+    E = scipy.linalg.expm(M * h)
     Phi = E[n:, n:].T
     Q = Phi @ E[:n, n:]
+    for _ in range(k):
+        Q = Q + Phi @ Q @ Phi.T
+        Phi = Phi @ Phi
     return Phi, 0.5 * (Q + Q.T)
 
 
