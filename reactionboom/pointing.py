@@ -264,12 +264,13 @@ class PointingBudget:
         if theta is not None and theta.modes:
             var = sum(theta.modes.values())
             top = sorted(theta.modes.items(), key=lambda kv: -kv[1])[:3]
-            lines.append("pointing error (theta), random part by closed-loop mode: "
+            lines.append("pointing error (theta), random part by closed-loop mode (cross terms split evenly): "
                          + ", ".join(f"{m} {100 * v / var:.3g} %" for m, v in top if var > 0))
+        capacity = "" if not self.capacity else f" of a capacity of {self.capacity:.4g} N*m*s" + (
+            " (EXCEEDED: the wheel saturates)" if self.wheel_momentum > self.capacity else "")
         lines.append(f"constant solar torque: {self.orbit_momentum:.4g} N*m*s per orbit; steady wheel momentum "
-                     f"{self.wheel_momentum:.4g} N*m*s" + (f" of a capacity of {self.capacity:.4g} N*m*s"
-                                                           if self.capacity else "")
-                     + f"; orbital swing {self.wheel_swing:.4g} N*m*s peak to peak")
+                     f"{self.wheel_momentum:.4g} N*m*s{capacity}; orbital swing {self.wheel_swing:.4g} N*m*s peak "
+                     "to peak")
         if any(not math.isfinite(b.rms) for b in self.outputs.values()):
             lines.append("inf: white sensor noise reaches that output without filtering; give the sensor an rms "
                          "and a bandwidth")

@@ -12,10 +12,10 @@ import sys
 
 from .. import __version__
 from ..errors import ReactionBoomError
-from . import _bode, _loops, _modes, _nyquist, _params, _spin, _study, _tune
+from . import _bode, _loops, _modes, _nyquist, _params, _pointing, _spin, _study, _tune
 
 #: Sub-command modules, in the order ``--help`` lists them.
-COMMANDS = (_params, _modes, _bode, _loops, _tune, _study, _spin, _nyquist)
+COMMANDS = (_params, _modes, _bode, _loops, _tune, _study, _spin, _nyquist, _pointing)
 
 
 class UsageError(ReactionBoomError):

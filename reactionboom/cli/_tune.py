@@ -31,6 +31,7 @@ from ._design import (
     loops_from_args,
     model_config,
 )
+from ._pointing import add_limit_options, limit_options_given, limits_from_args
 
 _TWO_PI = 2.0 * math.pi
 TuneOptionError = OptionError  # the name the messages of this module were raised under
@@ -115,9 +116,12 @@ def register(sub) -> None:
     p.add_argument("--nonlinear", action="store_true",
                    help="the nonlinear closed loop (exact delay, quantum); its cost grows with the modes' "
                    "frequencies (--modes 4 runs hours of flight in seconds)")
-    p.add_argument("--quantum", metavar="Q", default="0", help="rate quantum of the pick-off (rad/s), --nonlinear")
+    p.add_argument("--quantum", metavar="Q", default=None,
+                   help="rate quantum of the pick-off (rad/s), --nonlinear (default: the --config file's [sensors] "
+                   "rate_quantum, else none)")
     p.add_argument("--step", metavar="H", default=None,
                    help="integrator step (s), --nonlinear; shortened to divide the pick-off delay (said on stderr)")
+    add_limit_options(p)
     add_gains_option(p)
     add_delay_option(p)
     add_model_options(p)
@@ -289,10 +293,13 @@ def run_step(args) -> int:
         raise TuneOptionError("--amplitude must be non-zero")
     duration = None if args.duration is None else _quantity("--duration", args.duration, TIME, positive=True)
     on_time = None if args.on_time is None else _quantity("--on-time", args.on_time, TIME, positive=True)
-    quantum = _quantity("--quantum", args.quantum, RATE, nonnegative=True)
+    quantum = None if args.quantum is None else _quantity("--quantum", args.quantum, RATE, nonnegative=True)
     step = None if args.step is None else _quantity("--step", args.step, TIME, positive=True)
-    if not args.nonlinear and (quantum > 0 or step is not None):
+    if not args.nonlinear and ((quantum or 0) > 0 or step is not None):
         raise TuneOptionError("--quantum and --step need --nonlinear")
+    if not args.nonlinear and limit_options_given(args):
+        raise TuneOptionError(f"{limit_options_given(args)[0]} needs --nonlinear")
+    limits, quantum = limits_from_args(args, quantum) if args.nonlinear else (None, 0.0)
     gimbal, wheel = loops_from_args(args)
     if step is not None:
         _say_effective_step(step, gimbal.delay)
@@ -300,7 +307,8 @@ def run_step(args) -> int:
     options = dict(kind=args.kind, amplitude=amplitude, duration=duration, points=args.points, on_time=on_time)
     if args.nonlinear:
         with progress_bar(args) as progress:
-            resp = nonlinear_response(model, gimbal, wheel, quantum=quantum, step=step, progress=progress, **options)
+            resp = nonlinear_response(model, gimbal, wheel, quantum=quantum, step=step, limits=limits,
+                                      progress=progress, **options)
     else:
         resp = linear_response(model, gimbal, wheel, **options)
     if args.csv is not None:

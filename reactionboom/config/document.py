@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 
 from ..errors import ConfigError
 from ..params import Config, nominal
+from .flight import flight_tables
 from .loop_tables import loop_tables
 from .reading import check_keys, read_toml
 from .satellite import MODEL_TABLE, config_from_dict
@@ -64,6 +65,9 @@ class DesignFile:
         The ``[model]`` table.
     raw : dict
         The parsed TOML (for messages that quote a value as written).
+    flight : dict
+        ``{"actuators": {...}, "sensors": {...}, "noise": {...}}``: the flight-hardware tables given, as
+        validated SI values (:mod:`reactionboom.config.flight`).
     """
 
     source: str | None = None
@@ -71,6 +75,7 @@ class DesignFile:
     loop_values: dict = field(default_factory=dict)
     model: ModelOptions = field(default_factory=ModelOptions)
     raw: dict = field(default_factory=dict, repr=False)
+    flight: dict = field(default_factory=dict)
 
 
 def model_options(source: str, entries) -> ModelOptions:
@@ -88,7 +93,8 @@ def design_file_from_dict(data, *, source: str = "<config>") -> DesignFile:
     """Validate a parsed document whole into a :class:`DesignFile`."""
     config = config_from_dict(data, source=source)  # refuses unknown tables and non-table entries
     return DesignFile(source=source, config=config, loop_values=loop_tables(source, data),
-                      model=model_options(source, data.get(MODEL_TABLE, {})), raw=data)
+                      model=model_options(source, data.get(MODEL_TABLE, {})), raw=data,
+                      flight=flight_tables(source, data))
 
 
 def read_design_file(path=None) -> DesignFile:

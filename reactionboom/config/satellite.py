@@ -42,6 +42,7 @@ import dataclasses
 from .. import units
 from ..errors import ConfigError, ParameterError
 from ..params import Boom, Config, Section, StemTube, nominal
+from .flight import FLIGHT_TABLES
 from .reading import check_keys, check_tables, read_toml, remap_error, table_quantity
 
 #: Accepted keys of each table and their physical dimension.
@@ -155,7 +156,7 @@ def config_from_dict(data: dict, *, source: str = "<config>", base: Config | Non
         Where missing values come from; :func:`reactionboom.nominal` by default.
     """
     base = nominal() if base is None else base
-    check_tables(source, data, (*SCHEMA, *OTHER_TABLES, MODEL_TABLE))
+    check_tables(source, data, (*SCHEMA, *OTHER_TABLES, MODEL_TABLE, *FLIGHT_TABLES))
     for table, entries in data.items():
         if table in SCHEMA and not isinstance(entries, dict):
             raise ConfigError(f"{source}: {table} must be a table [{table}], got {entries!r}")
