@@ -164,15 +164,17 @@ class LimitHit:
 
 
 def limit_hit(name: str, limit: float, peak: float, flags: np.ndarray, h: float) -> LimitHit:
-    """The :class:`LimitHit` of per-step flags (True while hit) at integrator step ``h`` (s)."""
+    """The :class:`LimitHit` of per-point flags (True while hit) at the integrator's points, step ``h`` (s): a
+    flagged point counts its step (the last point, the response's end, none)."""
     flags = np.asarray(flags, dtype=bool)
     if not flags.any():
         return LimitHit(name, limit, peak, None, 0.0, 0, 0.0)
-    edges = np.diff(np.concatenate([[0], flags.astype(np.int8), [0]]))
+    first = float(np.argmax(flags) * h)
+    steps = flags[:-1]
+    edges = np.diff(np.concatenate([[0], steps.astype(np.int8), [0]]))
     starts, ends = np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]
-    lengths = ends - starts
-    return LimitHit(name, limit, float(peak), float(starts[0] * h), float(h * flags.sum()), len(starts),
-                    float(h * lengths.max()))
+    longest = float(h * (ends - starts).max()) if len(starts) else 0.0
+    return LimitHit(name, limit, float(peak), first, float(h * steps.sum()), max(len(starts), 1), longest)
 
 
 @dataclass(frozen=True)

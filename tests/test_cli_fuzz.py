@@ -25,14 +25,16 @@ from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
 from reactionboom.cli import main
+from reactionboom.config.flight import FLIGHT_SCHEMA
 from reactionboom.config.loop_tables import LOOP_SCHEMA
 from reactionboom.config.satellite import SCHEMA
 
 EXAMPLES = int(os.environ.get("REACTIONBOOM_FUZZ_EXAMPLES", "80"))
 UNITS = ["m", "ft", "in", "kg", "slug", "s", "ms", "h", "rad", "deg", "rev/day", "Hz", "mHz", "rad/s", "N*m",
-         "N*m/rad", "N*m*s", "psi", "kg*m^2", "slug*ft^2", "lb", "furlong", "m^-400", "", "kg/m^3"]
+         "N*m/rad", "N*m*s", "psi", "kg*m^2", "slug*ft^2", "lb", "furlong", "m^-400", "", "kg/m^3", "rad^2/Hz",
+         "N^2*m^2/Hz"]
 TABLES = {**{t: list(keys) for t, keys in SCHEMA.items()}, **{t: list(keys) for t, keys in LOOP_SCHEMA.items()},
-          "model": ["n_modes", "basis"]}
+          **{t: list(keys) for t, keys in FLIGHT_SCHEMA.items()}, "model": ["n_modes", "basis"]}
 
 numbers = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True, width=64),
@@ -91,6 +93,9 @@ COMMANDS = {
              ["--modes", "1", "--no-diagnose"]),
     "step": (["--kind", "--amplitude", "--duration", "--on-time", "--points", "--gains", "--delay", "--quantum"],
              ["--modes", "1", "--points", "5", "--duration", "100"]),
+    "step --nonlinear": (["--gimbal-torque-limit", "--wheel-torque-limit", "--wheel-speed-limit", "--attitude-quantum",
+                          "--quantum", "--kind"], ["--modes", "1", "--points", "5", "--duration", "100"]),
+    "pointing": (["--noise", "--gains", "--damping", "--orbit-rate"], ["--modes", "1"]),
     "convergence": (["--max-modes", "--k"], ["--max-modes", "1", "--basis", "pin-free"]),
     "spin": (["--body", "--torqued", "--torque", "--duration", "--time", "--points"],
              ["--body", "1,2,3", "--torque", "1", "--duration", "1"]),
@@ -106,7 +111,9 @@ STRUCTURED = {"--gains": st.builds(lambda k, v: f"{k}={v}", st.sampled_from(["K_
                                   numbers.map(repr)),
               "--modes": st.one_of(st.integers(-1, 3).map(str), st.text(max_size=4)),  # 300000: MemoryError
               "--points": st.one_of(st.integers(-1, 6).map(str), st.text(max_size=4)),
-              "--max-modes": st.integers(-1, 2).map(str), "--k": st.integers(-1, 2).map(str)}
+              "--max-modes": st.integers(-1, 2).map(str), "--k": st.integers(-1, 2).map(str),
+              "--noise": st.builds(lambda k, v: f"{k}={v}", st.sampled_from([*FLIGHT_SCHEMA["noise"], "x"]),
+                                   option_value)}
 
 
 @st.composite

@@ -68,6 +68,13 @@ COMMANDS = {
     "step_attitude_design": ["step", "--kind", "attitude", "--config", DESIGN, "--json"],
     "step_thrust_design": ["step", "--kind", "thrust", "--config", DESIGN, "--json"],
     "step_disturbance": ["step", "--kind", "disturbance", "--json"],
+    "step_nonlinear_limits": ["step", "--nonlinear", "--modes", "2", "--basis", "pin-free-tip", "--amplitude", "30 deg",
+                              "--duration", "600", "--points", "61", "--gimbal-torque-limit", "1e-3",
+                              "--wheel-speed-limit", "0.1", "--json"],
+    "pointing_design": ["pointing", "--config", DESIGN, "--modes", "4", "--noise", "attitude_rms=0.01 deg",
+                        "--noise", "attitude_bandwidth=1 Hz", "--noise", "rate_psd=1e-14 rad^2/s^2/Hz",
+                        "--noise", "torque_psd=1e-12 N^2*m^2/Hz", "--noise", "solar_torque=1e-5 N*m",
+                        "--noise", "solar_torque_orbital=5e-6 N*m", "--json"],
     "convergence": ["convergence", "--max-modes", "4", "--json"],
     "spin": ["spin", "--body", "2,1.5,10", "--body", "1,2,-5", "--torque", "0.5", "--duration", "3", "--json"],
 }
