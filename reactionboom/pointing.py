@@ -263,9 +263,10 @@ class PointingBudget:
         theta = self.outputs.get("theta")
         if theta is not None and theta.modes:
             var = sum(theta.modes.values())
-            top = sorted(theta.modes.items(), key=lambda kv: -kv[1])[:3]
-            lines.append("pointing error (theta), random part by closed-loop mode (cross terms split evenly): "
-                         + ", ".join(f"{m} {100 * v / var:.3g} %" for m, v in top if var > 0))
+            top = sorted(theta.modes.items(), key=lambda kv: -abs(kv[1]))[:4]
+            lines.append("pointing error (theta), random part by closed-loop mode (cross terms split evenly, so "
+                         "shares can be negative): " + ", ".join(f"{m} {100 * v / var:+.3g} %" for m, v in top
+                                                                 if var > 0))
         capacity = "" if not self.capacity else f" of a capacity of {self.capacity:.4g} N*m*s" + (
             " (EXCEEDED: the wheel saturates)" if self.wheel_momentum > self.capacity else "")
         lines.append(f"constant solar torque: {self.orbit_momentum:.4g} N*m*s per orbit; steady wheel momentum "
