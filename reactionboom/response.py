@@ -32,7 +32,9 @@ attitude ``theta0 + theta_c`` and the holding torque ``T_B0``), with
 
 * the rate pick-off's delay exact: a delay line of ``m`` steps, ``delay = m h``;
 * the rate quantum ``q`` (rad/s): the pick-off reads ``q round(eps_dot(t - delay) / q)`` (0: none),
-  before the roll-off filter (the filter is the controller's).
+  before the roll-off filter (the filter is the controller's);
+* optionally actuator and sensor limits (:mod:`reactionboom.limits`: torque and wheel-speed saturation,
+  the attitude quantum; method and checks in docs/pointing.md).
 
 Integrator: an exponential integrator with waveform relaxation.  The plant is split as
 ``x_dot = A dx + B du + r(x, u)`` with ``A, B`` its exact linearisation and ``r`` the nonlinear
