@@ -1,5 +1,6 @@
 """Actuator and sensor limits in the nonlinear response (reactionboom.limits): saturation against the unlimited
-response and against solve_ivp, bit-identity of unreached limits, momentum and energy book-keeping, the report."""
+response (against solve_ivp: tests/test_response.py), bit-identity of unreached limits, momentum and energy
+book-keeping, the report."""
 
 from __future__ import annotations
 
@@ -8,7 +9,6 @@ import math
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
 import reactionboom as rb
 from reactionboom.errors import ParameterError
@@ -84,47 +84,6 @@ def test_gimbal_torque_saturation_slows_the_slew(pinned4, slew):
     # less torque: the attitude lags the unlimited slew's while saturated
     t = np.searchsorted(r.time, 0.5 * hit.duration)
     assert abs(r["theta"][t]) < abs(slew["theta"][t])
-
-
-def test_saturated_slew_against_solve_ivp():
-    """No delay (an ODE): the integrator with gimbal and wheel torque limits against DOP853 on the equations of
-    motion with the saturation written out, to the same 1e-7 of the motion as unlimited (test_response.py; the
-    largest error seen is 1.6e-8, on omega_w), far below the saturation's effect (more than the motion itself)."""
-    model = rb.BoomModel(rb.nominal(), n_modes=2, basis="pin-free-tip")
-    g = dataclasses.replace(G, delay=0.0)
-    amp, T = math.radians(10), 300.0
-    limits = Limits(gimbal_torque=2e-4, wheel_torque=2e-8)
-    nl = nonlinear_response(model, g, W, amplitude=amp, duration=T, points=301, rtol=1e-12, step=0.05, limits=limits)
-    free = nonlinear_response(model, g, W, amplitude=amp, duration=T, points=301, rtol=1e-12, step=0.05)
-    assert nl.limits.hit("gimbal_torque").hit and nl.limits.hit("wheel_torque").hit
-    d = model.dynamics
-    x0, u0 = model.equilibrium()
-    nx = len(x0)
-    Af, Bf, Cf, Df, _ = g.roll_off.state_space()
-    Aw, Bw, Cw, Dw, _ = W.roll_off.state_space()
-    y0 = d.outputs(x0)
-    phi0 = y0[0] + y0[2]
-
-    def rhs(t, s):
-        x, xf, xw = s[:nx], s[nx : nx + 2], s[nx + 2 :]
-        theta, _, eps, eps_dot, _, omega_w = d.outputs(x)
-        rate = (Cf @ xf + Df[:, 0] * eps_dot)[0]
-        phi = theta + eps - phi0
-        angle = (Cw @ xw + Dw[:, 0] * phi)[0]
-        T_B = np.clip(u0[0] + g.K_B * (theta - y0[0] - amp) - g.D_B * rate, -2e-4, 2e-4)
-        T_W = np.clip(u0[1] + W.K_W * (angle - W.D_W * (omega_w - y0[5])), -2e-8, 2e-8)
-        return np.concatenate([d.rhs(x, np.array([T_B, T_W, 0.0, 0.0])), Af @ xf + Bf[:, 0] * eps_dot,
-                               Aw @ xw + Bw[:, 0] * phi])
-
-    sol = solve_ivp(rhs, (0, T), np.concatenate([x0, np.zeros(4)]), method="DOP853", rtol=1e-11, atol=1e-14,
-                    t_eval=nl.time)
-    Y = d.outputs(sol.y[:nx].T) - y0
-    for i, name in ((0, "theta"), (2, "eps"), (5, "omega_w")):
-        size = np.max(np.abs(Y[:, i]))
-        effect = np.max(np.abs(free[name] - nl[name]))
-        error = np.max(np.abs(Y[:, i] - nl[name]))
-        assert effect > 1e-2 * size, name
-        assert error <= 1e-7 * size, name
 
 
 def test_attitude_quantum_acts_and_is_reported(pinned4):

@@ -20,9 +20,9 @@ from reactionboom.pointing import (
     pointing_budget,
     sampled_noise,
 )
+from reactionboom.units import HZ
 
 G, W = DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP
-HZ = 2 * math.pi
 
 
 @pytest.fixture(scope="module")

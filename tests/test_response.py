@@ -18,6 +18,7 @@ import reactionboom as rb
 from reactionboom import loops, response
 from reactionboom.cli import main
 from reactionboom.errors import ParameterError
+from reactionboom.limits import Limits
 from reactionboom.loops import DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP
 from reactionboom.response import compare, linear_response, matching_linear, nonlinear_response
 
@@ -79,13 +80,9 @@ def test_integrator_without_remainder_is_loops_simulate(model4):
     assert np.max(np.abs(y - sim.outputs.T) / np.abs(sim.outputs).max(axis=1)) < 1e-10
 
 
-def test_nonlinear_loop_against_solve_ivp_on_the_equations_of_motion():
-    """No delay (an ODE): the exponential integrator against DOP853 on BoomDynamics.rhs plus the filters
-    and control laws written out here, for a 10 deg slew."""
-    model = rb.BoomModel(rb.nominal(), n_modes=2, basis="pin-free-tip")
-    g = dataclasses.replace(G, delay=0.0)
-    amp, T = math.radians(10), 300.0
-    nl = nonlinear_response(model, g, W, amplitude=amp, duration=T, points=301, rtol=1e-12, step=0.05)
+def reference_slew(model, g, amp, T, times, *, gimbal_limit=math.inf, wheel_limit=math.inf):
+    """The outputs (deviations) of an attitude step of ``amp`` by DOP853 on BoomDynamics.rhs plus the filters and
+    control laws written out here (no delay: an ODE), the torques clipped to the limits (absolute)."""
     d = model.dynamics
     x0, u0 = model.equilibrium()
     nx = len(x0)
@@ -100,16 +97,44 @@ def test_nonlinear_loop_against_solve_ivp_on_the_equations_of_motion():
         rate = (Cf @ xf + Df[:, 0] * eps_dot)[0]
         phi = theta + eps - phi0
         angle = (Cw @ xw + Dw[:, 0] * phi)[0]
-        T_B = u0[0] + g.K_B * (theta - y0[0] - amp) - g.D_B * rate
-        T_W = W.K_W * (angle - W.D_W * (omega_w - y0[5]))
+        T_B = np.clip(u0[0] + g.K_B * (theta - y0[0] - amp) - g.D_B * rate, -gimbal_limit, gimbal_limit)
+        T_W = np.clip(u0[1] + W.K_W * (angle - W.D_W * (omega_w - y0[5])), -wheel_limit, wheel_limit)
         return np.concatenate([d.rhs(x, np.array([T_B, T_W, 0.0, 0.0])), Af @ xf + Bf[:, 0] * eps_dot,
                                Aw @ xw + Bw[:, 0] * phi])
 
     sol = solve_ivp(rhs, (0, T), np.concatenate([x0, np.zeros(4)]), method="DOP853", rtol=1e-11, atol=1e-14,
-                    t_eval=nl.time)
-    Y = d.outputs(sol.y[:nx].T) - y0
+                    t_eval=times)
+    return d.outputs(sol.y[:nx].T) - y0
+
+
+def test_nonlinear_loop_against_solve_ivp_on_the_equations_of_motion():
+    """No delay (an ODE): the exponential integrator against DOP853 on BoomDynamics.rhs plus the filters
+    and control laws written out here, for a 10 deg slew."""
+    model = rb.BoomModel(rb.nominal(), n_modes=2, basis="pin-free-tip")
+    g = dataclasses.replace(G, delay=0.0)
+    amp, T = math.radians(10), 300.0
+    nl = nonlinear_response(model, g, W, amplitude=amp, duration=T, points=301, rtol=1e-12, step=0.05)
+    Y = reference_slew(model, g, amp, T, nl.time)
     for i, name in enumerate(("theta", "beta", "eps", "eps_dot", "delta", "omega_w")):
         assert np.max(np.abs(Y[:, i] - nl[name])) <= 1e-7 * np.max(np.abs(Y[:, i])), name
+
+
+def test_saturated_slew_against_solve_ivp():
+    """The same with gimbal and wheel torque limits (reactionboom.limits), the saturation written out in the
+    reference: to the same 1e-7 of the motion as unlimited (largest error seen 1.6e-8, on omega_w), far below
+    the saturation's effect (more than the motion itself)."""
+    model = rb.BoomModel(rb.nominal(), n_modes=2, basis="pin-free-tip")
+    g = dataclasses.replace(G, delay=0.0)
+    amp, T = math.radians(10), 300.0
+    limits = Limits(gimbal_torque=2e-4, wheel_torque=2e-8)
+    nl = nonlinear_response(model, g, W, amplitude=amp, duration=T, points=301, rtol=1e-12, step=0.05, limits=limits)
+    free = nonlinear_response(model, g, W, amplitude=amp, duration=T, points=301, rtol=1e-12, step=0.05)
+    assert nl.limits.hit("gimbal_torque").hit and nl.limits.hit("wheel_torque").hit
+    Y = reference_slew(model, g, amp, T, nl.time, gimbal_limit=2e-4, wheel_limit=2e-8)
+    for i, name in ((0, "theta"), (2, "eps"), (5, "omega_w")):
+        size = np.max(np.abs(Y[:, i]))
+        assert np.max(np.abs(free[name] - nl[name])) > 1e-2 * size, name
+        assert np.max(np.abs(Y[:, i] - nl[name])) <= 1e-7 * size, name
 
 
 def test_nonlinear_step_halving(pinned4):
