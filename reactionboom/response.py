@@ -32,7 +32,9 @@ attitude ``theta0 + theta_c`` and the holding torque ``T_B0``), with
 
 * the rate pick-off's delay exact: a delay line of ``m`` steps, ``delay = m h``;
 * the rate quantum ``q`` (rad/s): the pick-off reads ``q round(eps_dot(t - delay) / q)`` (0: none),
-  before the roll-off filter (the filter is the controller's).
+  before the roll-off filter (the filter is the controller's);
+* optionally actuator and sensor limits (:mod:`reactionboom.limits`: torque and wheel-speed saturation,
+  the attitude quantum; method and checks in docs/pointing.md).
 
 Integrator: an exponential integrator with waveform relaxation.  The plant is split as
 ``x_dot = A dx + B du + r(x, u)`` with ``A, B`` its exact linearisation and ``r`` the nonlinear
@@ -81,12 +83,12 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import control
 import numpy as np
-import scipy.linalg
 
+from .delayline import hold_matrices, simulate
 from .errors import ParameterError, ReactionBoomError, check_finite
-from .loops import CLOSED_LOOP_INPUTS, CLOSED_LOOP_OUTPUTS, GimbalLoop, WheelLoop, check_loops, check_model, closed_loop
+from .limits import SATURATIONS, LimitReport, Limits, limit_hit
+from .loops import GimbalLoop, WheelLoop, check_loops, check_model, closed_loop
 from .progress import Progress, notify
 from .statespace import BoomModel
 
@@ -144,6 +146,12 @@ class Response:
         Absolute values of the signals at the operating point.
     step : float
         The nonlinear integrator's step (s); 0 for a linear response.
+    limits : LimitReport or None
+        The actuator and sensor limits of a nonlinear response and when each was hit
+        (:mod:`reactionboom.limits`); ``None`` without limits.
+    states : ndarray or None
+        A nonlinear response's plant states at the samples (deviations, the order of
+        :meth:`BoomDynamics.state_names`), for :func:`reactionboom.limits.bookkeeping`.
     """
 
     kind: str
@@ -156,6 +164,8 @@ class Response:
     quantum: float = 0.0
     operating_point: dict = field(default_factory=dict)
     step: float = 0.0
+    limits: LimitReport | None = None
+    states: np.ndarray | None = field(default=None, repr=False)
 
     def __getitem__(self, name: str) -> np.ndarray:
         if name == "time":
@@ -238,7 +248,7 @@ class Response:
         if self.kind == "attitude":
             ts = self.summary()["theta_settling_time"]
             lines.append(f"attitude 2% settling time: {'not settled' if ts is None else f'{ts:.6g} s'}")
-        return "\n".join(lines)
+        return "\n".join(lines + ([] if self.limits is None else self.limits.lines()))
 
     def summary(self) -> dict:
         """Signed extremes (``<signal>_peak``: :meth:`extreme`) and final values of every signal, and the
@@ -251,6 +261,8 @@ class Response:
             out[f"{n}_final"] = self.final(n)
         ts = self.settling_time("theta") if self.kind == "attitude" else math.nan
         out["theta_settling_time"] = None if not math.isfinite(ts) else ts
+        if self.limits is not None:
+            out["limits"] = self.limits.as_dict()
         return out
 
     def plot(self, **kwargs):
@@ -317,16 +329,6 @@ def _operating_point(model: BoomModel) -> dict:
 
 
 # --- linear -------------------------------------------------------------------------------------------
-def _hold_matrices(A, B, h):
-    """``(Phi, G1, G2)`` of ``expm([[A, B, 0], [0, 0, I/h], [0, 0, 0]] h)``: zero-order hold ``G1``,
-    first-order hold ``(G1 - G2, G2)``."""
-    n, m = A.shape[0], B.shape[1]
-    big = np.zeros((n + 2 * m, n + 2 * m))
-    big[:n, :n], big[:n, n : n + m], big[n : n + m, n + m :] = A * h, B * h, np.eye(m)
-    E = scipy.linalg.expm(big)
-    return E[:n, :n], E[:n, n : n + m], E[:n, n + m :]
-
-
 def propagate(A, b, t, *, on_time: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """States ``x(t_k)`` (rows) and input ``u(t_k)`` of ``x_dot = A x + b u`` from ``x(0) = 0`` for a unit
     step (or, with ``on_time``, a unit pulse of that length) at ``t = 0``, on the uniform grid ``t``.
@@ -338,7 +340,7 @@ def propagate(A, b, t, *, on_time: float | None = None) -> tuple[np.ndarray, np.
     points = len(t)
     h = t[1] - t[0]
     n = len(b)
-    Phi, G1, _ = _hold_matrices(A, b[:, None], h)
+    Phi, G1, _ = hold_matrices(A, b[:, None], h)
     gamma = G1[:, 0]
     x = np.zeros((points, n))
     u = np.ones(points)
@@ -352,8 +354,8 @@ def propagate(A, b, t, *, on_time: float | None = None) -> tuple[np.ndarray, np.
             x[k + 1] = Phi @ x[k] + gamma
         elif k == k_off:  # the pulse ends inside this step: two exact sub-steps
             a = on_time - k * h
-            Pa, Ga, _ = _hold_matrices(A, b[:, None], a) if a > 0 else (np.eye(n), np.zeros((n, 1)), None)
-            Pb, _, _ = _hold_matrices(A, b[:, None], h - a)
+            Pa, Ga, _ = hold_matrices(A, b[:, None], a) if a > 0 else (np.eye(n), np.zeros((n, 1)), None)
+            Pb, _, _ = hold_matrices(A, b[:, None], h - a)
             x[k + 1] = Pb @ (Pa @ x[k] + Ga[:, 0])
         else:
             x[k + 1] = Phi @ x[k]
@@ -418,102 +420,6 @@ def linear_response(model: BoomModel, gimbal: GimbalLoop | None = None, wheel: W
     return Response(kind, amplitude, on_time, t, signals, method, operating_point=_operating_point(model))
 
 
-def simulate(model: BoomModel, timepts, gimbal: GimbalLoop | None = None, wheel: WheelLoop | None = None, *,
-             inputs=None, initial_state=None, outputs=CLOSED_LOOP_OUTPUTS, steps_per_delay: int = 20):
-    """Linear closed-loop response with the rate pick-off's delay exact (a delay line, not Pade).
-
-    The loop without the delay is discretised exactly for inputs linear between samples (first-order
-    hold) on a uniform step ``h = delay / m``; the delayed rate is then a stored sample, so the only
-    approximation is the hold between samples (error ``O(h^2)``).
-
-    Parameters
-    ----------
-    model : BoomModel
-    timepts : array_like
-        Uniformly spaced times (s), from 0.
-    gimbal, wheel : GimbalLoop, WheelLoop or None
-    inputs : dict, optional
-        ``{"theta_c": values, "F_J": values, "T_D": values}``, each a scalar or an array over
-        ``timepts``; missing inputs are zero.
-    initial_state : array_like, optional
-        Initial state of the loop without the delay (plant, rate filter, angle filter); the delay line
-        starts from zero.
-    outputs : sequence of str
-    steps_per_delay : int
-        ``m``, the internal steps per delay (at least).
-
-    Returns
-    -------
-    control.TimeResponseData
-    """
-    check_model(model)
-    gimbal, wheel = check_loops(gimbal, wheel)
-    t = np.asarray(timepts, dtype=float)
-    if t.ndim != 1 or len(t) < 2 or not np.all(np.isfinite(t)):
-        raise ParameterError("timepts must be a 1-D array of at least two finite times")
-    dt = np.diff(t)
-    if not np.allclose(dt, dt[0], rtol=1e-9, atol=0) or dt[0] <= 0:
-        raise ParameterError("timepts must be uniformly spaced and increasing")
-    if isinstance(steps_per_delay, bool) or not isinstance(steps_per_delay, int) or steps_per_delay < 1:
-        raise ParameterError(f"steps_per_delay must be a positive integer, got {steps_per_delay!r}")
-    tau = gimbal.delay
-    ext = list(CLOSED_LOOP_INPUTS) + (["eps_dot_delayed"] if tau > 0 else [])
-    outputs = list(outputs)
-    names = outputs if "eps_dot" in outputs else [*outputs, "eps_dot"]
-    sys = closed_loop(model, gimbal, wheel, inputs=ext, outputs=names, delay_input=True, name="closed_loop_delay_free")
-    sub, m = _fine_steps(dt[0], tau, steps_per_delay)
-    h = dt[0] / sub
-    n_fine = (len(t) - 1) * sub + 1
-    tf = t[0] + h * np.arange(n_fine)
-    u = np.zeros((len(ext), n_fine))
-    inputs = {} if inputs is None else dict(inputs)
-    for name, value in inputs.items():
-        if name not in CLOSED_LOOP_INPUTS:
-            raise ParameterError(f"unknown input {name!r}; accepted: {', '.join(CLOSED_LOOP_INPUTS)}")
-        value = np.broadcast_to(np.asarray(value, dtype=float), t.shape)
-        u[CLOSED_LOOP_INPUTS.index(name)] = np.interp(tf, t, value)
-    A, B, C, D = sys.A, sys.B, sys.C, sys.D
-    n = A.shape[0]
-    Phi, G1, G2 = _hold_matrices(A, B, h)  # first-order hold
-    Gam0, Gam1 = G1 - G2, G2
-    x = np.zeros((n, n_fine))
-    if initial_state is not None:
-        x0 = np.asarray(initial_state, dtype=float)
-        if x0.shape != (n,):
-            raise ParameterError(f"initial_state must have {n} entries (the loop's states without the delay), "
-                                 f"got shape {x0.shape}")
-        x[:, 0] = x0
-    rate_row = C[names.index("eps_dot")]  # D is zero for the plant's outputs
-    y_rate = np.zeros(n_fine)
-    y_rate[0] = rate_row @ x[:, 0]
-    for k in range(n_fine - 1):
-        if m:
-            u[-1, k] = y_rate[k - m] if k >= m else 0.0
-            u[-1, k + 1] = y_rate[k + 1 - m] if k + 1 >= m else 0.0
-        x[:, k + 1] = Phi @ x[:, k] + Gam0 @ u[:, k] + Gam1 @ u[:, k + 1]
-        y_rate[k + 1] = rate_row @ x[:, k + 1]
-    y = (C @ x + D @ u)[: len(outputs)]
-    keep = slice(0, n_fine, sub)
-    return control.TimeResponseData(
-        t, y[:, keep], x[:, keep], u[: len(CLOSED_LOOP_INPUTS), keep], output_labels=list(outputs),
-        state_labels=sys.state_labels, input_labels=list(CLOSED_LOOP_INPUTS), sysname="closed_loop_exact_delay",
-    )
-
-
-def _fine_steps(dt: float, tau: float, steps_per_delay: int) -> tuple[int, int]:
-    """``(sub, m)``: internal steps per output step and per delay, ``h = dt / sub = tau / m``."""
-    if tau == 0.0:
-        return 1, 0
-    for m in range(steps_per_delay, 100 * steps_per_delay + 1):
-        q = dt * m / tau
-        if q > 0.5 and abs(q - round(q)) < 1e-9 * max(q, 1.0):
-            return round(q), m
-    raise ParameterError(
-        f"the output step {dt:g} s and the delay {tau:g} s must be commensurate: choose timepts whose "
-        "step times a small integer is a multiple of the delay"
-    )
-
-
 def _linear_exact_delay(model, gimbal, wheel, kind, amplitude, t, on_time) -> Response:
     value = np.full(len(t), amplitude)
     if on_time is not None:
@@ -536,16 +442,21 @@ class _NonlinearLoop:
     + r``, ``c = f_r - A_r dx_r - B_r du_r``.
     """
 
-    def __init__(self, model: BoomModel, gimbal: GimbalLoop, wheel: WheelLoop, *, quantum: float, step: float):
+    def __init__(self, model: BoomModel, gimbal: GimbalLoop, wheel: WheelLoop, *, quantum: float, step: float,
+                 limits: Limits | None = None):
         self.dyn = model.dynamics
         self.quantum = quantum
+        self.limits = limits = Limits() if limits is None else limits
+        self.attitude_quantum = limits.attitude_quantum or 0.0
+        self.limited = limits.saturates or self.attitude_quantum > 0
         tau = gimbal.delay
         self.m = max(1, round(tau / step)) if tau > 0 else 0
         self.h = tau / self.m if self.m else step
         self.external_rate = tau > 0 or quantum > 0
         # with a delay or a quantum the pick-off's output is an input of the delay-free loop
         rate_loop = dataclasses.replace(gimbal, delay=max(tau, 1.0)) if self.external_rate else gimbal
-        ext = list(KINDS.values()) + (["eps_dot_delayed"] if self.external_rate else [])
+        ext = list(KINDS.values()) + (["eps_dot_delayed"] if self.external_rate else []) + \
+            (["theta_noise"] if self.attitude_quantum else [])  # the attitude sensor's error, held over a step
         sys = closed_loop(model, rate_loop, wheel, inputs=ext, outputs=list(SIGNALS), delay_input=self.external_rate,
                           name="closed_loop_nonlinear")
         plant = model.linearize()
@@ -562,6 +473,7 @@ class _NonlinearLoop:
         self.D_u[2, 1] = self.D_u[3, 2] = 1.0  # F_J and T_D act on the plant directly
         self.rate_row = self.C[SIGNALS.index("eps_dot")]
         self.x0, self.u0 = model.equilibrium()
+        self.states, self.sub, self.flags, self.demand, self._prev = None, 1, None, None, None
         self.linearize_at(np.zeros(nx), np.zeros(4), exact=(plant.A, plant.B))
 
     def linearize_at(self, dx_r: np.ndarray, du_r: np.ndarray, *, exact=None) -> None:
@@ -579,7 +491,7 @@ class _NonlinearLoop:
         A[:nx] += (A_r - self.A_p) @ np.eye(nx, n) + (B_r - self.B_p) @ self.C_u
         B[:nx] += (B_r - self.B_p) @ self.D_u
         E = np.eye(n, nx)
-        Phi, G1, G2 = _hold_matrices(A, np.hstack([B, E]), self.h)
+        Phi, G1, G2 = hold_matrices(A, np.hstack([B, E]), self.h)
         n_ext, n_in = len(KINDS), self.n_in
         self.Phi = Phi
         self.G_ext = G1[:, :n_ext]  # zero-order hold: the excitations are piecewise constant
@@ -587,6 +499,8 @@ class _NonlinearLoop:
             self.g0, self.g1 = (G1[:, n_ext] - G2[:, n_ext], G2[:, n_ext]) if self.m else (G1[:, n_ext], 0 * G1[:, 0])
         self.Gr0, self.Gr1 = G1[:, n_in:] - G2[:, n_in:], G2[:, n_in:]
         self.g_c = G1[:, n_in:] @ self.c
+        self.H0, self.H1 = self.Gr0 @ B_r[:, :2], self.Gr1 @ B_r[:, :2]  # torque corrections, first-order hold
+        self.g_att = G1[:, n_in - 1] if self.attitude_quantum else None
 
     def _f(self, dx: np.ndarray, du: np.ndarray) -> np.ndarray:
         """``f(x0 + dx, u0 + du)`` for a batch (K, nx), (K, 4) (:meth:`BoomDynamics.rhs`, batched)."""
@@ -619,8 +533,36 @@ class _NonlinearLoop:
         return self._f(dx, du) - self.c - dx @ self.A_r.T - du @ self.B_r.T
 
     def plant_inputs(self, z: np.ndarray, w: np.ndarray) -> np.ndarray:
-        """``du = (T_B, T_W, F_J, T_D)`` from the loop's states and inputs (excitations, measured rate)."""
-        return z @ self.C_u.T + w @ self.D_u.T
+        """``du = (T_B, T_W, F_J, T_D)`` from the loop's states and inputs (excitations, measured rate,
+        attitude error), the torques as applied (:attr:`applied` of the last limited sweep)."""
+        du = z @ self.C_u.T + w @ self.D_u.T
+        if self.limited and self._prev is not None and len(self._prev[2]) == len(du) and self._prev[2].any():
+            du[:, :2] += self._prev[2]
+        return du
+
+    def _applied(self, z: np.ndarray, w: np.ndarray):
+        """At one point: the torque correction ``d = applied - commanded`` (2,), the limits hit (3,) and the
+        demands ``|T_B|, |T_W|`` (commanded, absolute) and ``|omega_w|`` (absolute)."""
+        T = self.u0[:2] + self.C_u[:2] @ z + self.D_u[:2] @ w
+        omega = self.x0[self.nx - 1] + z[self.nx - 1]
+        T_B, T_W, *hits = self.limits.applied(float(T[0]), float(T[1]), float(omega), self.dyn.I_w)
+        return np.array([T_B, T_W]) - T, hits, (abs(T[0]), abs(T[1]), abs(omega))
+
+    def attitude_error(self, z: np.ndarray) -> float:
+        """The attitude sensor's quantisation error ``Q(theta) - theta`` (absolute attitude)."""
+        q, theta = self.attitude_quantum, self.x0[0] + z[0]
+        return q * round(theta / q) - theta
+
+    def accept(self, k0: int, z: np.ndarray) -> None:
+        """Keep the states of a converged window at the samples (every ``sub``-th step), and its limit flags."""
+        if self.states is None:
+            return
+        K = len(z) - 1
+        first = -k0 % self.sub
+        self.states[(k0 + first) // self.sub : (k0 + K) // self.sub + 1] = z[first :: self.sub, : self.nx]
+        if self.limited:
+            self.flags[k0 : k0 + K + 1] = self._last[0]
+            self.demand[k0 : k0 + K + 1] = self._last[1]
 
     def sweep(self, z0, w_ext, r, k0: int, rates: np.ndarray, v0: float):
         """One pass of the linear loop over a window of ``K`` steps from global step ``k0``.
@@ -632,6 +574,8 @@ class _NonlinearLoop:
         """
         K = len(w_ext) - 1
         F = w_ext[:-1] @ self.G_ext.T + r[:-1] @ self.Gr0.T + r[1:] @ self.Gr1.T + self.g_c
+        if self.limited:
+            return self._sweep_limited(z0, w_ext, F, k0, rates, v0)
         z = np.empty((K + 1, self.n))
         z[0] = z0
         Phi = self.Phi
@@ -658,6 +602,52 @@ class _NonlinearLoop:
         y = z @ self.C.T + w @ self.D.T
         return z, y, rate, w
 
+    def _sweep_limited(self, z0, w_ext, F, k0: int, rates: np.ndarray, v0: float):
+        """:meth:`sweep` with the limits (module :mod:`reactionboom.limits`): the same steps, plus the torque
+        correction ``d`` (held first-order: its end value from the previous sweep of this window) and the
+        attitude error (held over the step) where they are non-zero, so unreached limits change nothing."""
+        K = len(w_ext) - 1
+        n_ext, m, row, measure = len(KINDS), self.m, self.rate_row, self.measure
+        z, rate, v, e = np.empty((K + 1, self.n)), np.empty(K + 1), np.zeros(K + 1), np.zeros(K + 1)
+        d, hits, demand = np.zeros((K + 1, 2)), np.zeros((K + 1, 3), dtype=bool), np.zeros((K + 1, 3))
+        prev = self._prev[2] if self._prev is not None and self._prev[:2] == (k0, K) else None
+        w = np.zeros((K + 1, self.n_in))
+        w[:, :n_ext] = w_ext
+        i_att = self.n_in - 1
+
+        def point(k):
+            if self.attitude_quantum:
+                e[k] = w[k, i_att] = self.attitude_error(z[k])
+            d[k], hits[k], demand[k] = self._applied(z[k], w[k])
+
+        z[0], rate[0] = z0, row @ z0
+        if self.external_rate:
+            v[0] = w[0, n_ext] = v0
+        point(0)
+        for k in range(K):
+            zn = Phi_z = self.Phi @ z[k] + F[k]
+            if self.external_rate:
+                if m:
+                    j = k + 1 - m
+                    v[k + 1] = w[k + 1, n_ext] = measure(rate[j] if j >= 0 else (rates[k0 + j] if k0 + j >= 0 else 0.0))
+                    zn = Phi_z + self.g0 * v[k] + self.g1 * v[k + 1]
+                else:
+                    zn = Phi_z + self.g0 * v[k]
+            if e[k]:
+                zn = zn + self.g_att * e[k]
+            dg = d[k] if prev is None else prev[k + 1]
+            if d[k].any() or dg.any():
+                zn = zn + self.H0 @ d[k] + self.H1 @ dg
+            z[k + 1], rate[k + 1] = zn, row @ zn
+            if self.external_rate and not m:
+                v[k + 1] = w[k + 1, n_ext] = measure(rate[k + 1])
+            point(k + 1)
+        y = z @ self.C.T + w @ self.D.T
+        if d.any():
+            y[:, [SIGNALS.index("T_B"), SIGNALS.index("T_W")]] += d
+        self._prev, self._last = (k0, K, d), (hits, demand)
+        return z, y, rate, w
+
 
 def default_step(model: BoomModel, gimbal: GimbalLoop) -> float:
     """The nonlinear integrator's default step (s): ``STEP_FACTOR / omega_max`` (the fastest open-loop
@@ -674,7 +664,7 @@ def nonlinear_response(model: BoomModel, gimbal: GimbalLoop | None = None, wheel
                        kind: str = "attitude", amplitude: float | None = None, duration: float | None = None,
                        points: int = DEFAULT_POINTS, on_time: float | None = None, quantum: float = 0.0,
                        step: float | None = None, rtol: float = 1e-10, window: int = 256,
-                       progress: Progress | None = None) -> Response:
+                       limits: Limits | None = None, progress: Progress | None = None) -> Response:
     """Nonlinear closed-loop response: the full equations of motion, the exact pick-off delay and the
     rate quantum (method and accuracy in the module docstring).
 
@@ -688,7 +678,7 @@ def nonlinear_response(model: BoomModel, gimbal: GimbalLoop | None = None, wheel
         is rounded up to a whole number of steps per sample; a pulse ends at the step nearest
         ``on_time``.
     quantum : float
-        Rate quantum ``q`` of the pick-off (rad/s); 0 for none.
+        Rate quantum ``q`` of the pick-off (rad/s); 0 for none (or ``limits.rate_quantum``).
     step : float, optional
         Integrator step ``h`` (s); default :func:`default_step`.  With a delay, ``h`` is shortened to
         divide it (``delay = m h``).
@@ -698,6 +688,9 @@ def nonlinear_response(model: BoomModel, gimbal: GimbalLoop | None = None, wheel
     window : int
         Initial window of the relaxation (steps); halved when a window converges slowly, doubled when
         fast.
+    limits : Limits, optional
+        Actuator and sensor limits (:mod:`reactionboom.limits`): torque and wheel-speed saturation, the
+        attitude sensor's quantum; the response's :attr:`Response.limits` says when each was hit.
     progress : callable, optional
         ``progress(done, total, what)`` after each converged window, ``done`` of ``total`` integrator
         steps (:mod:`reactionboom.progress`); ``None`` is silent.
@@ -710,18 +703,39 @@ def nonlinear_response(model: BoomModel, gimbal: GimbalLoop | None = None, wheel
     gimbal, wheel = check_loops(gimbal, wheel)
     kind, amplitude, duration, points, on_time = _check_excitation(kind, amplitude, duration, points, on_time)
     quantum = check_finite("quantum", quantum, nonnegative=True)
+    if limits is not None and not isinstance(limits, Limits):
+        raise ParameterError(f"limits must be a reactionboom.limits.Limits, got {type(limits).__name__}")
+    if limits is not None and limits.rate_quantum is not None:
+        if quantum and quantum != limits.rate_quantum:
+            raise ParameterError(f"quantum {quantum:g} rad/s and limits.rate_quantum {limits.rate_quantum:g} rad/s "
+                                 "differ; give one")
+        quantum = limits.rate_quantum
     step = default_step(model, gimbal) if step is None else check_finite("step", step, positive=True)
-    loop = _NonlinearLoop(model, gimbal, wheel, quantum=quantum, step=step)
+    loop = _NonlinearLoop(model, gimbal, wheel, quantum=quantum, step=step, limits=limits)
     h = loop.h
     sub = max(1, math.ceil(duration / (points - 1) / h - 1e-9))
-    w_ext = _excitation(kind, amplitude, on_time, h, sub * (points - 1))
+    n_steps = sub * (points - 1)
+    loop.sub, loop.states = sub, np.zeros((points, loop.nx))
+    loop.flags, loop.demand = np.zeros((n_steps + 1, 3), dtype=bool), np.zeros((n_steps + 1, 3))
+    w_ext = _excitation(kind, amplitude, on_time, h, n_steps)
     y_all, sweeps = _integrate(loop, w_ext, rtol=rtol, window=window, progress=progress)
     y = y_all[::sub]
     signals = {n: y[:, i] for i, n in enumerate(SIGNALS)}
     method = (f"nonlinear equations of motion, exponential integrator, step {h:.4g} s, {sweeps} relaxation sweeps; "
               f"pick-off delay exact ({loop.m} steps), rate quantum {quantum:g} rad/s")
+    report = None if limits is None else _limit_report(model, limits, loop)
     return Response(kind, amplitude, on_time, h * sub * np.arange(points), signals, method, nonlinear=True,
-                    quantum=quantum, operating_point=_operating_point(model), step=h)
+                    quantum=quantum, operating_point=_operating_point(model), step=h, limits=report,
+                    states=loop.states)
+
+
+def _limit_report(model: BoomModel, limits: Limits, loop: _NonlinearLoop) -> LimitReport:
+    """When and how long each limit set was hit (integrator resolution), the wheel's momentum against its
+    capacity."""
+    hits = tuple(limit_hit(name, getattr(limits, name), float(loop.demand[:, i].max()), loop.flags[:, i], loop.h)
+                 for i, name in enumerate(SATURATIONS) if getattr(limits, name) is not None)
+    I_w = model.config.wheel.inertia
+    return LimitReport(limits, hits, limits.capacity(I_w), I_w * float(loop.demand[:, 2].max()))
 
 
 def _excitation(kind: str, amplitude: float, on_time, h: float, n_steps: int) -> np.ndarray:
@@ -786,8 +800,9 @@ def _integrate(loop: _NonlinearLoop, w_ext: np.ndarray, *, rtol: float, window: 
         scale = np.maximum(scale, np.max(np.abs(y), axis=0))
         y_out[k0 : k0 + K + 1] = y
         rates[k0 : k0 + K + 1] = rate
-        z0, v0 = z[-1], wv[-1, -1] if loop.external_rate else 0.0
-        du0 = loop.plant_inputs(z[-1:], wv[-1:])[0]
+        loop.accept(k0, z)
+        z0, v0 = z[-1], wv[-1, len(KINDS)] if loop.external_rate else 0.0
+        du0 = loop.plant_inputs(z, wv)[-1]
         r0, r_slope = r[-1], r[-1] - r[-2]
         k0 += K
         notify(progress, k0, n_steps, "nonlinear response")

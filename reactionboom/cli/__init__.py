@@ -20,6 +20,7 @@ from . import (
     _modes,
     _nyquist,
     _params,
+    _pointing,
     _robust,
     _sample_rate,
     _spin,
@@ -28,7 +29,8 @@ from . import (
 )
 
 #: Sub-command modules, in the order ``--help`` lists them.
-COMMANDS = (_params, _modes, _bode, _loops, _tune, _robust, _study, _spin, _nyquist, _discretize, _sample_rate, _export)
+COMMANDS = (_params, _modes, _bode, _loops, _tune, _robust, _study, _spin, _nyquist, _discretize, _sample_rate, _export,
+            _pointing)
 
 
 class UsageError(ReactionBoomError):

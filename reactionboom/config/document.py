@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 
 from ..errors import ConfigError
 from ..params import Config, nominal
+from .flight import flight_tables
 from .loop_tables import loop_tables
 from .reading import check_keys, read_toml
 from .satellite import MODEL_TABLE, UNCERTAINTY_TABLE, config_from_dict
@@ -67,6 +68,9 @@ class DesignFile:
         The parsed TOML (for messages that quote a value as written).
     uncertainty : tuple of ParameterRange
         The ``[uncertainty]`` table (:mod:`reactionboom.config.uncertainty`), empty when not given.
+    flight : dict
+        ``{"actuators": {...}, "sensors": {...}, "noise": {...}}``: the flight-hardware tables given, as
+        validated SI values (:mod:`reactionboom.config.flight`).
     """
 
     source: str | None = None
@@ -75,6 +79,7 @@ class DesignFile:
     model: ModelOptions = field(default_factory=ModelOptions)
     raw: dict = field(default_factory=dict, repr=False)
     uncertainty: tuple = ()
+    flight: dict = field(default_factory=dict)
 
 
 def model_options(source: str, entries) -> ModelOptions:
@@ -97,7 +102,8 @@ def design_file_from_dict(data, *, source: str = "<config>") -> DesignFile:
         uncertainty = uncertainty_entries(source, data[UNCERTAINTY_TABLE])
         check_design_uncertainty(source, uncertainty, config, loop_values)
     return DesignFile(source=source, config=config, loop_values=loop_values,
-                      model=model_options(source, data.get(MODEL_TABLE, {})), raw=data, uncertainty=uncertainty)
+                      model=model_options(source, data.get(MODEL_TABLE, {})), raw=data, uncertainty=uncertainty,
+                      flight=flight_tables(source, data))
 
 
 def read_design_file(path=None) -> DesignFile:
