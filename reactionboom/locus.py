@@ -74,6 +74,7 @@ from .poles import (
     track_subset,
 )
 from .progress import Progress, notify
+from .spectrum import momentum_rows
 from .statespace import BoomModel
 from .units import HZ
 
@@ -162,8 +163,10 @@ def _continued(model: BoomModel, gimbal=None, wheel=None) -> tuple[np.ndarray, l
     check_model(model)
     gimbal, wheel = check_loops(gimbal, wheel)
     A0 = closed_loop(model, *zero_gains(gimbal, wheel)).A
-    dA = closed_loop(model, gimbal, wheel).A - A0
-    return label_by_continuation(A0, dA, open_loop_poles(model, gimbal, wheel))
+    A1 = closed_loop(model, gimbal, wheel).A
+    rows, names = momentum_rows(model.dynamics, A1)  # conserved by A1 and by A0 (no gain): on the whole path
+    return label_by_continuation(A0, A1 - A0, open_loop_poles(model, gimbal, wheel), conserved=rows,
+                                 conserved_names=names)
 
 
 def closed_loop_poles(model: BoomModel, gimbal: GimbalLoop | None = None, wheel: WheelLoop | None = None) -> list[Pole]:

@@ -71,6 +71,7 @@ from .rigid import (  # noqa: F401 - re-exported (reactionboom.loops.rigid_body_
     rigid_body_gimbal_gains,
     rigid_body_wheel_gains,
 )
+from .spectrum import momentum_rows, structured_eigvals
 from .statespace import BoomModel, Pole
 
 #: Default order of the Pade approximation of the rate pick-off delay.
@@ -490,7 +491,7 @@ def controller_poles(gimbal: GimbalLoop, wheel: WheelLoop) -> list[Pole]:
     for block in _rate_path(gimbal)[0] + _angle_path(wheel)[0]:
         if block.nstates:
             label = "delay" if block.name == "rate_delay" else "filter"
-            out += [Pole(complex(p), label) for p in np.linalg.eigvals(block.A)]
+            out += [Pole(complex(p), label) for p in structured_eigvals(block.A)]
     return out
 
 
@@ -499,6 +500,20 @@ def open_loop_poles(model: BoomModel, gimbal=None, wheel=None) -> list[Pole]:
     the controller's (``"delay"``, ``"filter"``)."""
     gimbal, wheel = check_loops(gimbal, wheel)
     return model.poles() + controller_poles(gimbal, wheel)
+
+
+def state_matrix_poles(model: BoomModel, A, *, refine: bool = True) -> np.ndarray:
+    """Eigenvalues (1/s) of a state matrix of this module's systems (the plant's states first:
+    :func:`closed_loop`, :func:`loop_transfer`, their feedback), the conserved momentum removed exactly.
+
+    :func:`reactionboom.spectrum.structured_eigvals` with the rows of
+    :func:`reactionboom.spectrum.momentum_rows`: the cyclic states and the conserved momenta give exact
+    zeros, the poles next to the origin are refined (``refine``; see docs/numerical-methods.md, 'Poles
+    next to the conserved momentum').
+    """
+    A = np.asarray(A, dtype=float)
+    rows, names = momentum_rows(check_model(model).dynamics, A)
+    return structured_eigvals(A, conserved=rows, conserved_names=names, refine=refine)
 
 
 def zero_gains(gimbal: GimbalLoop, wheel: WheelLoop) -> tuple[GimbalLoop, WheelLoop]:

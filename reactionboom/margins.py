@@ -74,6 +74,7 @@ from .loops import (
     check_model,
     closed_loop,
     loop_transfer,
+    state_matrix_poles,
 )
 from .poles import STABILITY_TOLERANCE, poles_table
 from .statespace import BoomModel, Pole
@@ -676,7 +677,7 @@ def margins(model: BoomModel, loop: str = "gimbal", *, gimbal: GimbalLoop | None
     def evaluate(w: float) -> complex:
         return complex(res(np.array([w]))[0, 0, 0])
 
-    lam = np.linalg.eigvals(L.A)
+    lam = state_matrix_poles(model, L.A)
     at_origin = np.abs(lam) <= res.origin_radius
     dc = None if np.any(at_origin) else complex(res(np.array([0.0]))[0, 0, 0])
     phase = _phase_crossings(evaluate, bode.omega, bode.response, dc)

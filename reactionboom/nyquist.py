@@ -53,7 +53,15 @@ from scipy.optimize import minimize_scalar
 from .errors import ParameterError
 from .frequency import ORIGIN_RADIUS, freqresp, frequency_grid
 from .locus import STABILITY_TOLERANCE
-from .loops import DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP, GimbalLoop, WheelLoop, check_loops, loop_transfer
+from .loops import (
+    DEFAULT_GIMBAL_LOOP,
+    DEFAULT_WHEEL_LOOP,
+    GimbalLoop,
+    WheelLoop,
+    check_loops,
+    loop_transfer,
+    state_matrix_poles,
+)
 from .margins import DEFAULT_POINTS, LOOPS
 from .statespace import BoomModel
 from .units import HZ
@@ -313,7 +321,7 @@ def nyquist(model: BoomModel, loop: str = "gimbal", *, gimbal: GimbalLoop | None
     if not any(gains):
         raise ParameterError(f"the {loop} loop is open (its gains are all zero): there is no loop to break")
     L = loop_transfer(model, loop, gimbal, wheel)
-    poles = np.linalg.eigvals(L.A)
+    poles = state_matrix_poles(model, L.A)
     if omega is None:  # up to two decades above every pole, as margins (the wheel channel's own default
         # range stops below the boom modes, which it sees as cancelled pole-zero pairs)
         w = frequency_grid(L, wmax=100.0 * float(np.abs(poles).max()), points=points, input=0, output=0)
@@ -333,7 +341,7 @@ def nyquist(model: BoomModel, loop: str = "gimbal", *, gimbal: GimbalLoop | None
     notes = tuple(sorted({str(c.message) for c in caught if "non-integer" in str(c.message)}))
 
     A_cl = control.feedback(L, 1).A
-    closed = np.linalg.eigvals(A_cl)
+    closed = state_matrix_poles(model, A_cl)
     at_origin = np.abs(closed) <= _origin_radius(A_cl)
     unstable = ~at_origin & (closed.real > STABILITY_TOLERANCE * np.abs(closed))
     distance, where, point = _closest_approach(L, w, G)

@@ -23,6 +23,7 @@ The one home of what every analysis does with poles (pure numpy/scipy; the model
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -31,6 +32,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from .errors import ParameterError
+from .spectrum import structured_eigvals
 from .units import HZ
 
 #: Relative real part above which a pole is unstable (exact zeros come out at ~1e-14).
@@ -186,7 +188,8 @@ def by_frequency(values, labels) -> list[Pole]:
 CONTINUATION_SCALE = np.concatenate([[0.0], np.geomspace(1e-6, 1.0, 31)])
 
 
-def label_by_continuation(A0: np.ndarray, dA: np.ndarray, start: Sequence[Pole]) -> tuple[np.ndarray, list[PoleLabel]]:
+def label_by_continuation(A0: np.ndarray, dA: np.ndarray, start: Sequence[Pole], *, conserved=None,
+                          conserved_names=None) -> tuple[np.ndarray, list[PoleLabel]]:
     """Eigenvalues of ``A0 + dA``, each labelled with the eigenvalue of ``A0`` it continues from.
 
     ``A0`` is the closed loop with every gain zero (its eigenvalues the labelled open-loop poles
@@ -194,9 +197,16 @@ def label_by_continuation(A0: np.ndarray, dA: np.ndarray, start: Sequence[Pole])
     for ``a`` from 0 to 1 on :data:`CONTINUATION_SCALE`.  Returns ``(values, labels)`` in the order of
     ``start``.  Poles that start together at one point share a label set there, and which of them gets
     which label is arbitrary.
+
+    Every eigenvalue problem removes the zero columns and the rows ``conserved`` (conserved along the
+    whole path, e.g. :func:`reactionboom.spectrum.momentum_rows` of ``A0 + dA``) exactly, and the values
+    returned are those of :func:`reactionboom.spectrum.structured_eigvals` of ``A0 + dA`` (the poles
+    next to the origin refined), matched to the end of the loci.
     """
-    _, loci = track(lambda a: A0 + a * dA, CONTINUATION_SCALE, [p.value for p in start])
-    return loci[-1], [p.mode for p in start]
+    solve = functools.partial(structured_eigvals, conserved=conserved, conserved_names=conserved_names, refine=False)
+    _, loci = track(lambda a: A0 + a * dA, CONTINUATION_SCALE, [p.value for p in start], eigvals=solve)
+    final = structured_eigvals(A0 + dA, conserved=conserved, conserved_names=conserved_names)
+    return _assign(loci[-1], final), [p.mode for p in start]
 
 
 def label_by_frequency(values, kind: str = POLE) -> list[Pole]:
@@ -304,8 +314,14 @@ def _subset_step(prev, pred, ev, rtol, floor):
     return new, bool(np.all(ok))
 
 
+#: The eigenvalue solver of :func:`track` by default: zero columns exact, no refinement (a step only
+#: needs continuity; the values reported are refined where they are reported).
+_TRACKING_EIGVALS = functools.partial(structured_eigvals, refine=False)
+
+
 def track(matrix: Callable[[float], np.ndarray], values, start, *, subset: bool = False, refine: bool = True,
-          rtol: float = 0.05, max_points: int = 2000, max_depth: int = 14) -> tuple[np.ndarray, np.ndarray]:
+          rtol: float = 0.05, max_points: int = 2000, max_depth: int = 14,
+          eigvals: Callable[[np.ndarray], np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Eigenvalues of ``matrix(p)`` along ``values``, each column one locus continued from ``start``.
 
     Between successive values the eigenvalues are matched to the loci by minimum total distance
@@ -335,6 +351,9 @@ def track(matrix: Callable[[float], np.ndarray], values, start, *, subset: bool 
         Largest step of a pole relative to its size.
     max_points, max_depth : int
         Caps on the number of values (not with ``subset``) and on the halvings of one interval.
+    eigvals : callable or None
+        ``A -> eigenvalues``; default :func:`reactionboom.spectrum.structured_eigvals` without
+        refinement (zero columns removed exactly: a cyclic state's pole is exactly 0).
 
     Returns
     -------
@@ -352,11 +371,12 @@ def track(matrix: Callable[[float], np.ndarray], values, start, *, subset: bool 
     """
     values = [float(v) for v in values]
     start = np.asarray(start, dtype=complex)
+    eigvals = _TRACKING_EIGVALS if eigvals is None else eigvals
     floor = None
     if subset:
         out_v, out_l = [values[0]], [start]
     else:
-        first = np.linalg.eigvals(matrix(values[0]))
+        first = eigvals(matrix(values[0]))
         if len(first) != len(start):
             raise ParameterError(f"start has {len(start)} poles, the system {len(first)}")
         floor = 1e-9 * max(float(np.max(np.abs(first))), 1e-300)
@@ -364,7 +384,7 @@ def track(matrix: Callable[[float], np.ndarray], values, start, *, subset: bool 
     pending = [(v, 0) for v in reversed(values[1:])]
     while pending:
         v, depth = pending[-1]
-        new = np.linalg.eigvals(matrix(v))
+        new = eigvals(matrix(v))
         if floor is None:  # poles within round-off of the origin cannot be resolved (and need not be)
             floor = 1e-9 * max(float(np.max(np.abs(new))), 1e-300)
         prev = out_l[-1]

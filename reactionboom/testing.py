@@ -87,6 +87,7 @@ from .poles import (
     label_by_frequency,
     label_by_nearest,
 )
+from .spectrum import momentum_rows, structured_eigvals
 from .units import HZ
 
 
@@ -115,7 +116,12 @@ def labelled_poles(sys, *, model=None) -> list[LabelledPole]:
         A = np.asarray(sys.A, dtype=float)
         if A.ndim != 2 or A.shape[0] != A.shape[1]:
             raise ParameterError(f"sys.A must be a square matrix, got shape {A.shape}")
-        values = np.linalg.eigvals(A) if A.size else np.zeros(0)
+        if not A.size:
+            values = np.zeros(0)
+        else:  # a model says which momenta the matrix may conserve (kept only when it does)
+            dynamics = getattr(model, "dynamics", None)
+            rows, names = momentum_rows(dynamics, A) if dynamics is not None else (None, None)
+            values = structured_eigvals(A, conserved=rows, conserved_names=names)
         return _matched(values, model) if model is not None else _by_frequency(values)
     if isinstance(sys, Iterable) and not isinstance(sys, str | bytes | dict):
         items = list(sys)

@@ -31,6 +31,7 @@ LOW_LAYERS = [
     "reactionboom.fem",
     "reactionboom.gyroscopic",
     "reactionboom.model",
+    "reactionboom.spectrum",
     "reactionboom.poles",
 ]
 
@@ -115,7 +116,7 @@ def test_nothing_imports_cli(path):
 
 
 BELOW_STATESPACE = ("errors", "units", "params", "law", "config/reading", "config/satellite", "config/loop_tables",
-                    "config/spec", "config/document", "beam", "fem", "gyroscopic", "model", "convergence", "poles")
+                    "config/spec", "config/document", "beam", "fem", "gyroscopic", "model", "convergence", "spectrum", "poles")
 
 
 @pytest.mark.parametrize("stem", BELOW_STATESPACE)

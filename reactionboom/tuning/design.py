@@ -87,8 +87,10 @@ class Designer:
         lam, V = np.linalg.eig(A1)
         rows, cols = linear_sum_assignment(np.abs(loci[-1][:, None] - lam[None, :]))
         order = cols[np.argsort(rows)]
-        out = lam[order]
         self.bands = self._groups(V[:, order])
+        exact = self.family.poles(p)  # the values reported: the conserved momentum removed, slow poles refined
+        rows, cols = linear_sum_assignment(np.abs(lam[order][:, None] - exact[None, :]))
+        out = exact[cols[np.argsort(rows)]]
         self.anchor = (p.copy(), out)
         return out
 

@@ -10,10 +10,11 @@ import numpy as np
 import scipy.optimize
 
 from ..frequency import Resolvent
-from ..loops import GimbalLoop, WheelLoop, closed_loop, law_parameter, open_loop_poles
+from ..loops import GimbalLoop, WheelLoop, closed_loop, law_parameter, open_loop_poles, state_matrix_poles
 from ..margins import ModeMargin
 from ..poles import FILTER, FLEXIBLE, PoleLabel, damping_ratio, is_unstable, label_by_continuation, track_subset
 from ..response import propagate
+from ..spectrum import momentum_rows
 from ..statespace import BoomModel
 from ..units import HZ
 from .defaults import MAX_GAIN_FACTOR
@@ -128,8 +129,14 @@ class ClosedLoopFamily:
         :func:`reactionboom.locus.closed_loop_poles` does)."""
         p = np.asarray(p, dtype=float)
         p0 = self.without(p, (*GIMBAL_GAINS, *WHEEL_GAINS))
-        A0, dA = self.A(p0), self.A(p) - self.A(p0)
-        return label_by_continuation(A0, dA, self.open_start)
+        A0, A1 = self.A(p0), self.A(p)
+        rows, names = momentum_rows(self.model.dynamics, A1)  # conserved along the whole path from A0
+        return label_by_continuation(A0, A1 - A0, self.open_start, conserved=rows, conserved_names=names)
+
+    def poles(self, p) -> np.ndarray:
+        """Closed-loop poles at ``p`` (unordered), the conserved momentum removed exactly and the poles
+        next to the origin refined (:func:`reactionboom.loops.state_matrix_poles`)."""
+        return state_matrix_poles(self.model, self.A(p))
 
 
 # --- measures of a design -----------------------------------------------------------------------------
