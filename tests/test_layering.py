@@ -116,7 +116,8 @@ def test_nothing_imports_cli(path):
 
 
 BELOW_STATESPACE = ("errors", "units", "params", "law", "config/reading", "config/satellite", "config/loop_tables",
-                    "config/spec", "config/document", "beam", "fem", "gyroscopic", "model", "convergence", "spectrum", "poles")
+                    "config/spec", "config/document", "beam", "fem", "gyroscopic", "model", "convergence", "spectrum",
+                    "poles")
 
 
 @pytest.mark.parametrize("stem", BELOW_STATESPACE)
