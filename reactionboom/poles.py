@@ -10,9 +10,10 @@ The one home of what every analysis does with poles (pure numpy/scipy; the model
 * :class:`Pole` -- a pole (1/s) with its label; :func:`damping_ratio` the one damping-ratio definition
   ``-Re(s) / |s|`` (NaN at the origin, where it is undefined);
 * :data:`STABILITY_TOLERANCE` and :func:`is_unstable` -- a pole is unstable when
-  ``Re s > STABILITY_TOLERANCE |s|`` (exact zero eigenvalues come out at ~1e-14 relative);
+  ``Re s > STABILITY_TOLERANCE |s|`` (round-off is ~1e-14 relative; the zeros of cyclic states and
+  conserved momenta are exact, :mod:`reactionboom.spectrum`);
 * :func:`track` -- eigenvalues of ``A(p)`` followed by continuity along a parameter (every pole, or with
-  ``subset=True`` a few of them);
+  ``subset=True`` a few of them), each solve by :func:`reactionboom.spectrum.structured_eigvals`;
 * :func:`label_by_continuation` -- the closed-loop poles, each labelled with the open-loop pole it
   continues from as every gain is scaled from 0 to 1 (the one labelling rule of closed-loop poles);
   :func:`label_by_nearest` and :func:`label_by_frequency` for poles of a bare state matrix;
@@ -35,7 +36,7 @@ from .errors import ParameterError
 from .spectrum import structured_eigvals
 from .units import HZ
 
-#: Relative real part above which a pole is unstable (exact zeros come out at ~1e-14).
+#: Relative real part above which a pole is unstable (round-off is ~1e-14 relative).
 STABILITY_TOLERANCE = 1e-10
 
 # --- labels ---------------------------------------------------------------------------------------------
