@@ -290,11 +290,16 @@ def test_orbit_off_leaves_the_momentum_pole_out_of_the_verdict():
 # --- damp table ----------------------------------------------------------------------------------------
 def test_damp_table_is_the_closed_loop_eigenvalues_with_labels(model, results):
     result = results["gimbal default (roll-off, 0.1 s)"]
-    lam = np.linalg.eigvals(closed_loop(model, G, W).A)
+    A = closed_loop(model, G, W).A
+    lam = np.linalg.eigvals(A)
     poles = np.array([p.value for p in result.poles])
     assert len(poles) == len(lam)
+    # the poles are the exact eigenvalues (slow ones refined, docs/verification.md 'Slow poles'); eigvals
+    # itself is off by up to 3e-2 eps ||A||_1 (absolute; measured there), 7e-9 relative at the 2.3e-3 1/s
+    # wheel-loop pole here: that is added to the 1e-9 relative agreement
+    eig_error = 3e-2 * np.finfo(float).eps * np.linalg.norm(A, 1)
     for s in lam:
-        assert np.min(np.abs(poles - s)) <= 1e-9 * max(abs(s), 1e-6)
+        assert np.min(np.abs(poles - s)) <= 1e-9 * max(abs(s), 1e-6) + eig_error
     rows = result.as_dict()["closed_loop_poles"]
     for row, p in zip(rows, result.poles, strict=True):
         assert row["natural_frequency_hz"] == pytest.approx(abs(p.value) / HZ, rel=1e-15)
