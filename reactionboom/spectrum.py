@@ -4,14 +4,14 @@ Pure numpy/scipy (a low layer: :mod:`reactionboom.poles` and every analysis use 
 docs/numerical-methods.md, 'Poles next to the conserved momentum'.
 
 Why.  With the orbit off the satellite's total angular momentum is conserved and, with the boom angle
-(or the attitude) not fed back, that angle is a cyclic coordinate: the closed-loop state matrix has a
-defective (Jordan) zero eigenvalue.  ``numpy.linalg.eigvals`` is normwise backward stable, so a pole
-``s`` comes out with an absolute error of about ``eps ||A|| cond(s)``; with ``||A||`` set by the
-stiffest boom mode (1e9 1/s^2 at 30 modes) the poles next to the origin are lost: the slow real pole of
-the gimbal loop at ``D_B = 100 N m s`` (-3.31254e-5 1/s) came out 1.6 % off at 30 modes and the rigid
-zero with a positive real part.
+not fed back, that angle is a cyclic coordinate: the closed-loop state matrix has a defective (Jordan)
+zero eigenvalue.  ``numpy.linalg.eigvals`` is normwise backward stable, so a pole ``s`` comes out with
+an absolute error of about ``eps ||A|| kappa(s)``; with ``||A||`` set by the stiffest boom mode (1e9
+1/s^2 at 30 modes) the poles next to the origin are lost: the slow real pole of the gimbal loop at
+``D_B = 100 N m s`` (-3.31254e-5 1/s) came out 2 % off at 30 modes and the Jordan partner of the
+rigid zero at +7e-7 1/s.
 
-How (:func:`structured_eigvals`):
+How (:func:`spectrum`, :func:`structured_eigvals`):
 
 1. **Right null vectors from structure.**  A state column that is exactly zero (a cyclic coordinate:
    the boom angle ``beta`` with the orbit off, a free wheel's speed ``omega_w``) is an exact eigenvector
@@ -25,11 +25,12 @@ How (:func:`structured_eigvals`):
    elimination keeps the matrix's entries (no rotation mixes the stiff rows into the slow ones), so
    the rounding it adds is entrywise.  A conserved quantity that involves a dropped state is first
    combined with the others so it does not (the total momentum less the free wheel's).
-3. **Refinement.**  ``eigvals`` of the reduced matrix is still normwise accurate only; every pole
-   with ``|s| < REFINE_RADIUS ||A||_1`` is then refined by Newton's method on the eigenpair of the
-   *given* matrix (bordered Jacobian factored once in double, residual ``A x - s x`` accumulated in
-   ``numpy.longdouble``) until the correction is below :data:`REFINE_RTOL` of ``|s|``.  The Newton
-   correction of the last step is the error estimate (:attr:`Spectrum.refine_error`).
+3. **Refinement.**  ``eigvals`` of the reduced matrix is still normwise accurate only (measured below
+   ``3e-2 eps ||A||_1 / |s|`` relative); every pole with ``eps ||A||_1 / |s| > REFINE_BOUND`` is
+   refined by Newton's method on the eigenpair of the *given* matrix (:func:`refine_eigenvalues`:
+   bordered Jacobian factored once in double, the residual ``A x - s x`` in double-double by an
+   error-free splitting) until the correction is below :data:`REFINE_RTOL` of ``|s|``.  The last
+   correction is the error estimate (:attr:`Spectrum.refine_error`).
 
 The result has the same number of eigenvalues as ``A`` (exact zeros included), a real matrix's
 complex poles in exact conjugate pairs.
@@ -47,8 +48,8 @@ from .errors import ParameterError
 
 #: A pole is refined when the first-order normwise error bound of ``eigvals``, ``eps ||A||_1 / |s|``
 #: (relative), exceeds this (module docstring, 'Refinement'): measured errors of the unrefined poles
-#: stay below 4e-3 of that bound, so an unrefined pole is within 1e-9 of the exact eigenvalue, an
-#: order under the package's 1e-8 requirement (docs/verification.md, 'Slow poles').
+#: stay below 3e-2 of that bound (40 cases, 4-60 modes), so an unrefined pole is within 1e-9 of the
+#: exact eigenvalue, an order under the package's 1e-8 requirement (docs/verification.md, 'Slow poles').
 REFINE_BOUND = 3e-8
 #: Newton stops when the correction is below this fraction of ``|s|``.
 REFINE_RTOL = 1e-14
@@ -56,8 +57,8 @@ REFINE_RTOL = 1e-14
 REFINE_STEPS = 8
 #: A momentum row ``c`` counts as conserved when every column of ``|c^T A|`` is within this multiple of
 #: the round-off of the solve that made ``A`` from the mass matrix ``m``: ``n eps max_i (|m| |A_v|)_i``,
-#: ``A_v`` the acceleration rows (:func:`momentum_rows`; conserved rows measured at 0.1 of it, a wheel
-#: torque of the package's loops at 1e6 and more).
+#: ``A_v`` the acceleration rows (:func:`momentum_rows`; conserved rows measured at 0.05 of it or less,
+#: a wheel torque or the orbit at 1e11 and more).
 CONSERVED_CHECK = 16.0
 #: :func:`spectrum` refuses a given conserved row ``c`` with ``|c^T A| > CLAIM_CHECK |c| ||A||_F``.
 CLAIM_CHECK = 1e-10
@@ -355,7 +356,8 @@ def spectrum(A, *, conserved=None, conserved_names=None, state_names=None, refin
     state_names : sequence of str or None
         Names of the states (the labels of the exact zeros of zero columns); default ``"state k"``.
     refine : bool
-        Refine the poles next to the origin (``|s| < REFINE_RADIUS ||A||_1``) by Newton's method.
+        Refine the poles next to the origin (``eps ||A||_1 / |s| > REFINE_BOUND``) by Newton's method
+        (real ``A`` only).
 
     Returns
     -------
@@ -364,10 +366,11 @@ def spectrum(A, *, conserved=None, conserved_names=None, state_names=None, refin
     Examples
     --------
     >>> import numpy as np
-    >>> A = np.array([[0.0, 1.0, 0.0], [0.0, -1.0, 0.0], [0.0, 2.0, 0.0]])   # x3 cyclic, x1 + x2 conserved
-    >>> sp = spectrum(A, conserved=[[1.0, 1.0, 0.0]], conserved_names=["momentum"], state_names=["a", "b", "c"])
+    >>> A = np.array([[0.0, 0.0, 1.0], [0.0, -1.0, 1.0], [0.0, 1.0, -1.0]])  # beta cyclic, x2 + x3 conserved
+    >>> sp = spectrum(A, conserved=[[0.0, 1.0, 1.0]], conserved_names=["momentum"],
+    ...               state_names=["beta", "theta_dot", "beta_dot"])
     >>> sp.values.tolist(), sp.zero_labels
-    ([0j, 0j, (-1+0j)], ('c', 'momentum'))
+    ([0j, 0j, (-2+0j)], ('beta', 'momentum'))
     """
     A = np.asarray(A)
     if A.ndim != 2 or A.shape[0] != A.shape[1]:
@@ -405,8 +408,6 @@ def spectrum(A, *, conserved=None, conserved_names=None, state_names=None, refin
                     if len(partners):
                         rest[partners[0]] = np.conj(s)
                 rest[k] = s
-    if real:  # exact conjugate pairs
-        rest = np.where(np.abs(rest.imag) > 0.0, rest, rest.real + 0j)
     values = np.concatenate([np.zeros(len(labels), dtype=complex), rest])
     return Spectrum(values, tuple(labels), n_refined, float(worst))
 
