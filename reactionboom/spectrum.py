@@ -122,9 +122,11 @@ def _reduce(A: np.ndarray, conserved: np.ndarray, names: list[str]):
     module docstring."""
     is_zero = ~A.any(axis=0)
     zero = np.flatnonzero(is_zero)
+    if not len(conserved) and not len(zero):
+        return A, zero, []
     rows, row_names = _eliminate(zero, conserved, names)
     keep = np.flatnonzero(~is_zero)
-    B = A[np.ix_(keep, keep)] if len(zero) else A.copy()
+    B = A[np.ix_(keep, keep)] if len(zero) else A
     rows = rows[:, keep]
     labels = []
     for i in range(len(rows)):
@@ -133,9 +135,10 @@ def _reduce(A: np.ndarray, conserved: np.ndarray, names: list[str]):
             continue
         _check_conserved(B, c, row_names[i])
         k = int(np.argmax(np.abs(c)))
-        w = np.delete(c, k) / c[k]
-        B = np.delete(np.delete(B, k, axis=0), k, axis=1) - np.outer(np.delete(B[:, k], k), w)
-        rows = np.delete(rows, k, axis=1) - np.outer(rows[:, k], w)  # the others on the subspace c^T x = 0
+        rest = np.arange(len(c)) != k
+        w = c[rest] / c[k]
+        B = B[np.ix_(rest, rest)] - np.outer(B[rest, k], w)
+        rows = rows[:, rest] - np.outer(rows[:, k], w)  # the others on the subspace c^T x = 0
         labels.append(row_names[i])
     return B, zero, labels
 
