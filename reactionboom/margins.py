@@ -72,6 +72,7 @@ from .loops import (
     check_model,
     closed_loop,
     loop_transfer,
+    state_matrix_poles,
 )
 from .poles import STABILITY_TOLERANCE, poles_table
 from .statespace import BoomModel, Pole
@@ -699,7 +700,7 @@ def margins(model: BoomModel, loop: str = "gimbal", *, gimbal: GimbalLoop | None
     def evaluate(w: float) -> complex:
         return complex(res(np.array([w]))[0, 0, 0])
 
-    lam = np.linalg.eigvals(L.A)
+    lam = state_matrix_poles(model, L.A)
     at_origin = np.abs(lam) <= res.origin_radius
     dc = None if np.any(at_origin) else complex(res(np.array([0.0]))[0, 0, 0])
     phase, gain, _, disk = response_margins(evaluate, bode.omega, bode.response, loop=loop, flexible=(), dc=dc)

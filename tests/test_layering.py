@@ -31,6 +31,7 @@ LOW_LAYERS = [
     "reactionboom.fem",
     "reactionboom.gyroscopic",
     "reactionboom.model",
+    "reactionboom.spectrum",
     "reactionboom.poles",
 ]
 
@@ -116,7 +117,8 @@ def test_nothing_imports_cli(path):
 
 BELOW_STATESPACE = ("errors", "units", "params", "law", "config/reading", "config/satellite", "config/loop_tables",
                     "config/spec", "config/document", "config/uncertainty", "beam", "fem", "gyroscopic", "model",
-                    "convergence", "poles")
+                    "convergence", "spectrum",
+                    "poles")
 
 
 @pytest.mark.parametrize("stem", BELOW_STATESPACE)
