@@ -74,6 +74,7 @@ from .poles import (
     track_subset,
 )
 from .progress import Progress, notify
+from .secular import RankOneFamily, grid_poles
 from .statespace import BoomModel
 from .units import HZ
 
@@ -520,7 +521,12 @@ def pole_grid(model: BoomModel, first: str, first_values, second: str, second_va
     """Closed-loop poles over a grid of two gains, ``poles[i, j]`` at ``(first_values[i], second_values[j])``.
 
     The closed-loop matrix is affine in each gain and at most bilinear in two (``K_W D_W``), so it is
-    assembled from four matrices and the eigenvalues computed in batches (unordered per point).
+    assembled from four matrices.  When both gains act through one input (``K_B, D_B``: a rank-one
+    update ``A_0 + b (x u + y v)^T`` of the loop with both at zero) the poles are the roots of the
+    secular equation, tracked from grid point to grid point (:func:`reactionboom.secular.grid_poles`:
+    an order of magnitude faster than dense eigenvalues and more accurate near the origin; a point it
+    cannot certify falls back to dense eigenvalues, counted in the ``reactionboom.secular`` log at
+    level INFO).  Otherwise the eigenvalues are computed in batches.  Unordered per point.
     """
     check_model(model)
     gimbal, wheel = check_loops(gimbal, wheel)
@@ -543,6 +549,9 @@ def pole_grid(model: BoomModel, first: str, first_values, second: str, second_va
 
     A00, A10, A01, A11 = matrix(0, 0), matrix(1, 0), matrix(0, 1), matrix(1, 1)
     dx, dy, dxy = A10 - A00, A01 - A00, A11 - A10 - A01 + A00
+    family = None if np.any(dxy) or not (len(x) and len(y)) else RankOneFamily.of(A00, dx, dy)
+    if family is not None:
+        return grid_poles(family, x, y).poles
     X, Y = np.meshgrid(x, y, indexing="ij")
     X, Y = X.ravel(), Y.ravel()
     n = A00.shape[0]

@@ -1,0 +1,155 @@
+"""Closed-loop poles of a rank-one gain family by the secular equation (reactionboom.secular), behind
+reactionboom.locus.pole_grid.
+
+References
+----------
+* 30-digit eigenvalues (mpmath) of the same double matrices: an independent reference.
+* The first-order perturbation bound of a simple eigenvalue, ``|d lambda_i| <= kappa_i ||dA||_2``,
+  ``kappa_i = ||x_i|| ||y_i|| / |y_i^H x_i|`` (right and left eigenvectors; Wilkinson, *The Algebraic
+  Eigenvalue Problem*, 1965, sec. 2.8; Golub and Van Loan, *Matrix Computations*, 4th ed., sec. 7.2.2).
+  The secular roots are the eigenvalues of the closed-loop matrix built from one backward-stable
+  decomposition of the (balanced) open loop, ``||dA|| <= c n eps ||A_0||`` with a modest ``c`` (real
+  Schur form, one Sylvester solve and one eigendecomposition of the flexible block; 10 taken here),
+  plus the Newton tolerance :data:`reactionboom.secular.CERTIFY_RTOL` on each root.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+
+import numpy as np
+import pytest
+import scipy.linalg
+from scipy.optimize import linear_sum_assignment
+
+import reactionboom as rb
+from reactionboom import locus, secular
+from reactionboom.loops import DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP, GimbalLoop, closed_loop, rigid_body_gimbal_gains
+from reactionboom.params import Orbit
+
+EPS = np.finfo(float).eps
+NOMINAL = rb.nominal()
+FREE_SPACE = dataclasses.replace(NOMINAL, orbit=Orbit(0.0))
+OPEN = GimbalLoop(K_B=0.0, D_B=0.0)
+
+
+def family_of(model, gimbal=OPEN, wheel=None):
+    A0 = closed_loop(model, gimbal, wheel).A
+    dx = closed_loop(model, dataclasses.replace(gimbal, K_B=1.0), wheel).A - A0
+    dy = closed_loop(model, dataclasses.replace(gimbal, D_B=1.0), wheel).A - A0
+    return secular.RankOneFamily.of(A0, dx, dy)
+
+
+def matched(a, b):
+    """``a`` reordered to match ``b`` one to one (minimum total distance)."""
+    return np.asarray(a)[_assignment(a, b)]
+
+
+def reference_eigenvalues(A, dps=30):
+    mpmath = pytest.importorskip("mpmath")
+    with mpmath.workdps(dps):
+        E = mpmath.eig(mpmath.matrix(A.tolist()), left=False, right=False)
+    return np.array([complex(e) for e in E])
+
+
+def perturbation_bound(family, A):
+    """``10 n eps ||A_0|| kappa_i + 4 CERTIFY_RTOL |lambda_i|`` per eigenvalue of ``A`` (module docstring),
+    in the open loop's balanced coordinates."""
+    _, (scale, _) = scipy.linalg.matrix_balance(family.A0, permute=False, separate=True)
+    Ab = A / scale[:, None] * scale[None, :]
+    w, vl, vr = scipy.linalg.eig(Ab, left=True, right=True)
+    kappa = np.linalg.norm(vl, axis=0) * np.linalg.norm(vr, axis=0) / np.abs(np.sum(vl.conj() * vr, axis=0))
+    n = len(A)
+    return w, 10 * n * EPS * family.norm * kappa + 4 * secular.CERTIFY_RTOL * np.abs(w)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("config", [NOMINAL, FREE_SPACE], ids=["orbit", "free"])
+def test_grid_poles_against_30_digit_eigenvalues(config):
+    """Every pole with ``|s| >= 1e-9`` within the perturbation bound of the 30-digit eigenvalues, and
+    (16 modes, the default model) more accurate than dense ``eig`` of the same matrix at the slow poles."""
+    model = rb.BoomModel(config, n_modes=16)
+    K, D = rigid_body_gimbal_gains(model)
+    family = family_of(model)
+    x, y = np.array([0.98, 0.99, 1.0]) * K, np.array([0.98, 0.99, 1.0]) * D
+    grid = secular.grid_poles(family, x, y)
+    assert grid.fallbacks == 0  # (2, 2) is tracked, not the dense fallback
+    A = family.matrix(x[2], y[2])
+    exact = reference_eigenvalues(A)
+    w, bound = perturbation_bound(family, A)
+    bound = bound[_assignment(w, exact)]
+    err = np.abs(matched(grid.poles[2, 2], exact) - exact)
+    keep = np.abs(exact) >= 1e-9
+    assert np.all(err[keep] <= bound[keep]), exact[keep][err[keep] > bound[keep]]
+    dense = np.abs(matched(np.linalg.eigvals(A), exact) - exact)
+    slow = keep & (np.abs(exact) < 1e-2)  # the rigid, libration and wheel poles: where eig loses digits
+    assert np.max(err[slow] / np.abs(exact[slow])) < np.max(dense[slow] / np.abs(exact[slow]))
+
+
+def _assignment(a, b):
+    """``idx`` with ``a[idx]`` matched to ``b`` one to one."""
+    rows, cols = linear_sum_assignment(np.abs(np.asarray(a)[:, None] - np.asarray(b)[None, :]))
+    idx = np.empty(len(b), int)
+    idx[cols] = rows
+    return idx
+
+
+def test_pole_grid_takes_the_secular_path_and_matches_dense_eigenvalues():
+    """``pole_grid`` over ``(K_B, D_B)`` with every loop closed (delay, roll-offs, wheel loop): the
+    secular path, and at every grid point the dense eigenvalues' poles to 1e-9 relative (floored at 1e-3
+    1/s: both are within ``kappa_i n eps ||A||`` of the exact ones, 4 modes: below 1e-11)."""
+    model = rb.BoomModel(NOMINAL, n_modes=4)
+    kb, db = np.linspace(0, 1e-2, 6), np.linspace(0, 8.0, 7)
+    assert family_of(model, DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP) is not None
+    grid = locus.pole_grid(model, "K_B", kb, "D_B", db, gimbal=DEFAULT_GIMBAL_LOOP, wheel=DEFAULT_WHEEL_LOOP)
+    for i, k in enumerate(kb):
+        for j, d in enumerate(db):
+            g = dataclasses.replace(DEFAULT_GIMBAL_LOOP, K_B=k, D_B=d)
+            dense = np.linalg.eigvals(closed_loop(model, g, DEFAULT_WHEEL_LOOP).A)
+            assert np.max(np.abs(matched(grid[i, j], dense) - dense) / np.maximum(np.abs(dense), 1e-3)) < 1e-9
+
+
+def test_the_fallback_is_taken_counted_and_logged(monkeypatch, caplog):
+    """With no Newton step allowed nothing can be certified: every point falls back to dense eigenvalues
+    (counted, and logged at INFO), and the result is those eigenvalues."""
+    model = rb.BoomModel(NOMINAL, n_modes=4)
+    family = family_of(model)
+    x, y = np.array([1e-3, 2e-3, 3e-3]), np.array([1.0, 2.0])
+    monkeypatch.setattr(secular, "MAX_STEPS", 0)
+    with caplog.at_level(logging.INFO, logger="reactionboom.secular"):
+        grid = secular.grid_poles(family, x, y)
+    assert (grid.fallbacks, grid.points) == (6, 6)
+    assert "6 of 6 grid points fell back" in caplog.text
+    for i, j in [(0, 0), (2, 1)]:
+        dense = np.linalg.eigvals(family.matrix(x[i], y[j]))
+        np.testing.assert_array_equal(np.sort_complex(grid.poles[i, j]), np.sort_complex(dense))
+
+
+def test_tracking_certifies_almost_every_point_of_a_fine_grid():
+    """A 30 x 30 grid from zero gain (the double root of the free gimbal at the origin splits there): every
+    point's poles certified or recomputed, the fallbacks a small minority (they are near ``K_B = 0`` and on
+    the line where two real poles meet), and each point's poles those of dense eig to 1e-6 relative
+    (floored at 1e-3 1/s; dense eig's own error at the slow poles of 16 modes is up to 1e-5 of 1e-4 1/s)."""
+    model = rb.BoomModel(NOMINAL, n_modes=16)
+    K, D = rigid_body_gimbal_gains(model)
+    family = family_of(model)
+    x, y = np.linspace(0, 10 * K, 30), np.linspace(0, 10 * D, 30)
+    grid = secular.grid_poles(family, x, y)
+    assert grid.fallbacks < 0.1 * grid.points
+    for i, j in [(0, 0), (1, 5), (17, 3), (29, 29)]:
+        dense = np.linalg.eigvals(family.matrix(x[i], y[j]))
+        assert np.max(np.abs(matched(grid.poles[i, j], dense) - dense) / np.maximum(np.abs(dense), 1e-3)) < 1e-6
+
+
+def test_families_that_are_not_rank_one_are_refused():
+    """The wheel loop's ``K_W, D_W`` enter bilinearly and ``K_B, K_W`` through two inputs: no rank-one
+    family (``pole_grid`` then takes the batched dense eigenvalues, tests/test_locus.py)."""
+    A0 = np.diag([-1.0, -2.0, -3.0])
+    e, ones = np.eye(3), np.ones((1, 3))
+    assert secular.RankOneFamily.of(A0, e[:, :1] @ ones, e[:, 1:2] @ ones) is None
+    fam = secular.RankOneFamily.of(A0, ones.T @ e[:1], ones.T @ e[1:2])
+    assert fam is not None
+    grid = secular.grid_poles(fam, np.array([0.0, 0.5, 1.0]), np.array([0.0, 2.0]))
+    dense = np.linalg.eigvals(fam.matrix(1.0, 2.0))
+    np.testing.assert_allclose(np.sort_complex(grid.poles[2, 1]), np.sort_complex(dense), rtol=1e-12)
