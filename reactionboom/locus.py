@@ -549,12 +549,14 @@ def pole_grid(model: BoomModel, first: str, first_values, second: str, second_va
 
     A00, A10, A01, A11 = matrix(0, 0), matrix(1, 0), matrix(0, 1), matrix(1, 1)
     dx, dy, dxy = A10 - A00, A01 - A00, A11 - A10 - A01 + A00
-    family = None if np.any(dxy) or not (len(x) and len(y)) else RankOneFamily.of(A00, dx, dy)
+    n = A00.shape[0]
+    scale = max(np.linalg.norm(A, 1) for A in (A00, A10, A01, A11))
+    bilinear = np.linalg.norm(dxy, 1) > 8 * n * np.finfo(float).eps * scale  # round-off of the four matrices
+    family = None if bilinear or not (len(x) and len(y)) else RankOneFamily.of(A00, dx, dy)
     if family is not None:
         return grid_poles(family, x, y).poles
     X, Y = np.meshgrid(x, y, indexing="ij")
     X, Y = X.ravel(), Y.ravel()
-    n = A00.shape[0]
     out = np.empty((len(X), n), dtype=complex)
     for k in range(0, len(X), chunk):
         a, b = X[k : k + chunk, None, None], Y[k : k + chunk, None, None]

@@ -10,20 +10,27 @@ evaluated in O(n) per root from one decomposition of ``A_0``: the eigenvalues ne
 rigid modes, the wheel and the librations, defective or nearly so: a Jordan block at ``s = 0`` with the
 orbit off) stay together in a small block in complex Schur form, decoupled from the rest by a Sylvester
 equation, and the rest (the flexible modes, well separated) is diagonalised.  The poles are the roots
-of ``q``: Aberth-Ehrlich steps (simultaneous Newton steps with the mutual repulsion of the roots, so two
-approximations cannot converge to one root) from the poles at the neighbouring grid point, extrapolated
-linearly along the grid.  ``q`` itself has no poles (the factor ``det(s I - A_0)`` cancels those of the
+of ``q``: Newton steps, all roots of a row of the grid at once, from the poles at the previous two rows
+extrapolated linearly.  ``q`` itself has no poles (the factor ``det(s I - A_0)`` cancels those of the
 secular term), so a root next to an open-loop eigenvalue with a tiny residue is found as well.
 
-Certification.  A grid point's roots are accepted when every Aberth correction has fallen below
+Certification.  A point's roots are accepted when every Newton correction has fallen below
 :data:`CERTIFY_RTOL` of its root (floored at :data:`CERTIFY_FLOOR` times the spectral radius) within
-:data:`MAX_STEPS` steps and every root is at least :data:`SEPARATION` times its last correction away
-from every other; else the point falls back to ``numpy.linalg.eigvals`` of its matrix
-(:func:`_dense_poles`, the one fallback) and is counted (:attr:`GridPoles.fallbacks`).
+:data:`MAX_STEPS` steps, every root is :data:`SEPARATION` times its last correction away from its
+neighbours (two approximations converged to one root fail this), and the roots sum to the trace of
+the matrix (to :data:`_TRACE_TOL` ``n eps`` of their size: a root lost or found twice fails this); then
+the ``n`` distinct roots of the degree-``n`` polynomial ``q`` are all of them.  A point that fails is
+retried from its neighbour in the row, then computed by ``numpy.linalg.eigvals`` of its matrix
+(:func:`_dense_poles`, the one fallback), and counted (:attr:`GridPoles.fallbacks`, and a message in
+this module's log at level INFO).  Roots at the origin for every gain (the free wheel; the conserved
+momentum with the orbit off) are deflated, ``q(s) / s^k``, and reported as exact zeros.  Only the
+upper half-plane and the real axis are iterated: ``q`` is real, so the conjugates follow.
 
-Accuracy.  The roots are those of the open loop's decomposition (backward error ``eps ||A_0||``, once)
-rather than of a fresh dense eigenvalue problem at every point; see docs/numerical-methods.md and
-``benchmarks/run_all.py`` for the comparison with 30-digit eigenvalues.
+Accuracy.  The roots are those of one backward-stable decomposition of the balanced open loop
+(error ``~ n eps ||A_0||`` in the matrix, once) rather than of a fresh dense eigenvalue problem at each
+point: against 30-digit eigenvalues of the default model the slow poles (librations, the gimbal's
+slow real pole) come out 20 to 300 times more accurately than by ``eig`` (tests/test_secular.py;
+docs/performance.md for the figures and the speed).
 """
 
 from __future__ import annotations
@@ -40,7 +47,7 @@ __all__ = ["CERTIFY_RTOL", "ORIGIN_RTOL", "GridPoles", "RankOneFamily", "grid_po
 
 _EPS = np.finfo(float).eps
 _LOG = logging.getLogger(__name__)
-#: A root is converged when its Aberth correction is below this, relative to the root.
+#: A root is converged when its Newton correction is below this, relative to the root.
 CERTIFY_RTOL = 1e-12
 #: ... or below this times the open loop's spectral radius (roots at or next to the origin).
 CERTIFY_FLOOR = 1e-13

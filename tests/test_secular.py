@@ -95,14 +95,16 @@ def _assignment(a, b):
     return idx
 
 
-def test_pole_grid_takes_the_secular_path_and_matches_dense_eigenvalues():
+def test_pole_grid_takes_the_secular_path_and_matches_dense_eigenvalues(monkeypatch):
     """``pole_grid`` over ``(K_B, D_B)`` with every loop closed (delay, roll-offs, wheel loop): the
     secular path, and at every grid point the dense eigenvalues' poles to 1e-9 relative (floored at 1e-3
     1/s: both are within ``kappa_i n eps ||A||`` of the exact ones, 4 modes: below 1e-11)."""
     model = rb.BoomModel(NOMINAL, n_modes=4)
     kb, db = np.linspace(0, 1e-2, 6), np.linspace(0, 8.0, 7)
-    assert family_of(model, DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP) is not None
+    calls = []
+    monkeypatch.setattr(locus, "grid_poles", lambda *a: calls.append(a) or secular.grid_poles(*a))
     grid = locus.pole_grid(model, "K_B", kb, "D_B", db, gimbal=DEFAULT_GIMBAL_LOOP, wheel=DEFAULT_WHEEL_LOOP)
+    assert len(calls) == 1
     for i, k in enumerate(kb):
         for j, d in enumerate(db):
             g = dataclasses.replace(DEFAULT_GIMBAL_LOOP, K_B=k, D_B=d)
