@@ -115,7 +115,7 @@ def frequency_section(frequencies: int, accuracy: bool) -> None:
         if accuracy:
             magnitude = np.sort(np.abs(np.linalg.eigvals(sys.A)))
             librations = magnitude[(magnitude > 1e-5) & (magnitude < 1e-2)]
-            near = [int(np.searchsorted(omega, w)) + k for w in librations for k in (-1, 0)]
+            near = np.array([int(np.searchsorted(omega, w)) + k for w in librations for k in (-1, 0)], dtype=int)
             sample = np.unique(np.concatenate([np.arange(0, frequencies, max(frequencies // 12, 1)), near]))
             sample = sample[sample < frequencies]
             exact = reference(sys, omega[sample])
