@@ -64,6 +64,9 @@ _SLOW_GAP = 100.0
 _SLOW_MAX = 16
 #: The roots' sum must match the trace to this many ``n eps`` of the roots' and the matrix's size.
 _TRACE_TOL = 64.0
+#: Up to this many states the first row is seeded by one batched dense eigenvalue call (cheaper than
+#: tracking it point by point, where the per-call overhead dominates); above, point by point.
+_DENSE_FIRST_ROW = 80
 #: Neighbours in the real-part order checked for separation.
 _NEIGHBOURS = 4
 
@@ -315,7 +318,13 @@ def grid_poles(family: RankOneFamily, x: np.ndarray, y: np.ndarray) -> GridPoles
     out = np.empty((len(x), len(y), n), complex)
     fallbacks = 0
     for i, xi in enumerate(x):
-        if i == 0:
+        if i == 0 and n <= _DENSE_FIRST_ROW:  # seeds: dense eigenvalues of the whole row, one batched call
+            start = None
+            rows = xi * family.u[None, :] + y[:, None] * family.v[None, :]  # k^T at each point
+            seeds = np.linalg.eigvals(family.A0 + family.b[None, :, None] * rows[:, None, :]).astype(complex)
+            seeds = np.array([_origin_last(row, zeros) for row in seeds])
+            z, ok = _newton(family, seeds, np.full(len(y), xi), y, zeros)
+        elif i == 0:  # seed the first point only and track along the row
             start, z, ok = None, np.empty((len(y), n), complex), np.zeros(len(y), bool)
             seed, certified = _newton(family, _origin_last(_dense_poles(family.matrix(xi, y[0])), zeros)[None],
                                       x[:1], y[:1], zeros)
