@@ -32,11 +32,11 @@ REPEATS = 7
 DIGITS = 34
 
 
-def timed(fun, *args) -> tuple[float, np.ndarray]:
-    """Median wall time (s) of ``REPEATS`` calls after a warm-up, and the result."""
+def timed(fun, *args, repeats: int = REPEATS) -> tuple[float, np.ndarray]:
+    """Median wall time (s) of ``repeats`` calls after a warm-up, and the result."""
     result = fun(*args)
     times = []
-    for _ in range(REPEATS):
+    for _ in range(repeats):
         start = time.perf_counter()
         fun(*args)
         times.append(time.perf_counter() - start)

@@ -31,7 +31,9 @@ import logging
 import os
 import platform
 import statistics
+import sys
 import time
+from pathlib import Path
 
 import control
 import numpy as np
@@ -42,21 +44,13 @@ from reactionboom.locus import pole_grid
 from reactionboom.loops import GimbalLoop, rigid_body_gimbal_gains
 from reactionboom.params import Orbit
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_freqresp import condition, reference, timed  # benchmarks/ is on the path
+
 REPEATS = 5
 BASELINE_POINTS = 400
 MODES = (4, 8, 16, 32, 64, 100)
 EPS = np.finfo(float).eps
-
-
-def timed(fun, *args, repeats=REPEATS):
-    """Median wall time (s) of ``repeats`` calls after a warm-up, and the result."""
-    result = fun(*args)
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fun(*args)
-        times.append(time.perf_counter() - start)
-    return statistics.median(times), result
 
 
 def machine() -> str:
@@ -74,27 +68,6 @@ def baseline_path() -> str:
     return "numpy dense LU per frequency (no slycot)"
 
 
-def condition(sys, omega) -> np.ndarray:
-    """Componentwise condition number of every channel, ``(outputs, inputs, frequencies)``."""
-    M = 1j * omega[:, None, None] * np.eye(sys.nstates) - sys.A
-    X = np.linalg.solve(M, np.broadcast_to(sys.B, (len(omega), *sys.B.shape)))
-    Y = np.linalg.solve(np.swapaxes(M, 1, 2), np.broadcast_to(sys.C.T, (len(omega), *sys.C.T.shape)))
-    numerator = np.einsum("fki,fkl,flj->ijf", np.abs(Y), np.abs(M), np.abs(X))
-    return numerator / np.abs(np.einsum("ik,fkj->ijf", sys.C, X))
-
-
-def reference(sys, omega, digits=34) -> np.ndarray:
-    import mpmath
-
-    out = np.empty((sys.noutputs, sys.ninputs, len(omega)), complex)
-    with mpmath.workdps(digits):
-        A, B, C = (mpmath.matrix(m.tolist()) for m in (sys.A, sys.B, sys.C))
-        eye = mpmath.eye(sys.nstates)
-        for f, w in enumerate(omega):
-            out[:, :, f] = np.array((C * (mpmath.inverse(mpmath.mpc(0, w) * eye - A) * B)).tolist(), complex) + sys.D
-    return out
-
-
 def worst(result, exact, eps_kappa) -> float:
     ok = np.isfinite(eps_kappa) & (exact != 0)
     return float(np.max(np.abs(result - exact)[ok] / np.abs(exact[ok]) / eps_kappa[ok]))
@@ -109,8 +82,8 @@ def frequency_section(frequencies: int, accuracy: bool) -> None:
     for orbit in ("on", "off"):
         config = rb.nominal() if orbit == "on" else dataclasses.replace(rb.nominal(), orbit=Orbit(0.0))
         sys = rb.BoomModel(config).linearize()
-        t_ours, ours = timed(freqresp, sys, omega)
-        t_theirs, theirs = timed(lambda s, w: control.frequency_response(s, w).complex, sys, omega)
+        t_ours, ours = timed(freqresp, sys, omega, repeats=REPEATS)
+        t_theirs, theirs = timed(lambda s, w: control.frequency_response(s, w).complex, sys, omega, repeats=REPEATS)
         errors = ("-", "-")
         if accuracy:
             magnitude = np.sort(np.abs(np.linalg.eigvals(sys.A)))
