@@ -27,6 +27,7 @@ import reactionboom as rb
 from reactionboom import locus, secular
 from reactionboom.loops import DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP, GimbalLoop, closed_loop, rigid_body_gimbal_gains
 from reactionboom.params import Orbit
+from reactionboom.spectrum import structured_eigvals
 
 EPS = np.finfo(float).eps
 NOMINAL = rb.nominal()
@@ -114,7 +115,8 @@ def test_pole_grid_takes_the_secular_path_and_matches_dense_eigenvalues(monkeypa
 
 def test_the_fallback_is_taken_counted_and_logged(monkeypatch, caplog):
     """With no Newton step allowed nothing can be certified: every point falls back to dense eigenvalues
-    (counted, and logged at INFO), and the result is those eigenvalues."""
+    (counted, and logged at INFO), and the result is those eigenvalues: the fallback routine's, on the same
+    matrix (the same call, so equal to the bit; spectrum.structured_eigvals, not refined)."""
     model = rb.BoomModel(NOMINAL, n_modes=4)
     family = family_of(model)
     x, y = np.array([1e-3, 2e-3, 3e-3]), np.array([1.0, 2.0])
@@ -124,7 +126,7 @@ def test_the_fallback_is_taken_counted_and_logged(monkeypatch, caplog):
     assert (grid.fallbacks, grid.points) == (6, 6)
     assert "6 of 6 grid points fell back" in caplog.text
     for i, j in [(0, 0), (2, 1)]:
-        dense = np.linalg.eigvals(family.matrix(x[i], y[j]))
+        dense = structured_eigvals(family.matrix(x[i], y[j]), refine=False)
         np.testing.assert_array_equal(np.sort_complex(grid.poles[i, j]), np.sort_complex(dense))
 
 
@@ -140,7 +142,7 @@ def test_tracking_certifies_almost_every_point_of_a_fine_grid():
     grid = secular.grid_poles(family, x, y)
     assert grid.fallbacks < 0.1 * grid.points
     for i, j in [(0, 0), (1, 5), (17, 3), (29, 29)]:
-        dense = np.linalg.eigvals(family.matrix(x[i], y[j]))
+        dense = structured_eigvals(family.matrix(x[i], y[j]), refine=False)
         assert np.max(np.abs(matched(grid.poles[i, j], dense) - dense) / np.maximum(np.abs(dense), 1e-3)) < 1e-6
 
 
