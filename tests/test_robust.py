@@ -242,15 +242,23 @@ def test_local_processes_give_identical_results(design, serial):
     assert other.as_dict() == study.as_dict()
 
 
-def test_dask_local_cluster_gives_identical_results(design, serial):
+@pytest.fixture(scope="module")
+def cluster():
+    """One Dask LocalCluster (two worker processes) for the module: its start-up is most of its cost."""
     distributed = pytest.importorskip("dask.distributed", reason="dask[distributed] (the 'cluster' extra) is not "
                                       "installed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl:
+        yield cl
+
+
+def test_dask_local_cluster_gives_identical_results(design, serial, cluster):
+    import dask.distributed as distributed
+
     u, _, study = serial
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl, \
-            distributed.Client(cl) as client:
+    with distributed.Client(cluster) as client:
         other = run_study(design, u, samples=4, seed=11, n_modes=N, margins=False, batch_size=1, client=client)
-        by_address = run_study(design, u, samples=4, seed=11, n_modes=N, margins=False, batch_size=2,
-                               scheduler=cl.scheduler_address)  # its own client, closed after
+    by_address = run_study(design, u, samples=4, seed=11, n_modes=N, margins=False, batch_size=2,
+                           scheduler=cluster.scheduler_address)  # its own client, closed after
     assert _fingerprint(other) == _fingerprint(study) == _fingerprint(by_address)
     assert other.as_dict() == study.as_dict() == by_address.as_dict()
 
@@ -308,12 +316,28 @@ def test_cli_unreachable_scheduler(capsys, tmp_path):
     pytest.importorskip("dask.distributed", reason="dask[distributed] is not installed")
     f = tmp_path / "u.toml"
     f.write_text('[uncertainty]\ntip.mass = "+-5 %"\n')
+    timeout = 1.0  # the CLI's default is CONNECT_TIMEOUT (10 s, stated in --help); the test gives a short one
     t0 = time.perf_counter()
     code, _, err = _run(capsys, "robust", "--config", str(DESIGN_FILE), "--uncertainty", str(f), "--samples", "2",
-                        "--scheduler", "tcp://127.0.0.1:9")
+                        "--scheduler", "tcp://127.0.0.1:9", "--scheduler-timeout", str(timeout))
     elapsed = time.perf_counter() - t0
     assert code == 2 and "tcp://127.0.0.1:9" in err and len(err.strip().splitlines()) == 1
-    assert elapsed < 10 + 10  # the stated 10 s connect timeout, plus start-up on a loaded machine
+    assert "within 1 s" in err
+    assert elapsed < timeout + 10  # the timeout given, plus start-up on a loaded machine
+
+
+def test_cli_scheduler_timeout_default_and_checks(capsys):
+    from reactionboom.cli import build_parser
+    from reactionboom.robust.executors import CONNECT_TIMEOUT
+
+    sub = next(a for a in build_parser()._actions if a.dest == "command" or (getattr(a, "choices", None)
+               and "robust" in (a.choices or {})))
+    text = " ".join(sub.choices["robust"].format_help().split())
+    assert CONNECT_TIMEOUT == 10.0 and "before a one-line error (default 10)" in text  # the default --help states
+    for extra, words in ((("--scheduler-timeout", "0", "--scheduler", "tcp://x:1"), "positive number"),
+                         (("--scheduler-timeout", "1"), "belongs to --scheduler")):
+        code, _, err = _run(capsys, "robust", "--samples", "1", *extra)
+        assert code == 2 and words in err and len(err.strip().splitlines()) == 1
 
 
 def test_cli_study_json_and_exit_status(capsys, tmp_path):

@@ -1,9 +1,8 @@
 """Worst case and robust tuning (reactionboom.robust.worst, reactionboom.robust.robust_tuning).
 
 Every test runs on the 4-mode nominal model with two uncertain parameters (tip mass +-10 %, boom EI
-+-20 %, uniform) given by the TEST FIXTURE :class:`StandInUncertainty` below -- a stand-in with the four
-methods of the study engine's ``UncertaintySet`` (``values``, ``bounds``, ``nominal``, ``apply``), kept
-here until the real one is merged.  One measurement is ~0.3 s, a tuning ~8 s: the counts are small.
++-20 %, uniform): the study engine's :class:`~reactionboom.robust.uncertainty.UncertaintySet`, read by
+``load_uncertainty`` from a dict (:data:`BOX`).  One measurement is ~0.3 s, a tuning ~8 s: the counts are small.
 """
 
 from __future__ import annotations
@@ -18,6 +17,7 @@ from reactionboom.config.design import load_design
 from reactionboom.errors import ParameterError
 from reactionboom.params import Boom, Config, Section, TipMass, nominal
 from reactionboom.robust.robust_tuning import design_set, robust_tune
+from reactionboom.robust.uncertainty import UncertaintySet, load_uncertainty
 from reactionboom.robust.worst import box_points, objective_value, rebuild, worst_case
 from reactionboom.statespace import BoomModel
 from reactionboom.tuning import evaluate_loops
@@ -25,29 +25,8 @@ from reactionboom.tuning import evaluate_loops
 N_MODES = 4
 
 
-class StandInUncertainty:
-    """TEST FIXTURE (replace by reactionboom.robust.uncertainty.UncertaintySet at merge): tip mass and boom
-    bending stiffness, each uniform on +-``rel`` of the design's own value."""
-
-    names = ("tip.mass", "boom.bending_stiffness")
-
-    def __init__(self, design, rel=(0.1, 0.2)):
-        self._nominal = self.nominal(design)
-        self._rel = np.asarray(rel, dtype=float)
-
-    def values(self, unit):
-        return self._nominal * (1.0 + self._rel * (2.0 * np.atleast_2d(np.asarray(unit, dtype=float)) - 1.0))
-
-    def bounds(self):
-        return np.column_stack([self._nominal * (1 - self._rel), self._nominal * (1 + self._rel)])
-
-    def nominal(self, design):
-        return np.array([design.config.tip.mass, design.config.boom.EI])
-
-    def apply(self, design, values):
-        c = design.config
-        boom = Boom(length=c.boom.length, section=Section(mass_per_length=c.boom.mass_per_length, EI=float(values[1])))
-        return dataclasses.replace(design, config=dataclasses.replace(c, tip=TipMass(mass=float(values[0])), boom=boom))
+#: The box of every test: tip mass +-10 %, boom EI +-20 %, uniform (the real [uncertainty] table's syntax).
+BOX = {"tip.mass": "+-10 %", "boom.bending_stiffness": "+-20 %"}
 
 
 def fresh_model(tip_mass: float, ei: float) -> BoomModel:
@@ -65,7 +44,20 @@ def design():
 
 @pytest.fixture(scope="module")
 def uncertainty(design):
-    return StandInUncertainty(design)
+    return load_uncertainty(BOX, design=design)
+
+
+def test_the_box_is_the_real_uncertainty_set(design, uncertainty):
+    # uniform on +-10 % and +-20 % of the design's own values: the unit cube maps linearly onto the box
+    assert isinstance(uncertainty, UncertaintySet) and uncertainty.names == tuple(BOX)
+    base = uncertainty.nominal(design)
+    assert base.tolist() == [design.config.tip.mass, design.config.boom.EI]
+    unit = np.array([[0.0, 1.0], [0.25, 0.5]])
+    want = base * (1.0 + np.array([0.1, 0.2]) * (2.0 * unit - 1.0))
+    assert uncertainty.values(unit) == pytest.approx(want, rel=1e-12)
+    moved = uncertainty.apply(design, want[0])
+    assert moved.config.tip.mass == want[0, 0] and moved.config.boom.EI == pytest.approx(want[0, 1], rel=1e-12)
+    assert moved.config.boom.mass_per_length == pytest.approx(design.config.boom.mass_per_length, rel=1e-12)
 
 
 # --- worst case ---------------------------------------------------------------------------------------
@@ -200,19 +192,19 @@ def test_not_robust_names_the_requirement_and_the_parameter(design, uncertainty,
     assert math.isfinite(lim["parameter_value"])
 
 
-def test_given_members_keep_what_they_change_in_their_loops(design, robust):
+def test_given_members_keep_what_they_change_in_their_loops(design, uncertainty, robust):
     # a model member takes the tuned loops; a design member with its own pick-off delay (an uncertain loop
     # parameter) keeps that delay with the tuned gains
     slow = dataclasses.replace(design, gimbal=dataclasses.replace(design.gimbal, delay=0.3))
-    model = fresh_model(*StandInUncertainty(design).values([[1.0, 0.0]])[0])
+    model = fresh_model(*uncertainty.values([[1.0, 0.0]])[0])
     r = robust_tune(design, members=[model, slow], n_modes=N_MODES, max_rounds=1, nominal=robust.nominal)
     g, w = robust.nominal.gimbal, robust.nominal.wheel
-    want = [evaluate_loops(model, g, w), evaluate_loops(fresh_model(*StandInUncertainty(design).nominal(design)),
+    want = [evaluate_loops(model, g, w), evaluate_loops(fresh_model(*uncertainty.nominal(design)),
                                                         dataclasses.replace(g, delay=0.3), w)]
     j = r.names.index("min_gain_margin_gimbal")
     assert r.achieved[:, j].tolist() == [x.requirement("min_gain_margin_gimbal").achieved for x in want]
     assert want[1].requirement("min_gain_margin_gimbal").achieved != \
-        evaluate_loops(fresh_model(*StandInUncertainty(design).nominal(design)), g, w).requirement(
+        evaluate_loops(fresh_model(*uncertainty.nominal(design)), g, w).requirement(
             "min_gain_margin_gimbal").achieved  # the delay matters: the member's was used
     assert r.parameters == () and r.units is None
     if not r.feasible:
@@ -249,9 +241,9 @@ def test_robust_tune_command_prints_writes_and_exits_by_the_verdict(design, robu
     # tuning (the same model and requirements), and satellites as good as nominal need no second tuning
     calls = []
     monkeypatch.setattr(rt, "tune_loops", lambda model, **req: calls.append(req) or robust.nominal)
-    tiny = StandInUncertainty(design, rel=(1e-4, 1e-4))
+    tiny = load_uncertainty({"tip.mass": "+-0.01 %", "boom.bending_stiffness": "+-0.01 %"}, design=design)
     out = tmp_path / "robust.toml"
-    args = argparse.Namespace(seed=None, write_config=str(out), force=False, json=True, uncertainty="<stand-in>")
+    args = argparse.Namespace(seed=None, write_config=str(out), force=False, json=True, uncertainty="<dict>")
     status = robust_tune_command(args, design, tiny, samples=1, requirements={"diagnose": True}, n_modes=N_MODES,
                                  basis="cantilever-tip")
     printed = json.loads(capsys.readouterr().out)
@@ -271,14 +263,14 @@ def test_tune_design_samples_and_seed_need_uncertainty(capsys):
 
 
 def test_tune_uncertainty_file(tmp_path, capsys):
-    # needs the study engine's reader (another branch): skipped until it is merged.  The file format is the
-    # issue's ("+-5 %" relative ranges by config path); check it against reactionboom.robust.uncertainty.
-    pytest.importorskip("reactionboom.robust.uncertainty")
+    # the real file format: an [uncertainty] table by config path, read by load_uncertainty(path, design=...)
     from reactionboom.cli import main
 
     path = tmp_path / "u.toml"
     path.write_text('[uncertainty]\n"tip.mass" = "+-0.01 %"\n', encoding="utf-8")
     status = main(["tune", "--uncertainty", str(path), "--design-samples", "1", "--modes", str(N_MODES),
                    "--basis", "cantilever-tip", "--json"])
-    assert status == 0
-    assert '"feasible": true' in capsys.readouterr().out
+    import json
+
+    out = json.loads(capsys.readouterr().out)
+    assert status == 0 and out["feasible"] and out["parameters"] == ["tip.mass"] and out["members"] == 1

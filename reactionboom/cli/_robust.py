@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import sys
 
 from ._common import OptionError, add_force_option, add_quiet_option, announce, check_outputs, print_json, progress_bar
@@ -9,6 +10,16 @@ from ._design import add_config_option, design, model_options
 
 #: Sampling methods of the command line (a user's list is the Python API's ``points=``).
 CLI_METHODS = ("mc", "lhs", "sobol", "corners")
+#: ``--worst-case`` without a value: the requirement that fails most.
+AUTO = "auto"
+#: Named objectives of ``--worst-case`` (:data:`reactionboom.robust.worst.OBJECTIVES`; not imported here, the
+#: command line's parser stays light; tests/test_robust_worst.py checks they agree).
+OBJECTIVES = ("gain_margin", "flexible_damping", "rigid_damping", "libration_damping", "stability", "real_part",
+              "wheel_speed")
+#: The pictures of ``--plot`` (:data:`reactionboom.robust.study.PLOTS`).
+PLOT_KINDS = ("pass", "poles", "histograms", "band", "sensitivity")
+#: Start points of the ``--worst-case`` search: the study's worst samples of the requirement.
+WORST_STARTS = 5
 
 
 def register(sub) -> None:
@@ -32,7 +43,9 @@ def register(sub) -> None:
     p.add_argument("--workers", type=int, default=1, metavar="N", help="local processes (default 1)")
     p.add_argument("--scheduler", metavar="ADDR", default=None,
                    help="address of a Dask scheduler (tcp://host:8786; needs the 'cluster' extra); refused "
-                   "after 10 s when unreachable")
+                   "after --scheduler-timeout when unreachable")
+    p.add_argument("--scheduler-timeout", metavar="S", type=float, default=None,
+                   help="seconds to reach the --scheduler before a one-line error (default 10)")
     p.add_argument("--min-pass", type=float, default=0.99, metavar="F",
                    help="required pass fraction of every requirement (default 0.99)")
     p.add_argument("--modes", type=int, metavar="N", default=None,
@@ -43,8 +56,26 @@ def register(sub) -> None:
     p.add_argument("--csv", metavar="FILE", default=None,
                    help="results file, one row per sample: written as samples finish, and resumed when it exists "
                    "(its rows checked against this study); --force starts it afresh")
+    p.add_argument("--worst-case", metavar="OBJECTIVE", nargs="?", const=AUTO, default=None,
+                   help="after the study, search the uncertainty box for the worst satellite "
+                   "(reactionboom.robust.worst.worst_case): started from the study's 5 worst samples of the "
+                   "requirement, then a bounded Nelder-Mead, and checked on the satellite rebuilt from a design "
+                   "file. Without OBJECTIVE: the requirement of least pass fraction (ties: of least relative slack "
+                   "at its worst sample; the bandwidth, an equality of the tuner, is not searched); or a "
+                   "requirement's name (rigid_damping, min_gain_margin_gimbal, ...) or an objective: "
+                   + ", ".join(OBJECTIVES) + ". Printed after the table and in --json ('worst_case'); the exit "
+                   "status stays the study's")
+    p.add_argument("--worst-evaluations", metavar="N", type=int, default=None,
+                   help="measurements of the --worst-case local search at most (default 40 per uncertain "
+                   "parameter)")
     p.add_argument("-o", "--output", metavar="FIG", default=None,
-                   help="write a bar chart of the pass fractions (.png, .svg, .pdf)")
+                   help="write a figure (.png, .svg, .pdf): the --plot picture")
+    p.add_argument("--plot", choices=PLOT_KINDS, default="pass",
+                   help="the -o picture: pass (the pass fractions with their intervals, default), poles (every "
+                   "sample's closed-loop poles, flexible modes zoomed, green where every requirement is met), "
+                   "histograms (each requirement's values with its bound), band (the min/max Bode envelope of the "
+                   "gimbal loop transfer over the samples, each model rebuilt), sensitivity (each parameter's rank "
+                   "correlation with each requirement)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     add_force_option(p)
     add_quiet_option(p)
@@ -64,20 +95,81 @@ def _check_args(args) -> None:
         raise OptionError(f"--min-pass must be a fraction in (0, 1], got {args.min_pass:g}")
     if args.modes is not None and args.modes < 1:
         raise OptionError(f"--modes must be a positive integer, got {args.modes}")
+    if args.worst_evaluations is not None and args.worst_evaluations < 0:
+        raise OptionError(f"--worst-evaluations must be a non-negative integer, got {args.worst_evaluations}")
+    if args.worst_evaluations is not None and args.worst_case is None:
+        raise OptionError("--worst-evaluations belongs to --worst-case: give --worst-case with it")
+    if args.plot != "pass" and args.output is None:
+        raise OptionError(f"--plot {args.plot} draws the -o figure: give -o FIG with it")
+    if args.scheduler_timeout is not None:
+        if not (math.isfinite(args.scheduler_timeout) and args.scheduler_timeout > 0):
+            raise OptionError("--scheduler-timeout must be a positive number of seconds, got "
+                              f"{args.scheduler_timeout:g}")
+        if args.scheduler is None:
+            raise OptionError("--scheduler-timeout belongs to --scheduler: give --scheduler ADDR with it")
     if args.scheduler is not None and args.workers != 1:
         raise OptionError("--workers and --scheduler exclude each other (the scheduler's workers do the work)")
     check_outputs(("-o", args.output, "figure"), ("--csv", args.csv, "file"))
 
 
+def worst_objective(study, choice: str = AUTO) -> str:
+    """The ``--worst-case`` objective: ``choice``, or (:data:`AUTO`) the requirement of least pass fraction,
+    ties broken by the least relative slack of its worst sample; the bandwidth (an equality of the tuner's
+    measurement) and requirements without a worst sample are not candidates."""
+    from ..robust.study import slack
+
+    if choice != AUTO:
+        return choice
+    candidates = [s for s in study.summaries if s.name != "bandwidth_hz" and s.worst_index is not None]
+    if not candidates:
+        raise OptionError("--worst-case: no sample of the study was evaluated; nothing to start from")
+
+    def key(s):
+        scale = abs(s.required) if math.isfinite(s.required) and s.required != 0.0 else 1.0
+        return s.fraction, slack(s.relation, s.worst_value, s.required) / scale
+
+    return min(candidates, key=key).name
+
+
+def worst_of_study(study, design, uncertainty, choice: str = AUTO, *, max_evaluations=None, k: int = WORST_STARTS):
+    """:func:`reactionboom.robust.worst.worst_case` of ``study``'s design, started from its ``k`` worst
+    samples of the objective's requirement (:meth:`RobustStudy.worst_samples`; their measured values given
+    when the objective is that requirement, else measured again), with the study's requirements (the tuners'
+    keywords) and model."""
+    from ..robust.worst import OBJECTIVES as NAMED
+    from ..robust.worst import worst_case
+
+    objective = worst_objective(study, choice)
+    names = [s.name for s in study.summaries]
+    if objective not in NAMED and objective not in names:
+        raise OptionError(f"--worst-case: unknown objective {objective!r}; objectives: {', '.join(NAMED)}, or a "
+                          f"requirement: {', '.join(n for n in names if n != 'bandwidth_hz')}")
+    if objective == "bandwidth_hz":
+        raise OptionError("--worst-case bandwidth_hz: the bandwidth is an equality of the tuner; it has no worst "
+                          "direction")
+    # the requirement whose worst samples start the search: the objective's own, or the one it reads
+    prefix = NAMED[objective][0] if objective in NAMED else objective
+    ranked = [n for n in names if n == prefix or (prefix and n.startswith(prefix + "_"))]
+    start_from = min(ranked, key=lambda n: study.summary(n).fraction) if ranked else worst_objective(study)
+    samples = study.worst_samples(start_from, k)
+    start = uncertainty.unit([s.values for s in samples])
+    start_values = [s.requirements[objective][0] for s in samples] if objective in names else None
+    requirements = {key: v for key, v in study.requirements.items() if key != "min_bandwidth_hz"}
+    return worst_case(design, uncertainty, objective, requirements=requirements, start=start,
+                      start_values=start_values, max_evaluations=max_evaluations, n_modes=study.n_modes,
+                      basis=study.basis)
+
+
 def run(args) -> int:
     from ..robust import load_uncertainty, run_study
-    from ..robust.executors import connect
+    from ..robust.executors import CONNECT_TIMEOUT, connect
 
     _check_args(args)
     d = design(args)
     uncertainty = load_uncertainty(args.uncertainty if args.uncertainty is not None else d, design=d)
     n_modes, basis = model_options(args)
-    client = None if args.scheduler is None else connect(args.scheduler)  # before any computation
+    timeout = CONNECT_TIMEOUT if args.scheduler_timeout is None else args.scheduler_timeout
+    client = None if args.scheduler is None else connect(args.scheduler, timeout=timeout)  # before computing
     try:
         with progress_bar(args) as progress:
             study = run_study(d, uncertainty, samples=args.samples, method=args.method, seed=args.seed,
@@ -93,17 +185,21 @@ def run(args) -> int:
         if client is not None:
             client.close()
     if args.output is not None:
-        from ..plots.pass_fractions import pass_fraction_plot
         from ._common import write_figure
 
-        write_figure(pass_fraction_plot(study), args.output, force=args.force)
-    # hook: the worst-case search (--worst-case) of the robust tuning work plugs in here, on ``study``
+        write_figure(study.plot(args.plot), args.output, force=args.force)
+    found = None if args.worst_case is None else worst_of_study(study, d, uncertainty, args.worst_case,
+                                                                max_evaluations=args.worst_evaluations)
     if args.json:
         out = study.as_dict()
         out.update(n_modes=n_modes, basis=basis, csv=args.csv)
+        if found is not None:
+            out["worst_case"] = found.as_dict()
         print_json(out)
     else:
         print(study.report())
+        if found is not None:
+            print(found.report())
     for path, what in ((args.csv, "results "), (args.output, "")):
         if path is not None:
             announce(path, to_stderr=args.json, what=what)

@@ -41,6 +41,8 @@ from .sampling import METHODS, check_samples, check_seed, sample_values
 DEFAULT_MIN_PASS = 0.99
 #: Default confidence of the Clopper-Pearson intervals.
 DEFAULT_CONFIDENCE = 0.95
+#: The pictures of :meth:`RobustStudy.plot`.
+PLOTS = ("pass", "poles", "histograms", "band", "sensitivity")
 
 
 def clopper_pearson(k: int, n: int, confidence: float = DEFAULT_CONFIDENCE) -> tuple[float, float]:
@@ -166,6 +168,10 @@ class RobustStudy:
         The design on its own satellite.
     model : str
         ``"N basis modes"``.
+    design, uncertainty : optional
+        The design and the uncertainty set studied (for the Bode band, which rebuilds the samples' models).
+    n_modes, basis : optional
+        The models' options, as given to :func:`run_study`.
     """
 
     names: tuple
@@ -178,6 +184,10 @@ class RobustStudy:
     requirements: dict
     nominal: SampleResult
     model: str = ""
+    design: object = field(default=None, repr=False)
+    uncertainty: object = field(default=None, repr=False)
+    n_modes: int | None = None
+    basis: str | None = None
 
     @property
     def ok(self) -> bool:
@@ -235,6 +245,111 @@ class RobustStudy:
         ranked = sorted((x for x in self.samples if not x.error),
                         key=lambda x: (slack(s.relation, x.requirements[name][0], s.required), x.index))
         return ranked[:k]
+
+    # --- the arrays of the pictures (reactionboom.plots.robust) --------------------------------------------
+    def sample_met(self) -> np.ndarray:
+        """``(n,)``: whether each sample meets every requirement (and was evaluated)."""
+        return np.array([_all_met(s, self.summaries) for s in self.samples], dtype=bool)
+
+    def pole_arrays(self, *, delay: bool = False) -> tuple[list, np.ndarray, list]:
+        """``(poles, met, flexible)`` of the evaluated samples: a list of ``(m,)`` complex arrays of each
+        sample's closed-loop poles (rad/s), its :meth:`sample_met` flag, and a list of masks of its flexible
+        poles (the group ``"flexible"``).  The poles of the pick-off delay's Pade approximation (group
+        ``"delay"``, far left, not the satellite's) are left out unless ``delay``."""
+        kept = [s for s in self.samples if not s.error and s.poles]
+        if not kept:
+            raise ParameterError("no sample of the study was evaluated with its poles (read back from a results "
+                                 "file, the samples carry no poles)")
+        keep = [[delay or g != "delay" for g in s.groups] for s in kept]
+        poles = [np.array([complex(p.value) for p, k in zip(s.poles, m, strict=True) if k], dtype=complex)
+                 for s, m in zip(kept, keep, strict=True)]
+        flexible = [np.array([g == "flexible" for g, k in zip(s.groups, m, strict=True) if k], dtype=bool)
+                    for s, m in zip(kept, keep, strict=True)]
+        met = np.array([_all_met(s, self.summaries) for s in kept], dtype=bool)
+        return poles, met, flexible
+
+    def requirement_arrays(self) -> tuple[np.ndarray, np.ndarray, list, list, list]:
+        """``(values, required, names, relations, units)``: the ``(n, k)`` achieved values of the ``k``
+        requirements with a bound (the stability flag left out) over the samples, and per requirement its bound,
+        name, relation and unit."""
+        chosen = [s for s in self.summaries if s.name != "stability"]
+        values = np.column_stack([self.achieved(s.name) for s in chosen]) if chosen else \
+            np.zeros((len(self.samples), 0))
+        return (values, np.array([s.required for s in chosen], dtype=float), [s.name for s in chosen],
+                [s.relation for s in chosen], [s.unit for s in chosen])
+
+    def sensitivity_matrix(self, names=None) -> tuple[np.ndarray, list]:
+        """``(S, requirements)``: Spearman's rho of each requirement (rows; default every one but stability)
+        with each parameter (columns, :attr:`names`); NaN drawn as 0 by the plot's caller."""
+        names = [s.name for s in self.summaries if s.name != "stability"] if names is None else list(names)
+        S = np.array([[self.summary(n).sensitivities.get(p, math.nan) for p in self.names] for n in names],
+                     dtype=float).reshape(len(names), len(self.names))
+        return S, names
+
+    def loop_band(self, frequency_hz=None, *, loop: str = "gimbal", max_samples: int | None = 200):
+        """``(frequency_hz, responses, nominal)``: the loop transfer ``L(j 2 pi f)`` of ``loop`` (broken at its
+        plant input, the other loop closed) of the first ``max_samples`` evaluated samples, each model rebuilt
+        (:func:`reactionboom.robust.worst.loop_responses`), and of the nominal satellite.  Default frequencies:
+        600 log-spaced points over the nominal loop's own range (:func:`reactionboom.frequency.frequency_grid`:
+        a decade below its lowest pole or zero, a decade above its highest pole)."""
+        from .worst import loop_responses
+
+        if self.design is None or self.uncertainty is None:
+            raise ParameterError("the study does not hold its design and uncertainty set (made by run_study)")
+        d, u = self.design, self.uncertainty
+        kept = [s for s in self.samples if not s.error][:max_samples]
+        if not kept:
+            raise ParameterError("no sample of the study was evaluated")
+        home = (d.boom_model(n_modes=self.n_modes, basis=self.basis), d.gimbal, d.wheel)
+        if frequency_hz is None:
+            from ..frequency import frequency_grid
+            from ..loops import loop_transfer
+
+            w = frequency_grid(loop_transfer(home[0], loop, home[1], home[2]), input=0, output=0, points=100)
+            frequency_hz = np.geomspace(w[0], w[-1], 600) / (2.0 * math.pi)
+        triples = []
+        for s in kept:
+            x = u.apply(d, s.values)
+            triples.append((x.boom_model(n_modes=self.n_modes, basis=self.basis), x.gimbal, x.wheel))
+        f = np.asarray(frequency_hz, dtype=float).ravel()
+        return f, loop_responses(triples, f, loop=loop), loop_responses([home], f, loop=loop)[0]
+
+    def plot(self, kind: str = "pass", **kwargs):
+        """Draw the study; returns the :class:`control.ControlPlot`.
+
+        ``kind``: ``"pass"`` (the pass fractions, :func:`reactionboom.plots.pass_fractions.pass_fraction_plot`),
+        ``"poles"`` (the pole cloud, :func:`reactionboom.plots.robust.pole_cloud_plot`), ``"histograms"``
+        (:func:`~reactionboom.plots.robust.requirement_histograms_plot`), ``"band"`` (the Bode band of the
+        gimbal loop, ``loop=`` for the wheel loop, :func:`~reactionboom.plots.robust.bode_band_plot`),
+        ``"sensitivity"`` (:func:`~reactionboom.plots.robust.sensitivity_plot`).  Keywords go to the plot
+        function.  The plot modules are imported here, by name, so that this module stays below the plots
+        (and matplotlib) in the layers."""
+        import importlib
+
+        if kind not in PLOTS:
+            raise ParameterError(f"unknown plot {kind!r}; plots: {', '.join(PLOTS)}")
+        if kind == "pass":
+            return importlib.import_module("reactionboom.plots.pass_fractions").pass_fraction_plot(self, **kwargs)
+        plots = importlib.import_module("reactionboom.plots.robust")
+        n = len(self.samples)
+        if kind == "poles":
+            poles, met, flexible = self.pole_arrays()
+            kwargs.setdefault("title", f"closed-loop poles of {len(poles)} {self.method} samples ({self.model})")
+            return plots.pole_cloud_plot(poles, met, flexible=flexible, **kwargs)
+        if kind == "histograms":
+            values, required, names, relations, units = self.requirement_arrays()
+            kwargs.setdefault("title", f"requirements over {n} {self.method} samples ({self.model})")
+            return plots.requirement_histograms_plot(values, required, names=names, relations=relations, units=units,
+                                                     **kwargs)
+        if kind == "band":
+            loop = kwargs.pop("loop", "gimbal")
+            f, responses, nominal = self.loop_band(kwargs.pop("frequency_hz", None), loop=loop)
+            kwargs.setdefault("title", f"{loop} loop transfer over {len(responses)} {self.method} samples "
+                              f"({self.model}); black: nominal")
+            return plots.bode_band_plot(f, responses, nominal=nominal, **kwargs)
+        S, names = self.sensitivity_matrix(kwargs.pop("requirements", None))
+        kwargs.setdefault("title", f"Spearman rank correlation with each parameter ({n} samples)")
+        return plots.sensitivity_plot(self.names, np.nan_to_num(S, nan=0.0), requirements=names, **kwargs)
 
     def __repr__(self) -> str:
         failing = [s.name for s in self.summaries if not s.holds]
@@ -427,4 +542,5 @@ def run_study(design, uncertainty, *, samples: int | None = None, method: str = 
     return RobustStudy(tuple(uncertainty.names), method if points is None else "list", seed, ordered,
                        summarise(uncertainty.names, ordered, definitions, nominal, min_pass=min_pass,
                                  confidence=confidence), min_pass, confidence, req, nominal,
-                       f"{model.n_modes} {model.basis} modes")
+                       f"{model.n_modes} {model.basis} modes", design=design, uncertainty=uncertainty,
+                       n_modes=n_modes, basis=basis)

@@ -78,6 +78,21 @@ class UncertainParameter:
         x = np.where(u <= 0.0, self.low, np.where(u >= 1.0, self.high, x))
         return np.clip(x, self.low, self.high)
 
+    def cdf(self, x: np.ndarray) -> np.ndarray:
+        """The cumulative distribution at ``x`` (SI): the inverse of :meth:`ppf`, clipped to [0, 1]."""
+        x = np.clip(np.asarray(x, dtype=float), self.low, self.high)
+        if self.distribution == "uniform":
+            u = (x - self.low) / (self.high - self.low)
+        elif self.distribution == "log-uniform":
+            u = (np.log(x) - math.log(self.low)) / (math.log(self.high) - math.log(self.low))
+        else:
+            from scipy.stats import truncnorm
+
+            mean = 0.5 * (self.low + self.high)
+            a, b = (self.low - mean) / self.sigma, (self.high - mean) / self.sigma
+            u = truncnorm.cdf(x, a, b, loc=mean, scale=self.sigma)
+        return np.clip(u, 0.0, 1.0)
+
     def describe(self) -> str:
         sigma = f", sigma {self.sigma:.4g}" if self.distribution == "normal" else ""
         return f"{self.name} {self.distribution} on [{self.low:.6g}, {self.high:.6g}]{sigma}"
@@ -125,6 +140,16 @@ class UncertaintySet:
         if np.any(~np.isfinite(unit)) or np.any(unit < 0) or np.any(unit > 1):
             raise ParameterError("unit points must lie in [0, 1]")
         return np.column_stack([p.ppf(unit[:, j]) for j, p in enumerate(self.parameters)])
+
+    def unit(self, values) -> np.ndarray:
+        """``(n, p)`` points of the unit cube of the ``(n, p)`` SI ``values`` (the inverse of :meth:`values`,
+        to rounding; a value outside a support is taken at its end): a study's samples as start points of
+        :func:`reactionboom.robust.worst.worst_case`."""
+        values = np.atleast_2d(np.asarray(values, dtype=float))
+        if values.shape[1] != len(self.names):
+            raise ParameterError(f"values must have {len(self.names)} columns (one per parameter), got "
+                                 f"{values.shape[1]}")
+        return np.column_stack([p.cdf(values[:, j]) for j, p in enumerate(self.parameters)])
 
     def bounds(self) -> np.ndarray:
         """``(p, 2)``: the SI support ``[low, high]`` of each parameter."""
