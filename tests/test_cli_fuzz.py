@@ -88,12 +88,14 @@ COMMANDS = {
                ["--modes", "1", "--points", "3"]),
     "margins": (["--loop", "--gains", "--delay", "--no-roll-off"], ["--modes", "1"]),
     "tune": (["--loop", "--bandwidth-hz", "--settling-time", "--rigid-damping", "--delay", "--rolloff-factor",
-              "--wheel-speed-limit", "--disturbance-level", "--firing", "--min-gain-margin", "--design-samples"],
+              "--wheel-speed-limit", "--disturbance-level", "--firing", "--min-gain-margin", "--design-samples",
+              "--uncertainty"],
              ["--modes", "1", "--no-diagnose"]),
     "step": (["--kind", "--amplitude", "--duration", "--on-time", "--points", "--gains", "--delay", "--quantum"],
              ["--modes", "1", "--points", "5", "--duration", "100"]),
     "convergence": (["--max-modes", "--k"], ["--max-modes", "1", "--basis", "pin-free"]),
-    "robust": (["--samples", "--method", "--seed", "--min-pass"],
+    "robust": (["--samples", "--method", "--seed", "--min-pass", "--uncertainty", "--worst-case", "--worst-evaluations",
+                "--plot", "--scheduler-timeout"],
                ["--samples", "1", "--modes", "1", "--no-margins"]),
     "spin": (["--body", "--torqued", "--torque", "--duration", "--time", "--points"],
              ["--body", "1,2,3", "--torque", "1", "--duration", "1"]),
@@ -101,7 +103,9 @@ COMMANDS = {
 CHOICES = {"--basis": ["pin-free", "cantilever", "nope"], "--loop": ["gimbal", "wheel", "both", "x"],
            "--input": ["T_B", "F_J", "x"], "--signal": ["theta", "omega_w", "x"],
            "--kind": ["attitude", "thrust", "disturbance"], "--no-roll-off": ["gimbal", "wheel"],
-           "--param": ["K_B", "D_W", "delay", "tip_mass", "x"], "--method": ["mc", "lhs", "sobol", "corners", "x"]}
+           "--param": ["K_B", "D_W", "delay", "tip_mass", "x"], "--method": ["mc", "lhs", "sobol", "corners", "x"],
+           "--worst-case": ["gain_margin", "rigid_damping", "min_gain_margin_gimbal", "bandwidth_hz", "x"],
+           "--plot": ["pass", "poles", "histograms", "band", "sensitivity", "x"]}
 STRUCTURED = {"--gains": st.builds(lambda k, v: f"{k}={v}", st.sampled_from(["K_B", "D_B", "K_W", "D_W", "X"]),
                                    option_value),
               "--range": st.builds(lambda a, b: f"{a}:{b}", numbers.map(repr), numbers.map(repr)),
@@ -110,7 +114,7 @@ STRUCTURED = {"--gains": st.builds(lambda k, v: f"{k}={v}", st.sampled_from(["K_
               "--modes": st.one_of(st.integers(-1, 3).map(str), st.text(max_size=4)),  # 300000: MemoryError
               "--points": st.one_of(st.integers(-1, 6).map(str), st.text(max_size=4)),
               "--max-modes": st.integers(-1, 2).map(str), "--k": st.integers(-1, 2).map(str),
-              "--samples": st.integers(-1, 2).map(str)}
+              "--samples": st.integers(-1, 2).map(str), "--worst-evaluations": st.integers(-1, 3).map(str)}
 
 
 @st.composite

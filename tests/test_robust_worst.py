@@ -274,3 +274,75 @@ def test_tune_uncertainty_file(tmp_path, capsys):
 
     out = json.loads(capsys.readouterr().out)
     assert status == 0 and out["feasible"] and out["parameters"] == ["tip.mass"] and out["members"] == 1
+
+
+# --- robust --worst-case: the search started from a study's worst samples ------------------------------
+def test_unit_is_the_inverse_of_values(design):
+    u = load_uncertainty({"tip.mass": "+-10 %", "damping.ratio": {"range": [0.001, 0.01], "distribution":
+                                                                   "log-uniform"},
+                          "vehicle.pitch_inertia": {"range": "+-5 %", "distribution": "normal"}}, design=design)
+    unit = np.array([[0.0, 0.3, 0.5], [1.0, 0.99, 0.01], [0.25, 0.0, 1.0]])
+    # the inverse CDFs are exact to rounding (a few ulps of the log, of the normal's quantile)
+    assert u.unit(u.values(unit)) == pytest.approx(unit, abs=1e-9)
+    assert u.unit(u.bounds().T).tolist() == [[0, 0, 0], [1, 1, 1]]
+
+
+def test_cli_objectives_are_the_search_objectives():
+    from reactionboom.cli._robust import OBJECTIVES as CLI_OBJECTIVES
+    from reactionboom.robust.worst import OBJECTIVES
+
+    assert CLI_OBJECTIVES == tuple(OBJECTIVES)
+
+
+def test_robust_worst_case_is_at_least_as_bad_as_the_worst_sample(tmp_path, capsys):
+    import json
+
+    from reactionboom.cli import main
+
+    path = tmp_path / "u.toml"
+    path.write_text('[uncertainty]\n"tip.mass" = "+-10 %"\n"boom.bending_stiffness" = "+-20 %"\n', encoding="utf-8")
+    argv = ["robust", "--uncertainty", str(path), "--samples", "6", "--modes", str(N_MODES), "--no-margins",
+            "--json", "--worst-case", "min_gain_margin_gimbal", "--worst-evaluations", "8"]
+    assert main(argv) in (0, 1)
+    out = json.loads(capsys.readouterr().out)
+    summary = next(s for s in out["summaries"] if s["name"] == "min_gain_margin_gimbal")
+    found = out["worst_case"]
+    assert found["objective"] == "min_gain_margin_gimbal" and found["sense"] == "min"
+    # started from the study's 5 worst samples (their values given), then at most 8 more measurements
+    assert found["start_points"] == 5 and found["evaluations"] <= 8
+    assert found["start_value"] == summary["worst_value"]
+    # at least as bad as the worst of the study's samples, and so is the satellite rebuilt from scratch
+    assert found["value"] <= summary["worst_value"]
+    assert found["checked"] == pytest.approx(found["value"], rel=1e-9)
+    assert found["checked"] <= summary["worst_value"] * (1 + 1e-9)
+    # the same satellite built by hand here gives the same margin
+    tip, ei = (p["value"] for p in found["parameters"])
+    by_hand = evaluate_loops(fresh_model(tip, ei), load_design().gimbal, load_design().wheel)
+    assert by_hand.requirement("min_gain_margin_gimbal").achieved == pytest.approx(found["checked"], rel=1e-9)
+    # the text form: the table, then the worst satellite and its check
+    assert main([a for a in argv if a != "--json"]) in (0, 1)
+    text = capsys.readouterr().out
+    assert "worst case of" in text and "checked on the satellite rebuilt from scratch" in text
+
+
+def test_worst_case_objective_by_default_is_the_least_passing_requirement(design):
+    from reactionboom.cli._robust import worst_objective
+    from reactionboom.robust import run_study
+
+    u = load_uncertainty({"damping.ratio": [0.001, 0.004]}, design=design)  # flexible damping fails most
+    study = run_study(design, u, samples=3, n_modes=2, margins=False)
+    fractions = {s.name: s.fraction for s in study.summaries if s.name != "bandwidth_hz"}
+    chosen = worst_objective(study)
+    assert fractions[chosen] == min(fractions.values()) and chosen == "min_flexible_damping"
+    assert worst_objective(study, "gain_margin") == "gain_margin"
+
+
+def test_worst_case_option_errors(capsys):
+    from reactionboom.cli import main
+
+    for extra, words in ((["--worst-evaluations", "3"], "belongs to --worst-case"),
+                         (["--worst-case", "--worst-evaluations", "-1"], "non-negative"),
+                         (["--plot", "poles"], "give -o FIG")):
+        assert main(["robust", "--samples", "1", *extra]) == 2
+        err = capsys.readouterr().err
+        assert words in err and len(err.strip().splitlines()) == 1
