@@ -458,11 +458,12 @@ def robust_tune(design: Design, uncertainty=None, *, samples=8, seed: int = 0, m
                               targets)
             break
         slope = _margin_slope(history, names, previous, ach, requirements)
-        new = _raise_targets(targets, names, required, ach, met, lower_bandwidth=lower_bandwidth, slope=slope)
+        new, out_of_reach = _raise_targets(targets, names, required, ach, met, lower_bandwidth=lower_bandwidth,
+                                           slope=slope)
         if new is None:
-            reason = f"{names[j]} would need a nominal damping target of 1 or more"
-            limiting = _limit(names[j], ach, names, pool, uncertainty, design, current, checks, n_modes, basis,
-                              targets)
+            reason = out_of_reach
+            limiting = _limit(out_of_reach.split()[0], ach, names, pool, uncertainty, design, current, checks,
+                              n_modes, basis, targets)
             break
         previous, previous_met = ach, met
         targets = new
@@ -538,7 +539,10 @@ def _margin_slope(history, names, previous, ach, requirements) -> float:
 
 
 def _raise_targets(targets, names, required, ach, met, *, lower_bandwidth: bool, slope: float = -3.0):
-    """The raised nominal targets (module docstring), or ``None`` when a damping target would reach 1."""
+    """``(targets, "")``: the raised nominal targets (module docstring); or ``(None, reason)`` when a target is out
+    of reach -- a damping target would reach 1, or a factor or limit would need a target that is not a finite
+    positive number (a member's gain margin or wheel speed at or beyond 0 or infinity): ``reason`` starts
+    with the requirement's name."""
     new = dict(targets)
     for j, name in enumerate(names):
         key, default, kind = ROBUST_REQUIREMENTS[name]
@@ -549,8 +553,11 @@ def _raise_targets(targets, names, required, ach, met, *, lower_bandwidth: bool,
         if kind == "add":
             value = current + AIM * (required[j] - worst) + MIN_RAISE * required[j]
             if value >= 1.0:
-                return None
+                return None, f"{name} would need a nominal damping target of 1 or more"
             new[key] = max(current, float(value))
+        elif not (0.0 < worst < math.inf):
+            return None, (f"{name} would need a nominal target out of reach (the worst member's value is "
+                          f"{format_number(worst)})")
         elif name == "wheel_speed_limit":
             new[key] = min(current, float(current * (required[j] / worst) ** AIM * (1.0 - MIN_RAISE)))
         elif name == "min_gain_margin_gimbal" and lower_bandwidth:
@@ -559,9 +566,13 @@ def _raise_targets(targets, names, required, ach, met, *, lower_bandwidth: bool,
             step = AIM * math.log(required[j] / max(worst, 1e-300)) / slope
             new["bandwidth_hz"] = min(bandwidth, float(bandwidth * math.exp(step) * (1.0 - MIN_RAISE)))
         else:
-            value = current * (required[j] / max(worst, 1e-300)) ** AIM * (1.0 + MIN_RAISE)
-            new[key] = max(current, float(value))
-    return new
+            with np.errstate(over="ignore"):
+                value = float(current * (required[j] / worst) ** AIM * (1.0 + MIN_RAISE))
+            if not math.isfinite(value):
+                return None, (f"{name} would need a nominal target out of reach (the worst member's value is "
+                              f"{format_number(worst)}, {format_number(required[j])} required)")
+            new[key] = max(current, value)
+    return new, ""
 
 
 def _limit(requirement, ach, names, pool, uncertainty, design, result, checks, n_modes, basis, targets):
