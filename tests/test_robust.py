@@ -2,7 +2,9 @@
 
 4-mode models throughout (a sample costs about 0.3 s of CPU without margins).  The file takes about 45 s
 of CPU; on the shared 2-core development machine (load 10) it ran in 150 s of wall time, 60 s of it the
-Dask LocalCluster's start-up and the 10 s connect timeout of the unreachable scheduler.
+Dask LocalCluster's start-up and the 10 s connect timeout of the unreachable scheduler.  Now one
+LocalCluster serves the module (fixture ``cluster``) and the unreachable scheduler is given a 1 s
+``--scheduler-timeout`` (the CLI's default stays 10 s).
 """
 
 from __future__ import annotations
