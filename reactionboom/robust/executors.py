@@ -101,8 +101,10 @@ def _run_dask(task, batches, on_batch, scheduler, client) -> None:
 
         futures = client.map(task, batches, pure=False)
         try:
-            for future in as_completed(futures):
-                on_batch(future.result())
+            # as_completed finds its client through the current one: ours (made with set_as_default=False)
+            with client.as_current():
+                for future in as_completed(futures):
+                    on_batch(future.result())
         except BaseException:
             client.cancel(futures)
             raise
