@@ -72,6 +72,8 @@ COMMANDS = {
     "convergence": ["convergence", "--max-modes", "4", "--json"],
     "robust_design": ["robust", "--config", DESIGN, "--uncertainty", UNCERTAINTY, "--samples", "3", "--modes", "4",
                       "--seed", "1", "--json"],
+    "robust_worst_case": ["robust", "--config", DESIGN, "--uncertainty", UNCERTAINTY, "--samples", "3", "--modes",
+                          "4", "--seed", "1", "--no-margins", "--worst-case", "--worst-evaluations", "4", "--json"],
     "spin": ["spin", "--body", "2,1.5,10", "--body", "1,2,-5", "--torque", "0.5", "--duration", "3", "--json"],
 }
 
