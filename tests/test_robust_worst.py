@@ -346,3 +346,19 @@ def test_worst_case_option_errors(capsys):
         assert main(["robust", "--samples", "1", *extra]) == 2
         err = capsys.readouterr().err
         assert words in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_target_out_of_reach_stops_with_a_reason():
+    # a member's wheel gain margin at 0 (its flexible mode unstable): no multiple of the target reaches it; a
+    # tiny one overflows the ratio; a finite one raises the target by (required / worst) ** AIM (1 + MIN_RAISE)
+    from reactionboom.robust.robust_tuning import AIM, MIN_RAISE, _raise_targets
+
+    names, required, met = ("min_gain_margin_wheel",), np.array([2.0]), np.array([[False]])
+    for worst in (0.0, 1e-250, math.inf):
+        new, reason = _raise_targets({}, names, required, np.array([[worst]]), met, lower_bandwidth=True)
+        assert new is None and reason.startswith("min_gain_margin_wheel would need a nominal target out of reach")
+    new, reason = _raise_targets({}, names, required, np.array([[1.0]]), met, lower_bandwidth=True)
+    assert reason == "" and new["min_gain_margin"] == pytest.approx(2.0 * 2.0 ** AIM * (1 + MIN_RAISE), rel=1e-12)
+    new, reason = _raise_targets({"rigid_damping": 0.99}, ("rigid_damping",), np.array([0.7]), np.array([[0.5]]),
+                                 met, lower_bandwidth=True)
+    assert new is None and reason == "rigid_damping would need a nominal damping target of 1 or more"
