@@ -1,9 +1,8 @@
 """Worst case and robust tuning (reactionboom.robust.worst, reactionboom.robust.robust_tuning).
 
 Every test runs on the 4-mode nominal model with two uncertain parameters (tip mass +-10 %, boom EI
-+-20 %, uniform) given by the TEST FIXTURE :class:`StandInUncertainty` below -- a stand-in with the four
-methods of the study engine's ``UncertaintySet`` (``values``, ``bounds``, ``nominal``, ``apply``), kept
-here until the real one is merged.  One measurement is ~0.3 s, a tuning ~8 s: the counts are small.
++-20 %, uniform): the study engine's :class:`~reactionboom.robust.uncertainty.UncertaintySet`, read by
+``load_uncertainty`` from a dict (:data:`BOX`).  One measurement is ~0.3 s, a tuning ~8 s: the counts are small.
 """
 
 from __future__ import annotations
@@ -18,6 +17,7 @@ from reactionboom.config.design import load_design
 from reactionboom.errors import ParameterError
 from reactionboom.params import Boom, Config, Section, TipMass, nominal
 from reactionboom.robust.robust_tuning import design_set, robust_tune
+from reactionboom.robust.uncertainty import UncertaintySet, load_uncertainty
 from reactionboom.robust.worst import box_points, objective_value, rebuild, worst_case
 from reactionboom.statespace import BoomModel
 from reactionboom.tuning import evaluate_loops
@@ -25,29 +25,8 @@ from reactionboom.tuning import evaluate_loops
 N_MODES = 4
 
 
-class StandInUncertainty:
-    """TEST FIXTURE (replace by reactionboom.robust.uncertainty.UncertaintySet at merge): tip mass and boom
-    bending stiffness, each uniform on +-``rel`` of the design's own value."""
-
-    names = ("tip.mass", "boom.bending_stiffness")
-
-    def __init__(self, design, rel=(0.1, 0.2)):
-        self._nominal = self.nominal(design)
-        self._rel = np.asarray(rel, dtype=float)
-
-    def values(self, unit):
-        return self._nominal * (1.0 + self._rel * (2.0 * np.atleast_2d(np.asarray(unit, dtype=float)) - 1.0))
-
-    def bounds(self):
-        return np.column_stack([self._nominal * (1 - self._rel), self._nominal * (1 + self._rel)])
-
-    def nominal(self, design):
-        return np.array([design.config.tip.mass, design.config.boom.EI])
-
-    def apply(self, design, values):
-        c = design.config
-        boom = Boom(length=c.boom.length, section=Section(mass_per_length=c.boom.mass_per_length, EI=float(values[1])))
-        return dataclasses.replace(design, config=dataclasses.replace(c, tip=TipMass(mass=float(values[0])), boom=boom))
+#: The box of every test: tip mass +-10 %, boom EI +-20 %, uniform (the real [uncertainty] table's syntax).
+BOX = {"tip.mass": "+-10 %", "boom.bending_stiffness": "+-20 %"}
 
 
 def fresh_model(tip_mass: float, ei: float) -> BoomModel:
@@ -65,7 +44,20 @@ def design():
 
 @pytest.fixture(scope="module")
 def uncertainty(design):
-    return StandInUncertainty(design)
+    return load_uncertainty(BOX, design=design)
+
+
+def test_the_box_is_the_real_uncertainty_set(design, uncertainty):
+    # uniform on +-10 % and +-20 % of the design's own values: the unit cube maps linearly onto the box
+    assert isinstance(uncertainty, UncertaintySet) and uncertainty.names == tuple(BOX)
+    base = uncertainty.nominal(design)
+    assert base.tolist() == [design.config.tip.mass, design.config.boom.EI]
+    unit = np.array([[0.0, 1.0], [0.25, 0.5]])
+    want = base * (1.0 + np.array([0.1, 0.2]) * (2.0 * unit - 1.0))
+    assert uncertainty.values(unit) == pytest.approx(want, rel=1e-12)
+    moved = uncertainty.apply(design, want[0])
+    assert moved.config.tip.mass == want[0, 0] and moved.config.boom.EI == pytest.approx(want[0, 1], rel=1e-12)
+    assert moved.config.boom.mass_per_length == pytest.approx(design.config.boom.mass_per_length, rel=1e-12)
 
 
 # --- worst case ---------------------------------------------------------------------------------------
@@ -200,19 +192,19 @@ def test_not_robust_names_the_requirement_and_the_parameter(design, uncertainty,
     assert math.isfinite(lim["parameter_value"])
 
 
-def test_given_members_keep_what_they_change_in_their_loops(design, robust):
+def test_given_members_keep_what_they_change_in_their_loops(design, uncertainty, robust):
     # a model member takes the tuned loops; a design member with its own pick-off delay (an uncertain loop
     # parameter) keeps that delay with the tuned gains
     slow = dataclasses.replace(design, gimbal=dataclasses.replace(design.gimbal, delay=0.3))
-    model = fresh_model(*StandInUncertainty(design).values([[1.0, 0.0]])[0])
+    model = fresh_model(*uncertainty.values([[1.0, 0.0]])[0])
     r = robust_tune(design, members=[model, slow], n_modes=N_MODES, max_rounds=1, nominal=robust.nominal)
     g, w = robust.nominal.gimbal, robust.nominal.wheel
-    want = [evaluate_loops(model, g, w), evaluate_loops(fresh_model(*StandInUncertainty(design).nominal(design)),
+    want = [evaluate_loops(model, g, w), evaluate_loops(fresh_model(*uncertainty.nominal(design)),
                                                         dataclasses.replace(g, delay=0.3), w)]
     j = r.names.index("min_gain_margin_gimbal")
     assert r.achieved[:, j].tolist() == [x.requirement("min_gain_margin_gimbal").achieved for x in want]
     assert want[1].requirement("min_gain_margin_gimbal").achieved != \
-        evaluate_loops(fresh_model(*StandInUncertainty(design).nominal(design)), g, w).requirement(
+        evaluate_loops(fresh_model(*uncertainty.nominal(design)), g, w).requirement(
             "min_gain_margin_gimbal").achieved  # the delay matters: the member's was used
     assert r.parameters == () and r.units is None
     if not r.feasible:
@@ -249,9 +241,9 @@ def test_robust_tune_command_prints_writes_and_exits_by_the_verdict(design, robu
     # tuning (the same model and requirements), and satellites as good as nominal need no second tuning
     calls = []
     monkeypatch.setattr(rt, "tune_loops", lambda model, **req: calls.append(req) or robust.nominal)
-    tiny = StandInUncertainty(design, rel=(1e-4, 1e-4))
+    tiny = load_uncertainty({"tip.mass": "+-0.01 %", "boom.bending_stiffness": "+-0.01 %"}, design=design)
     out = tmp_path / "robust.toml"
-    args = argparse.Namespace(seed=None, write_config=str(out), force=False, json=True, uncertainty="<stand-in>")
+    args = argparse.Namespace(seed=None, write_config=str(out), force=False, json=True, uncertainty="<dict>")
     status = robust_tune_command(args, design, tiny, samples=1, requirements={"diagnose": True}, n_modes=N_MODES,
                                  basis="cantilever-tip")
     printed = json.loads(capsys.readouterr().out)
@@ -271,14 +263,102 @@ def test_tune_design_samples_and_seed_need_uncertainty(capsys):
 
 
 def test_tune_uncertainty_file(tmp_path, capsys):
-    # needs the study engine's reader (another branch): skipped until it is merged.  The file format is the
-    # issue's ("+-5 %" relative ranges by config path); check it against reactionboom.robust.uncertainty.
-    pytest.importorskip("reactionboom.robust.uncertainty")
+    # the real file format: an [uncertainty] table by config path, read by load_uncertainty(path, design=...)
     from reactionboom.cli import main
 
     path = tmp_path / "u.toml"
     path.write_text('[uncertainty]\n"tip.mass" = "+-0.01 %"\n', encoding="utf-8")
     status = main(["tune", "--uncertainty", str(path), "--design-samples", "1", "--modes", str(N_MODES),
                    "--basis", "cantilever-tip", "--json"])
-    assert status == 0
-    assert '"feasible": true' in capsys.readouterr().out
+    import json
+
+    out = json.loads(capsys.readouterr().out)
+    assert status == 0 and out["feasible"] and out["parameters"] == ["tip.mass"] and out["members"] == 1
+
+
+# --- robust --worst-case: the search started from a study's worst samples ------------------------------
+def test_unit_is_the_inverse_of_values(design):
+    u = load_uncertainty({"tip.mass": "+-10 %", "damping.ratio": {"range": [0.001, 0.01], "distribution":
+                                                                   "log-uniform"},
+                          "vehicle.pitch_inertia": {"range": "+-5 %", "distribution": "normal"}}, design=design)
+    unit = np.array([[0.0, 0.3, 0.5], [1.0, 0.99, 0.01], [0.25, 0.0, 1.0]])
+    # the inverse CDFs are exact to rounding (a few ulps of the log, of the normal's quantile)
+    assert u.unit(u.values(unit)) == pytest.approx(unit, abs=1e-9)
+    assert u.unit(u.bounds().T).tolist() == [[0, 0, 0], [1, 1, 1]]
+
+
+def test_cli_objectives_are_the_search_objectives():
+    from reactionboom.cli._robust import OBJECTIVES as CLI_OBJECTIVES
+    from reactionboom.robust.worst import OBJECTIVES
+
+    assert CLI_OBJECTIVES == tuple(OBJECTIVES)
+
+
+def test_robust_worst_case_is_at_least_as_bad_as_the_worst_sample(tmp_path, capsys):
+    import json
+
+    from reactionboom.cli import main
+
+    path = tmp_path / "u.toml"
+    path.write_text('[uncertainty]\n"tip.mass" = "+-10 %"\n"boom.bending_stiffness" = "+-20 %"\n', encoding="utf-8")
+    argv = ["robust", "--uncertainty", str(path), "--samples", "6", "--modes", str(N_MODES), "--no-margins",
+            "--json", "--worst-case", "min_gain_margin_gimbal", "--worst-evaluations", "8"]
+    assert main(argv) in (0, 1)
+    out = json.loads(capsys.readouterr().out)
+    summary = next(s for s in out["summaries"] if s["name"] == "min_gain_margin_gimbal")
+    found = out["worst_case"]
+    assert found["objective"] == "min_gain_margin_gimbal" and found["sense"] == "min"
+    # started from the study's 5 worst samples (their values given), then at most 8 more measurements
+    assert found["start_points"] == 5 and found["evaluations"] <= 8
+    assert found["start_value"] == summary["worst_value"]
+    # at least as bad as the worst of the study's samples, and so is the satellite rebuilt from scratch
+    assert found["value"] <= summary["worst_value"]
+    assert found["checked"] == pytest.approx(found["value"], rel=1e-9)
+    assert found["checked"] <= summary["worst_value"] * (1 + 1e-9)
+    # the same satellite built by hand here gives the same margin
+    tip, ei = (p["value"] for p in found["parameters"])
+    by_hand = evaluate_loops(fresh_model(tip, ei), load_design().gimbal, load_design().wheel)
+    assert by_hand.requirement("min_gain_margin_gimbal").achieved == pytest.approx(found["checked"], rel=1e-9)
+    # the text form: the table, then the worst satellite and its check
+    assert main([a for a in argv if a != "--json"]) in (0, 1)
+    text = capsys.readouterr().out
+    assert "worst case of" in text and "checked on the satellite rebuilt from scratch" in text
+
+
+def test_worst_case_objective_by_default_is_the_least_passing_requirement(design):
+    from reactionboom.cli._robust import worst_objective
+    from reactionboom.robust import run_study
+
+    u = load_uncertainty({"damping.ratio": [0.001, 0.004]}, design=design)  # flexible damping fails most
+    study = run_study(design, u, samples=3, n_modes=2, margins=False)
+    fractions = {s.name: s.fraction for s in study.summaries if s.name != "bandwidth_hz"}
+    chosen = worst_objective(study)
+    assert fractions[chosen] == min(fractions.values()) and chosen == "min_flexible_damping"
+    assert worst_objective(study, "gain_margin") == "gain_margin"
+
+
+def test_worst_case_option_errors(capsys):
+    from reactionboom.cli import main
+
+    for extra, words in ((["--worst-evaluations", "3"], "belongs to --worst-case"),
+                         (["--worst-case", "--worst-evaluations", "-1"], "non-negative"),
+                         (["--plot", "poles"], "give -o FIG")):
+        assert main(["robust", "--samples", "1", *extra]) == 2
+        err = capsys.readouterr().err
+        assert words in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_target_out_of_reach_stops_with_a_reason():
+    # a member's wheel gain margin at 0 (its flexible mode unstable): no multiple of the target reaches it; a
+    # tiny one overflows the ratio; a finite one raises the target by (required / worst) ** AIM (1 + MIN_RAISE)
+    from reactionboom.robust.robust_tuning import AIM, MIN_RAISE, _raise_targets
+
+    names, required, met = ("min_gain_margin_wheel",), np.array([2.0]), np.array([[False]])
+    for worst in (0.0, 1e-250, math.inf):
+        new, reason = _raise_targets({}, names, required, np.array([[worst]]), met, lower_bandwidth=True)
+        assert new is None and reason.startswith("min_gain_margin_wheel would need a nominal target out of reach")
+    new, reason = _raise_targets({}, names, required, np.array([[1.0]]), met, lower_bandwidth=True)
+    assert reason == "" and new["min_gain_margin"] == pytest.approx(2.0 * 2.0 ** AIM * (1 + MIN_RAISE), rel=1e-12)
+    new, reason = _raise_targets({"rigid_damping": 0.99}, ("rigid_damping",), np.array([0.7]), np.array([[0.5]]),
+                                 met, lower_bandwidth=True)
+    assert new is None and reason == "rigid_damping would need a nominal damping target of 1 or more"
