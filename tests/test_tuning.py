@@ -354,6 +354,39 @@ def test_cli_tune_writes_a_loop_without_a_low_pass(tmp_path, capsys):
     assert wheel.roll_off is None or wheel.roll_off.n_states == 0
 
 
+def test_cli_tune_keeps_the_tables_it_does_not_produce(tmp_path, capsys):
+    """Nothing a user wrote is lost: tuning a design file with [uncertainty], [actuators], [sensors] and
+    [noise] tables and writing the result over it keeps those tables, value for value (tomllib of both),
+    dotted keys and inline tables included; the tuned loops are the new ones."""
+    import tomllib
+
+    src = tmp_path / "design.toml"
+    src.write_text('''[uncertainty]
+boom.bending_stiffness = "+-10 %"
+"tip.mass" = "+-5 %"
+damping.ratio = { range = [0.001, 0.01], distribution = "log-uniform" }
+
+[actuators]
+gimbal_torque_limit = "0.005 N*m"
+wheel_speed_limit = "50 rad/s"
+
+[sensors]
+attitude_quantum = "0.005 deg"
+
+[noise]
+torque_psd = "1e-12 N^2*m^2/Hz"
+''', encoding="utf-8")
+    before = tomllib.loads(src.read_text(encoding="utf-8"))
+    status = main(["tune", "--loop", "wheel", "--modes", "4", "--no-diagnose", "--config", str(src),
+                   "--write-config", str(src), "--force"])
+    capsys.readouterr()
+    assert status == 0
+    after = tomllib.loads(src.read_text(encoding="utf-8"))
+    for table in ("uncertainty", "actuators", "sensors", "noise"):
+        assert after[table] == before[table], table
+    assert "wheel_loop" in after and "model" in after
+
+
 def test_cli_tune_writes_a_config_the_other_commands_read(tmp_path, capsys):
     out = tmp_path / "tuned.toml"
     status = main(["tune", "--loop", "wheel", "--modes", "4", "--write-config", str(out), "--json"])

@@ -28,6 +28,7 @@ from ._design import (
     add_model_options,
     build_model,
     design,
+    design_file,
     loops_from_args,
     model_config,
 )
@@ -294,7 +295,7 @@ def robust_tune_command(args, nominal, uncertainty, *, samples: int, requirement
             header = (f"reactionboom tune --uncertainty {args.uncertainty}: {n_modes} {basis} modes\n"
                       f"{result.config_comment()}")
             write_text(args.write_config, design_toml(nominal.config, result.gimbal, result.wheel, n_modes=n_modes,
-                                                      basis=basis, comment=header),
+                                                      basis=basis, comment=header, source=nominal.file),
                        option="--write-config", force=args.force)
             written = True
         else:
@@ -344,7 +345,7 @@ def _write_config(args, model, result) -> bool:
 
     header = f"reactionboom tune --loop {args.loop}: {model.n_modes} {model.basis} modes\n{result.config_comment()}"
     text = design_toml(model_config(args), result.gimbal, result.wheel, n_modes=model.n_modes, basis=model.basis,
-                       comment=header)
+                       comment=header, source=design_file(args))
     write_text(args.write_config, text, option="--write-config", force=args.force)
     return True
 

@@ -3,7 +3,8 @@
 :func:`load_design` is what every command of the command line calls, once: it reads and validates the
 whole file (:func:`reactionboom.config.document.read_design_file`), then builds the loops (this module
 sits at the loops layer).  :func:`design_toml` writes a complete design file (what ``tune
---write-config`` writes): a comment, the loop tables, ``[model]``, then the satellite.
+--write-config`` writes): a comment, the loop tables, ``[model]``, the satellite, then the tables of the
+file it was made from that a tune does not produce (:data:`CARRIED_TABLES`), as they were.
 """
 
 from __future__ import annotations
@@ -14,8 +15,10 @@ from ..loops import DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP, GimbalLoop, WheelLo
 from ..model import DEFAULT_BASIS, DEFAULT_N_MODES, check_basis
 from ..params import Config
 from .document import DesignFile, ModelOptions, model_toml, read_design_file
+from .flight import FLIGHT_TABLES
 from .loops import loops_from_values, loops_toml
-from .satellite import config_toml
+from .reading import tables_toml
+from .satellite import UNCERTAINTY_TABLE, config_toml
 from .spec import Spec, load_spec
 
 
@@ -87,9 +90,16 @@ def load_design(path=None, *, spec=None) -> Design:
     return design_from_file(read_design_file(path), spec=None if spec is None else load_spec(spec))
 
 
+#: Tables of a design file that tuning does not produce (the uncertainty, the flight hardware): a design
+#: written from a file keeps them as they were.
+CARRIED_TABLES = (UNCERTAINTY_TABLE, *FLIGHT_TABLES)
+
+
 def design_toml(config: Config, gimbal: GimbalLoop | None, wheel: WheelLoop | None, *, n_modes: int, basis: str,
-                comment: str = "") -> str:
-    """A complete design file: ``comment`` (``#`` lines), the loop tables, ``[model]`` and the satellite;
+                comment: str = "", source: DesignFile | None = None) -> str:
+    """A complete design file: ``comment`` (``#`` lines), the loop tables, ``[model]``, the satellite and,
+    from ``source`` (the design file it was made from), its :data:`CARRIED_TABLES` as they were;
     :func:`load_design` reads it back to the same design exactly."""
+    carried = "" if source is None else tables_toml(source.raw, CARRIED_TABLES)
     return (loops_toml(gimbal, wheel, comment=comment) + "\n" + model_toml(n_modes, check_basis(basis)) + "\n"
-            + config_toml(config))
+            + config_toml(config) + ("\n" + carried if carried else ""))

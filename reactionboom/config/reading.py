@@ -7,6 +7,8 @@ table, the key and the value as written, and what is accepted, on one line.
 
 from __future__ import annotations
 
+import json
+import math
 import re
 from pathlib import Path
 
@@ -100,3 +102,40 @@ def check_keys(source: str, table: str, entries, accepted) -> dict:
         if key not in accepted:
             raise ConfigError(f"{source}: unknown key {key!r} in [{table}]; accepted keys: {', '.join(accepted)}")
     return entries
+
+
+# --- writing tables back ----------------------------------------------------------------------------
+_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
+
+
+def _toml_key(key: str) -> str:
+    return key if _BARE_KEY.fullmatch(key) else json.dumps(key, ensure_ascii=False)
+
+
+def _toml_value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return {math.inf: "inf", -math.inf: "-inf"}.get(value, "nan" if math.isnan(value) else repr(value))
+    if isinstance(value, str):
+        return json.dumps(value, ensure_ascii=False)  # a TOML basic string (JSON's escapes are TOML's)
+    if isinstance(value, list):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f"{_toml_key(k)} = {_toml_value(v)}" for k, v in value.items()) + " }"
+    raise TypeError(f"no TOML form for {type(value).__name__}")  # dates: no table of the package has one
+
+
+def tables_toml(data: dict, names) -> str:
+    """The tables ``names`` of a parsed TOML document, written back as TOML (``tomllib.loads`` of the text
+    gives the same values; nested tables and dotted keys come back as inline tables).  Tables not in
+    ``data`` are skipped; ``""`` when none is there."""
+    out = []
+    for name in names:
+        if name in data:
+            out.append(f"[{_toml_key(name)}]")
+            out += [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in data[name].items()]
+            out.append("")
+    return "\n".join(out)
