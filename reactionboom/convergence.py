@@ -1,4 +1,5 @@
-"""The pin-free against cantilever study: convergence of each modal basis to the FE referee.
+"""The pin-free against cantilever study: convergence of each modal basis to the FE referee, and the
+per-mode convergence estimate of one model against a larger basis (:func:`mode_convergence`).
 
 For each basis and mode count, the relative error of the first ``k`` resonances (gimbal free) and
 antiresonances (gimbal locked) of ``eps_dot / T_B`` against :mod:`reactionboom.fem`, in free space
@@ -21,6 +22,88 @@ from .progress import Progress, notify
 from .units import HZ
 
 DEFAULT_MODE_COUNTS = (1, 2, 4, 8, 12, 16)
+#: A mode whose frequency moves by more than this (relative) when the basis is enlarged is flagged
+#: not converged (issue 12's bound on every exposed mode against the FE referee).
+CONVERGED_TOLERANCE = 1e-4
+
+
+def reference_mode_count(n_modes: int) -> int:
+    """Size of the larger basis :func:`mode_convergence` compares with: ``n + max(8, n // 2)``."""
+    n = check_n_modes(n_modes)
+    return n + max(8, n // 2)
+
+
+@dataclass(frozen=True, eq=False)
+class ModeConvergence:
+    """Convergence estimate of each resonance and antiresonance of a model against a larger basis.
+
+    Rayleigh-Ritz with nested shape sets converges from above, so ``change = model / larger - 1``
+    is non-negative up to round-off and a *lower bound* of the model's own error: a mode with
+    ``change > tolerance`` is certainly not converged to ``tolerance``; one below it is converged
+    to about ``tolerance`` when the errors fall fast with the mode count (docs/model.md, "Modal
+    bases").
+
+    Attributes
+    ----------
+    basis : str
+    n_modes, reference_modes : int
+        The model's mode count and the larger basis's (:func:`reference_mode_count`).
+    resonance_change, antiresonance_change : ndarray (n_modes,)
+        ``f / f_larger - 1`` per flexible mode, gimbal free and locked.
+    tolerance : float
+        The flagging bound (:data:`CONVERGED_TOLERANCE`).
+    """
+
+    basis: str
+    n_modes: int
+    reference_modes: int
+    resonance_change: np.ndarray
+    antiresonance_change: np.ndarray
+    tolerance: float
+
+    @property
+    def resonance_converged(self) -> np.ndarray:
+        """``|change| <= tolerance`` per resonance (bool array)."""
+        return np.abs(self.resonance_change) <= self.tolerance
+
+    @property
+    def antiresonance_converged(self) -> np.ndarray:
+        """``|change| <= tolerance`` per antiresonance (bool array)."""
+        return np.abs(self.antiresonance_change) <= self.tolerance
+
+    def to_dict(self) -> dict:
+        """JSON-ready (lists of floats and bools)."""
+        return {
+            "reference_modes": self.reference_modes,
+            "tolerance": self.tolerance,
+            "resonance_change": [float(x) for x in self.resonance_change],
+            "antiresonance_change": [float(x) for x in self.antiresonance_change],
+            "resonance_converged": [bool(x) for x in self.resonance_converged],
+            "antiresonance_converged": [bool(x) for x in self.antiresonance_converged],
+        }
+
+
+def mode_convergence(dyn: BoomDynamics, *, reference_modes: int | None = None,
+                     tolerance: float = CONVERGED_TOLERANCE) -> ModeConvergence:
+    """Per-mode convergence of ``dyn``'s resonances and antiresonances against the same satellite,
+    basis and operating point with ``reference_modes`` shapes (default :func:`reference_mode_count`).
+
+    Cheap: one more modal analysis (no FE); with the orbit on, the larger model's equilibrium too.
+    """
+    if not isinstance(dyn, BoomDynamics):
+        raise TypeError(f"dyn must be a BoomDynamics, got {type(dyn).__name__}")
+    n = dyn.n_modes
+    m = reference_mode_count(n) if reference_modes is None else check_n_modes(reference_modes)
+    if m <= n:
+        raise ValueError(f"reference_modes must exceed the model's n_modes = {n}, got {m}")
+    big = BoomDynamics(dyn.config, n_modes=m, basis=dyn.basis, beta0=dyn.beta0, omega_w0=dyn.omega_w0,
+                       foreshortening=dyn.foreshortening)
+    change = {}
+    for gimbal in ("free", "locked"):
+        ours = modal_frequencies(dyn, gimbal).flexible
+        theirs = modal_frequencies(big, gimbal).flexible[: len(ours)]
+        change[gimbal] = ours / theirs - 1
+    return ModeConvergence(dyn.basis, n, m, change["free"], change["locked"], float(tolerance))
 
 
 @dataclass(frozen=True, eq=False)

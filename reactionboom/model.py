@@ -73,11 +73,15 @@ from .errors import ParameterError, check_finite
 from .gyroscopic import flexible_modes, gyroscopic_modes, undamped_gyroscopic_frequencies
 from .params import Config
 
-#: Default modal basis and mode count: the accurate model.  Chosen from the convergence study
-#: against the finite-element referee (docs/model.md, "Modal bases"): with the tip mass in the
-#: clamped-free shapes, 16 modes give the first four resonances and antiresonances to better than
-#: 1e-6 relative.  The paper's model is ``n_modes=4, basis="pin-free"``.
-DEFAULT_BASIS = "cantilever-tip"
+#: Default modal basis and mode count: a model with no artefact mode (issue 12; docs/model.md,
+#: "Modal bases").  The pinned-free-with-tip shapes meet the natural conditions of the coupled
+#: gimbal-free modes (no moment at the pin, the tip mass's shear), so every one of the 16 poles is
+#: converged: frequencies within 3e-8 and gimbal-rate residues within 3e-5 of the finite-element
+#: referee, the top one included (16 clamped-free-with-tip shapes put it at 6.0 Hz instead of 3.45 Hz
+#: with a residue 51 times too large).  The price is the zeros: the antiresonances are 2-6 % high
+#: (``reactionboom modes`` flags them); any N-mode model with N exact poles and residues misses the
+#: residual flexibility of the modes it leaves out.  The paper's model is ``n_modes=4, basis="pin-free"``.
+DEFAULT_BASIS = "pin-free-tip"
 DEFAULT_N_MODES = 16
 
 #: Inputs, in order, with units.

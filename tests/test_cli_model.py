@@ -1,5 +1,6 @@
 """``reactionboom modes`` and ``reactionboom poles`` through ``main(argv)``."""
 
+import dataclasses
 import json
 import math
 
@@ -52,9 +53,68 @@ def test_modes_table_lists_every_mode_with_its_gap(capsys):
     lines = [line for line in out.splitlines() if line.strip()[:1].isdigit()]
     assert len(lines) == 3
     first = lines[0].split()
-    # resonance, pinned-free, gap; antiresonance, clamped-free, gap
-    assert float(first[3]) == pytest.approx(float(first[1]) / float(first[2]) - 1, abs=2e-3)
-    assert float(first[6]) == pytest.approx(float(first[4]) / float(first[5]) - 1, rel=1e-3)
+    # resonance, conv., pinned-free, gap; antiresonance, conv., clamped-free, gap
+    assert float(first[4]) == pytest.approx(float(first[1]) / float(first[3]) - 1, abs=2e-3)
+    assert float(first[8]) == pytest.approx(float(first[5]) / float(first[7]) - 1, rel=1e-3)
+
+
+# --- the default model's table against the FE referee (issue 12, item 2) ----------------------------
+#: Issue 12's bound on every exposed mode: within 1e-4 (relative) of the FE referee.
+EXPOSED_BOUND = 1e-4
+
+
+def check_table_against_referee(data, free, locked):
+    """Every resonance within EXPOSED_BOUND of the referee and not flagged; every antiresonance either
+    within EXPOSED_BOUND or flagged not converged -- and a flag is never false: Rayleigh-Ritz converges
+    from above, so the change against the larger basis is at most the true error (plus the referee's
+    mesh error, below 1e-7 at its default meshes)."""
+    conv = data["convergence"]
+    for name, ref in (("resonance", free), ("antiresonance", locked)):
+        error = np.asarray(data[f"{name}s_hz"]) * 2 * math.pi / ref[: data["n_modes"]] - 1
+        converged = np.asarray(conv[f"{name}_converged"])
+        change = np.asarray(conv[f"{name}_change"])
+        assert np.all(converged | (np.abs(error) > EXPOSED_BOUND)), name
+        assert np.all(np.abs(error[converged]) < EXPOSED_BOUND), name
+        assert np.all(change <= np.abs(error) + 1e-7), name
+    assert all(conv["resonance_converged"])  # the poles are the exposed modes: all of them
+    return conv
+
+
+def test_default_modes_table_is_within_1e4_of_the_fe_referee(capsys):
+    """Orbit off (the free-space referee) and on (the tilted Hill-frame referee: the nominal gimbal offset
+    tilts the orbit equilibrium): 16 pin-free-tip modes put every resonance within 3e-8 and 7e-6 of it
+    (measured); the antiresonances are 2-6 % high and every one is flagged."""
+    from reactionboom import fem
+    from reactionboom.fem import tilted
+
+    _, out, _ = run(capsys, "modes", "--orbit-rate", "0", "--json")
+    data = json.loads(out)
+    assert (data["n_modes"], data["basis"]) == (rb.DEFAULT_N_MODES, rb.DEFAULT_BASIS)
+    ref = fem.system_frequencies(dataclasses.replace(rb.nominal(), orbit=rb.params.Orbit(0.0)), n_modes=16)
+    conv = check_table_against_referee(data, ref.free, ref.locked)
+    assert not any(conv["antiresonance_converged"])
+    _, out, _ = run(capsys, "modes", "--json")
+    ref = tilted.tilted_frequencies(rb.nominal(), n_modes=16)
+    check_table_against_referee(json.loads(out), ref.free, ref.locked)
+
+
+def test_modes_flags_the_old_defaults_artefact(capsys):
+    """16 cantilever-with-tip modes: the top resonance (6.0 Hz for 3.45) and the ones below it that are off
+    by more than 1e-4 are flagged; the antiresonances (within 1e-7) are not."""
+    from reactionboom import fem
+
+    status, out, _ = run(capsys, "modes", "--basis", "cantilever-tip", "--orbit-rate", "0")
+    assert status == 0
+    rows = [line.split() for line in out.splitlines() if line.strip()[:1].isdigit()]
+    assert rows[-1][2].endswith("!") and not any(row[6].endswith("!") for row in rows)
+    assert "not converged to 0.0001: resonances 9, 10, 11, 12, 13, 14, 15, 16" in out
+    _, out, _ = run(capsys, "modes", "--basis", "cantilever-tip", "--orbit-rate", "0", "--json")
+    ref = fem.system_frequencies(dataclasses.replace(rb.nominal(), orbit=rb.params.Orbit(0.0)), n_modes=16)
+    data = json.loads(out)
+    conv = data["convergence"]
+    error = np.asarray(data["resonances_hz"]) * 2 * math.pi / ref.free - 1
+    assert error[-1] > 0.7 and not conv["resonance_converged"][-1]
+    assert np.all(np.asarray(conv["resonance_change"]) <= error + 1e-7)
 
 
 @pytest.mark.parametrize(

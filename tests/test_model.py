@@ -403,9 +403,40 @@ def test_frequencies_converge_from_above_to_the_fe_referee(basis, referee):
 
 
 def test_default_model_matches_the_referee_to_1e6(referee):
+    # the default (16 pin-free-tip modes) has its poles converged, the cantilever-tip basis its zeros
     model = rb.BoomModel(FREE_SPACE)
     np.testing.assert_allclose(model.resonances().flexible[:4], referee.free, rtol=1e-6)
-    np.testing.assert_allclose(model.antiresonances().flexible[:4], referee.locked, rtol=1e-6)
+    cantilever = rb.BoomModel(FREE_SPACE, n_modes=16, basis="cantilever-tip")
+    np.testing.assert_allclose(cantilever.resonances().flexible[:4], referee.free, rtol=1e-6)
+    np.testing.assert_allclose(cantilever.antiresonances().flexible[:4], referee.locked, rtol=1e-6)
+
+
+def gimbal_rate_residues(dyn):
+    """Undamped gimbal-free modes (orbit off) and the residue of ``eps_dot / T_B`` at each,
+    ``(c . w_k)^2`` with ``w_k`` mass-normalised on the momentum-free subspace and ``c`` the gimbal
+    angle's row there (collocated: the torque's generalised force is the same row)."""
+    from reactionboom.gyroscopic import flexible_modes
+    from reactionboom.model import reduced_mechanics
+
+    M, _, K, _ = reduced_mechanics(dyn, "free", damped=False)
+    omega, w, _ = flexible_modes(M, K[2:, 2:], n_rigid=2)
+    c = dyn.modes.root_slope - np.linalg.solve(M[:2, :2], M[:2, 2:])[1]
+    return omega, (c @ w) ** 2
+
+
+def test_every_pole_of_the_default_model_is_converged():
+    """Issue 12: every gimbal-free mode of the default model within 1e-4 of the FE referee in
+    frequency and 1e-2 in gimbal-rate residue (the referee's residue: its mass-normalised shape's root
+    rotation relative to the vehicle, squared).  Measured: 2.6e-8 and 3.0e-5 at the top mode; the old
+    default (16 cantilever-tip shapes) put its top mode 74 % high with a residue 51 times too large."""
+    omega_fe, shapes, (_, _, _, names) = fem.natural_modes(FREE_SPACE, "free", n_modes=16)
+    residue_fe = (shapes[names.index("psi0")] - shapes[names.index("theta")]) ** 2
+    omega, residue = gimbal_rate_residues(rb.BoomModel(FREE_SPACE).dynamics)
+    assert len(omega) == rb.DEFAULT_N_MODES == 16
+    np.testing.assert_allclose(omega, omega_fe, rtol=1e-4)
+    np.testing.assert_allclose(residue, residue_fe, rtol=1e-2)
+    omega, residue = gimbal_rate_residues(BoomDynamics(FREE_SPACE, n_modes=16, basis="cantilever-tip"))
+    assert omega[-1] / omega_fe[-1] - 1 > 0.7 and residue[-1] / residue_fe[-1] > 40
 
 
 def test_tip_mass_bases_beat_the_uniform_ones(referee):

@@ -69,6 +69,9 @@ def test_frequencies_are_the_eigenvalues_of_the_state_space_model(g1, g2):
 
 @pytest.mark.parametrize("args", [["--orbit-rate", "1000 rev/day"], ["--orbit-rate", "1 rev/s"]])
 def test_fast_orbits_are_one_line_errors(capsys, args):
-    assert main(["modes", *args]) == 2
+    # Newton's method fails there in the cantilever-tip basis (beta and W nearly redundant in inertia);
+    # the default pin-free-tip basis finds the tilted equilibrium (tip 9 mm and 7.5 mm, theta -0.26 and
+    # -0.30 rad), so the failure path is exercised with the cantilever basis
+    assert main(["modes", "--basis", "cantilever-tip", *args]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no orbit equilibrium" in err[0]

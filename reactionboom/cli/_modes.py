@@ -13,7 +13,9 @@ def register(sub) -> None:
         help="resonances and antiresonances of gimbal rate over gimbal torque beside the classical boom",
         description="Per flexible mode: the resonance of eps_dot/T_B (gimbal free), the classical "
         "pinned-free boom-with-tip frequency and their relative gap; the antiresonance (gimbal "
-        "locked), the classical clamped-free frequency and their gap. Undamped natural frequencies, Hz.",
+        "locked), the classical clamped-free frequency and their gap. Undamped natural frequencies, Hz. "
+        "Beside each frequency, its convergence estimate: the relative change against the same basis with "
+        "more modes (n + max(8, n/2)); a '!' flags a mode that moves by more than 1e-4 (not converged).",
     )
     add_model_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -41,7 +43,10 @@ def register(sub) -> None:
 
 
 def modes_table(model) -> dict:
-    """The ``modes`` report as a dict of lists (Hz)."""
+    """The ``modes`` report as a dict of lists (Hz), with the per-mode convergence estimate
+    (:func:`reactionboom.convergence.mode_convergence`) under ``"convergence"``."""
+    from ..convergence import mode_convergence
+
     res, anti = model.resonances(), model.antiresonances()
     classical = model.classical_frequencies()
     return {
@@ -55,6 +60,7 @@ def modes_table(model) -> dict:
         "cantilever_hz": list(classical["clamped-free"] * (1 / HZ)),
         "librations_free_hz": list(res.librations * (1 / HZ)),
         "librations_locked_hz": list(anti.librations * (1 / HZ)),
+        "convergence": mode_convergence(model.dynamics).to_dict(),
     } | _libration_status(res, anti)
 
 
@@ -85,6 +91,19 @@ def _libration_text(table, name) -> str:
     return ", ".join(parts)
 
 
+def _convergence_text(table) -> str:
+    """The footnote on the convergence columns: what they compare and which modes are flagged."""
+    conv = table["convergence"]
+    flagged = {name: [str(k) for k, ok in enumerate(conv[f"{name}_converged"], 1) if not ok]
+               for name in ("resonance", "antiresonance")}
+    head = (f"conv.: change against {conv['reference_modes']} {table['basis']} modes (a lower bound of the "
+            f"error); ! = not converged to {conv['tolerance']:g}")
+    if not any(flagged.values()):
+        return head + ": every mode converged"
+    parts = [f"{name}s {', '.join(ks)}" for name, ks in flagged.items() if ks]
+    return head + ": " + "; ".join(parts)
+
+
 def run_modes(args) -> int:
     design_file(args)  # the whole file is validated, loop tables included
     table = modes_table(build_model(args))
@@ -95,12 +114,16 @@ def run_modes(args) -> int:
         f"basis {table['basis']}, {table['n_modes']} modes, orbit rate {table['orbit_rate']:.6g} rad/s, "
         f"damping ratio {table['damping_ratio']:g}; undamped natural frequencies in Hz"
     )
-    print(f"{'mode':>4}  {'resonance':>12} {'pinned-free':>12} {'gap':>10}   "
-          f"{'antiresonance':>13} {'clamped-free':>12} {'gap':>10}")
-    rows = zip(table["resonances_hz"], table["pin_free_hz"], table["antiresonances_hz"], table["cantilever_hz"],
-               strict=True)
-    for k, (r, pf, a, cf) in enumerate(rows, 1):
-        print(f"{k:>4}  {r:>12.6g} {pf:>12.6g} {r / pf - 1:>+10.3e}   {a:>13.6g} {cf:>12.6g} {a / cf - 1:>+10.3e}")
+    conv = table["convergence"]
+    print(f"{'mode':>4}  {'resonance':>12} {'conv.':>9}  {'pinned-free':>12} {'gap':>10}   "
+          f"{'antiresonance':>13} {'conv.':>9}  {'clamped-free':>12} {'gap':>10}")
+    rows = zip(table["resonances_hz"], conv["resonance_change"], conv["resonance_converged"], table["pin_free_hz"],
+               table["antiresonances_hz"], conv["antiresonance_change"], conv["antiresonance_converged"],
+               table["cantilever_hz"], strict=True)
+    for k, (r, rc, rok, pf, a, ac, aok, cf) in enumerate(rows, 1):
+        print(f"{k:>4}  {r:>12.6g} {rc:>9.1e}{' ' if rok else '!'} {pf:>12.6g} {r / pf - 1:>+10.3e}   "
+              f"{a:>13.6g} {ac:>9.1e}{' ' if aok else '!'} {cf:>12.6g} {a / cf - 1:>+10.3e}")
+    print(_convergence_text(table))
     if table["librations_free_hz"]:
         print("gravity-gradient librations (Hz): gimbal free " + _libration_text(table, "free")
               + "; gimbal locked " + _libration_text(table, "locked"))
