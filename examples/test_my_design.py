@@ -33,14 +33,14 @@ def test_poles_within_the_requirements():
 
 # pinned from the tuned design (reactionboom.tuning.pole_groups on design.toml), upper half-plane
 EXPECTED = [
-    ("wheel", -1.1239612564e-04 + 0.0000000000e00j),  # 1.789e-05 Hz, zeta 1
-    ("libration 2", -1.3399246732e-04 + 2.3146390385e-04j),  # boom libration, 4.257e-05 Hz, zeta 0.501
-    ("libration 1", -7.1559825074e-04 + 7.2719241811e-04j),  # attitude pair, 1.624e-04 Hz, zeta 0.7014
-    ("filter", -9.2587193957e-04 + 1.0938372387e-03j),  # angle filter, 2.281e-04 Hz, zeta 0.6461
-    ("filter", -3.9717968486e-03 + 3.7747842349e-03j),  # rate filter, 8.721e-04 Hz, zeta 0.7249
-    ("flexible 1", -3.6383450874e-04 + 8.5630180846e-02j),  # 0.01363 Hz, zeta 0.0042
-    ("flexible 2", -1.6816624649e-03 + 3.3960257449e-01j),  # 0.05405 Hz, zeta 0.0049
-    ("flexible 3", -3.8071847696e-03 + 7.6288634638e-01j),  # 0.1214 Hz, zeta 0.0050
+    ("wheel", -1.1239977836e-04 + 0.0000000000e00j),  # 1.789e-05 Hz, zeta 1
+    ("libration 2", -1.3392583660e-04 + 2.3134880129e-04j),  # boom libration, 4.254e-05 Hz, zeta 0.501
+    ("libration 1", -7.5972253596e-04 + 7.0899047175e-04j),  # attitude pair, 1.654e-04 Hz, zeta 0.7311
+    ("filter", -9.2402451870e-04 + 1.1161537010e-03j),  # angle filter, 2.306e-04 Hz, zeta 0.6377
+    ("filter", -3.9322855307e-03 + 3.7386515356e-03j),  # rate filter, 8.636e-04 Hz, zeta 0.7247
+    ("flexible 1", -3.6050675080e-04 + 8.5630500748e-02j),  # 0.01363 Hz, zeta 0.0042
+    ("flexible 2", -1.6808166439e-03 + 3.3960256115e-01j),  # 0.05405 Hz, zeta 0.0049
+    ("flexible 3", -3.8068083992e-03 + 7.6288618852e-01j),  # 0.1214 Hz, zeta 0.0050
 ]
 
 
