@@ -1,17 +1,20 @@
 """Benchmark: the default model against the old one (16 cantilever-with-tip modes), in one process.
 
 Issue 12, item 2.  The old default's top gimbal-free mode was a Ritz artefact (6.0 Hz instead of
-3.45 Hz, gimbal-rate residue 51 times too large); it set the nonlinear integrator's step and the
-unfiltered delay-study limit.  Printed, for both models:
+3.45 Hz, gimbal-rate residue 51 times too large); it set the nonlinear integrator's default step and
+the unfiltered delay-study limit.  Printed, for both models, with the same code:
 
-* the nonlinear closed-loop response (``reactionboom step --nonlinear --duration 2000``: the default
-  loops, an attitude step): wall time, the integrator step, and its accuracy, measured as the
-  largest difference of every signal against the same model at half the step (relative to the
-  signal's peak); the ratio of the wall times;
+* the nonlinear closed-loop response of ``reactionboom step --nonlinear --duration 2000`` (the
+  default loops, the default attitude step; 4001 samples, every 0.5 s, so that every step below
+  lands on them): CPU time (``time.process_time``: the machine is shared), the integrator step and
+  its accuracy, the largest difference of any signal against the same model at half the step,
+  relative to the signal's peak (the hold is second order, so that is 3/4 of the error).  Each model
+  at its default step, and the new one at the largest step dividing the 0.1 s delay whose error is
+  no larger than the old model's at its default step (the old one fails to converge above it);
 * the unfiltered delay-study limit (``max_rate_gain``, rate loop alone) at 0.1, 0.5 and 1 s against
   30 and 40 pin-free-tip modes.
 
-Run: ``OPENBLAS_NUM_THREADS=1 python benchmarks/bench_default_model.py``.
+Run: ``OPENBLAS_NUM_THREADS=1 python benchmarks/bench_default_model.py`` (about 5 minutes).
 """
 
 import time
@@ -25,38 +28,48 @@ from reactionboom.response import SIGNALS, nonlinear_response
 
 OLD = {"n_modes": 16, "basis": "cantilever-tip"}
 NEW = {"n_modes": rb.DEFAULT_N_MODES, "basis": rb.DEFAULT_BASIS}
+DURATION, POINTS = 2000.0, 4001
 
 
-def timed_response(model, **options):
-    start = time.perf_counter()
-    resp = nonlinear_response(model, DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP, duration=2000.0, **options)
-    return resp, time.perf_counter() - start
+def timed_response(model, step=None):
+    start = time.process_time()
+    resp = nonlinear_response(model, DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP, duration=DURATION, points=POINTS,
+                              step=step)
+    return resp, time.process_time() - start
 
 
 def step_error(resp, half):
     """Largest difference over the signals, each relative to its peak, between two step sizes."""
-    worst = 0.0
-    for name in SIGNALS:
-        a, b = resp.signals[name], half.signals[name]
-        worst = max(worst, float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300)))
-    return worst
+    assert np.allclose(resp.time, half.time)
+    return max(float(np.max(np.abs(resp.signals[n] - half.signals[n])) / max(np.max(np.abs(half.signals[n])), 1e-300))
+               for n in SIGNALS)
+
+
+def measure(name, model, step=None):
+    resp, seconds = timed_response(model, step)
+    half, _ = timed_response(model, resp.step / 2)
+    error = step_error(resp, half)
+    print(f"  {name}: {seconds:.2f} s CPU, step {resp.step:.4g} s, step-halving error {error:.2e} of the peaks "
+          f"({resp.method.split(', ')[2]})", flush=True)
+    return seconds, error
 
 
 def main():
     config = rb.nominal()
-    rows = {}
-    for name, options in (("old", OLD), ("new", NEW)):
-        model = rb.BoomModel(config, **options)
-        resp, seconds = timed_response(model)
-        half, _ = timed_response(model, step=resp.step / 2)
-        rows[name] = (seconds, resp.step, step_error(resp, half))
-        top = max(p.natural_frequency for p in model.poles()) / (2 * np.pi)
-        print(f"{name}: {options['n_modes']} {options['basis']} modes, fastest pole {top:.4g} Hz: "
-              f"step --nonlinear --duration 2000 in {seconds:.2f} s, integrator step {resp.step:.4g} s, "
-              f"step-halving error {rows[name][2]:.2e} of the peaks")
-    print(f"speed-up (old / new wall time): {rows['old'][0] / rows['new'][0]:.1f}x")
+    old, new = rb.BoomModel(config, **OLD), rb.BoomModel(config, **NEW)
+    for model in (old, new):
+        model.linearize()  # assembled before the clock starts
+    print(f"step --nonlinear --duration {DURATION:g} (default loops, attitude step):")
+    t_old, e_old = measure("old, 16 cantilever-tip modes, default step", old)
+    t_new, e_new = measure("new, 16 pin-free-tip modes, default step", new)
+    print(f"  speed-up at the default steps: {t_old / t_new:.1f}x (new error {e_new / e_old:.2g} of the old)")
+    for m in (1, 2, 3, 4):
+        t_eq, e_eq = measure(f"new at step {DEFAULT_GIMBAL_LOOP.delay:g} / {m} s", new, DEFAULT_GIMBAL_LOOP.delay / m)
+        if e_eq <= e_old:
+            print(f"  speed-up for the same accuracy: {t_old / t_eq:.1f}x", flush=True)
+            break
     print("unfiltered delay-study limit D_B (N m s), rate loop alone:")
-    models = {"old": rb.BoomModel(config, **OLD), "new": rb.BoomModel(config, **NEW),
+    models = {"old": old, "new": new,
               "30 pin-free-tip": rb.BoomModel(config, n_modes=30, basis="pin-free-tip"),
               "40 pin-free-tip": rb.BoomModel(config, n_modes=40, basis="pin-free-tip")}
     for delay in (0.1, 0.5, 1.0):
@@ -65,7 +78,7 @@ def main():
             lim = max_rate_gain(model, delay)
             flag = ", truncation-limited" if lim.truncation_limited else ""
             parts.append(f"{name} {lim.value:.4g} ({lim.mode}{flag})")
-        print(f"  delay {delay:g} s: " + "; ".join(parts))
+        print(f"  delay {delay:g} s: " + "; ".join(parts), flush=True)
 
 
 if __name__ == "__main__":

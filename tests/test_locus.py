@@ -215,11 +215,13 @@ def test_no_delay_no_filter_has_no_rate_limit(model8):
 
 
 def test_truncation_flag_of_the_delay_study():
-    """The default basis (16 cantilever-with-tip modes) puts its top gimbal-free mode at 6.0 Hz instead of
-    3.45 Hz with a fifty times too large gimbal-rate residue, and that mode sets the unfiltered rate limit at
-    0.1 s: flagged.  The 1 mHz roll-off moves the limit to the first mode, and 30 pin-free-tip modes converge
-    it (0.068 N m s, set below their top two modes): neither flagged."""
-    model = rb.BoomModel(rb.nominal())
+    """The old default basis (16 cantilever-with-tip modes) puts its top gimbal-free mode at 6.0 Hz instead
+    of 3.45 Hz with a fifty times too large gimbal-rate residue, and that mode sets the unfiltered rate limit
+    at 0.1 s: flagged.  The 1 mHz roll-off moves the limit to the first mode, and 30 pin-free-tip modes
+    converge it (0.068 N m s, set below their top two modes): neither flagged.  The default model (16
+    pin-free-tip modes, all converged) puts it at 0.095 N m s, set by its top mode: flagged too, rightly (the
+    limit of the boom is set by mode 19, at 4.9 Hz, outside a 16-mode model)."""
+    model = rb.BoomModel(rb.nominal(), n_modes=16, basis="cantilever-tip")
     lim = max_rate_gain(model, 0.1)
     assert lim.truncation_limited and lim.mode == "flexible 16"
     assert 0.0025 < lim.value < 0.003
@@ -230,6 +232,8 @@ def test_truncation_flag_of_the_delay_study():
     converged = max_rate_gain(rb.BoomModel(rb.nominal(), n_modes=30, basis="pin-free-tip"), 0.1)
     assert not converged.truncation_limited and converged.mode not in ("flexible 29", "flexible 30")
     assert 0.065 < converged.value < 0.072 and converged.value > 20 * lim.value
+    default = max_rate_gain(rb.BoomModel(rb.nominal()), 0.1)
+    assert default.truncation_limited and default.mode == "flexible 16" and 0.09 < default.value < 0.1
 
 
 def first_order_rate_limits(model, delay):
