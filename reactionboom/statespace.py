@@ -53,7 +53,11 @@ class BoomModel:
         Number of flexible boom modes (default :data:`DEFAULT_N_MODES`).
     basis : str
         ``"pin-free"``, ``"cantilever"``, ``"pin-free-tip"`` or ``"cantilever-tip"`` (default
-        :data:`DEFAULT_BASIS`).
+        :data:`DEFAULT_BASIS`, ``"pin-free-tip"``: every pole converged, antiresonances a few per cent
+        high).  Any choice gives the plain Rayleigh-Ritz model of the first ``n_modes`` shapes of that
+        basis; ``"cantilever-tip"`` has converged antiresonances and unconverged top resonances (its
+        top mode about 70 % high).  :func:`reactionboom.convergence.mode_convergence` (and
+        ``reactionboom modes``) says which modes are converged (docs/model.md, "Modal bases").
     beta0 : float
         Boom angle relative to the vehicle at the operating point (rad).
 
