@@ -28,9 +28,13 @@ CONVERGED_TOLERANCE = 1e-4
 
 
 def reference_mode_count(n_modes: int) -> int:
-    """Size of the larger basis :func:`mode_convergence` compares with: ``n + max(8, n // 2)``."""
-    n = check_n_modes(n_modes)
-    return n + max(8, n // 2)
+    """Size of the larger basis :func:`mode_convergence` compares with: ``n + 8``.
+
+    Eight more shapes move every unconverged mode of the registered bases by well over the 1e-4
+    flag (the pin-free-tip antiresonances by 6e-3 to 3e-2 at n = 16, the cantilever-tip top
+    resonance by 0.7), and keep the cost of the larger model (its foreshortening moments grow as
+    ``n^4``) near that of the model itself."""
+    return check_n_modes(n_modes) + 8
 
 
 @dataclass(frozen=True, eq=False)

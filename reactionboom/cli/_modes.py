@@ -15,7 +15,7 @@ def register(sub) -> None:
         "pinned-free boom-with-tip frequency and their relative gap; the antiresonance (gimbal "
         "locked), the classical clamped-free frequency and their gap. Undamped natural frequencies, Hz. "
         "Beside each frequency, its convergence estimate: the relative change against the same basis with "
-        "more modes (n + max(8, n/2)); a '!' flags a mode that moves by more than 1e-4 (not converged).",
+        "more modes (n + 8); a '!' flags a mode that moves by more than 1e-4 (not converged).",
     )
     add_model_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
