@@ -383,10 +383,16 @@ def test_cli_margins_gains_delay_and_no_roll_off(capsys):
     assert status == 0
     data = json.loads(out)
     assert data["stable"] is True and data["rate_gain_limit"]["delay_s"] == 0.5
-    # unfiltered, the default basis's top mode sets the delay study: flagged where the study is printed
-    status, out, _ = run(capsys, "margins", "--no-roll-off", "gimbal", "--gains", "D_B=0.002", "--delay", "0.5")
+    # unfiltered, the old default basis's top mode (16 cantilever-tip modes: an artefact at 6 Hz) sets the
+    # delay study: flagged where the study is printed
+    status, out, _ = run(capsys, "margins", "--no-roll-off", "gimbal", "--gains", "D_B=0.002", "--delay", "0.5",
+                         "--basis", "cantilever-tip")
     assert status == 0 and "closed loop stable" in out
     assert "[truncation-limited]" in out and "flexible 16" in out and "pin-free-tip" in out
+    # the default model (16 pin-free-tip modes, converged) puts it at flexible 9, 0.0702 N m s: not flagged
+    status, out, _ = run(capsys, "margins", "--no-roll-off", "gimbal", "--gains", "D_B=0.002", "--delay", "0.5")
+    assert status == 0 and "closed loop stable" in out
+    assert "[truncation-limited]" not in out and "D_B < 0.0701" in out and "set by flexible 9" in out
     status, out, _ = run(capsys, "margins", "--no-roll-off", "gimbal", "--json")
     data = json.loads(out)
     assert data["stable"] is False and "UNSTABLE" in data["note"]
