@@ -151,9 +151,12 @@ def test_gimbal_loop_alone_and_with_the_orbit_off():
     assert r.feasible
 
 
-def test_infeasible_bandwidth_is_reported_with_the_requirement_that_fails(nominal4):
+def test_infeasible_bandwidth_is_reported_with_the_requirement_that_fails():
     """A bandwidth at the first flexible resonance with a 1 s delay: not feasible, and the reason names
-    the failed requirements and the highest bandwidth the delay allows."""
+    the failed requirements and the highest bandwidth the delay allows.  Four cantilever-tip modes (the
+    default basis before issue 12), whose first antiresonance is converged (0.002054 Hz; four
+    pin-free-tip modes put it 7 % high)."""
+    nominal4 = rb.BoomModel(rb.nominal(), n_modes=4, basis="cantilever-tip")
     r = tune_gimbal_loop(nominal4, bandwidth_hz=0.01, delay=1.0)
     assert not r.feasible
     failed = {q.name for q in r.failed}
