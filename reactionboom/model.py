@@ -73,10 +73,14 @@ from .errors import ParameterError, check_finite
 from .gyroscopic import flexible_modes, gyroscopic_modes, undamped_gyroscopic_frequencies
 from .params import Config
 
-#: Default modal basis and mode count: the accurate model.  Chosen from the convergence study
-#: against the finite-element referee (docs/model.md, "Modal bases"): with the tip mass in the
-#: clamped-free shapes, 16 modes give the first four resonances and antiresonances to better than
-#: 1e-6 relative.  The paper's model is ``n_modes=4, basis="pin-free"``.
+#: Default modal basis and mode count (docs/model.md, "Modal bases"): 16 clamped-free-with-tip shapes,
+#: whose antiresonances (the zeros of the collocated loop) are converged to 1e-7 and resonances 1-8 to
+#: 1e-4, but whose top resonances are not (the 16th at 6.0 Hz instead of 3.45 Hz with a gimbal-rate
+#: residue 51 times too large; ``reactionboom modes`` flags them).  ``basis="pin-free-tip"`` is the
+#: converse: every pole and residue converged (frequencies within 3e-8, residues within 3e-5 of the
+#: finite-element referee), the antiresonances 2-6 % high.  No N-mode model has both: N exact poles and
+#: residues miss the residual flexibility of the modes left out, which sets the zeros.  The paper's
+#: model is ``n_modes=4, basis="pin-free"``.
 DEFAULT_BASIS = "cantilever-tip"
 DEFAULT_N_MODES = 16
 

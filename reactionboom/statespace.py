@@ -53,7 +53,11 @@ class BoomModel:
         Number of flexible boom modes (default :data:`DEFAULT_N_MODES`).
     basis : str
         ``"pin-free"``, ``"cantilever"``, ``"pin-free-tip"`` or ``"cantilever-tip"`` (default
-        :data:`DEFAULT_BASIS`).
+        :data:`DEFAULT_BASIS`, ``"cantilever-tip"``: converged antiresonances, its top resonances not
+        (the top mode about 70 % high)).  Any choice gives the plain Rayleigh-Ritz model of the first
+        ``n_modes`` shapes of that basis; ``"pin-free-tip"`` has every pole and residue converged and
+        its antiresonances a few per cent high.  :func:`reactionboom.convergence.mode_convergence` (and
+        ``reactionboom modes``) says which modes are converged (docs/model.md, "Modal bases").
     beta0 : float
         Boom angle relative to the vehicle at the operating point (rad).
 
