@@ -100,8 +100,8 @@ def test_pin_free_tip_modes_table_is_within_1e4_of_the_fe_referee(capsys):
 
 
 def test_modes_flags_the_defaults_artefact(capsys):
-    """16 cantilever-with-tip modes (the default): the top resonance (6.0 Hz for 3.45) and the ones below it that are off
-    by more than 1e-4 are flagged; the antiresonances (within 1e-7) are not."""
+    """16 cantilever-with-tip modes (the default): the top resonance (6.0 Hz for 3.45) and the ones below it
+    that are off by more than 1e-4 are flagged; the antiresonances (within 1e-7) are not."""
     from reactionboom import fem
 
     status, out, _ = run(capsys, "modes", "--basis", "cantilever-tip", "--orbit-rate", "0")

@@ -426,8 +426,8 @@ def gimbal_rate_residues(dyn):
 
 
 def test_every_pole_of_the_pin_free_tip_model_is_converged():
-    """Issue 12: every gimbal-free mode of 16 pin-free-tip modes (the artefact-free model) within 1e-4 of the FE referee in
-    frequency and 1e-2 in gimbal-rate residue (the referee's residue: its mass-normalised shape's root
+    """Issue 12: every gimbal-free mode of 16 pin-free-tip modes (the artefact-free model) within 1e-4 of the
+    FE referee in frequency and 1e-2 in gimbal-rate residue (the referee's residue: its mass-normalised shape's root
     rotation relative to the vehicle, squared).  Measured: 2.6e-8 and 3.0e-5 at the top mode; the
     default (16 cantilever-tip shapes) put its top mode 74 % high with a residue 51 times too large."""
     omega_fe, shapes, (_, _, _, names) = fem.natural_modes(FREE_SPACE, "free", n_modes=16)

@@ -22,6 +22,10 @@ from reactionboom.robust.worst import box_points, objective_value, rebuild, wors
 from reactionboom.statespace import BoomModel
 from reactionboom.tuning import evaluate_loops
 
+#: One pytest-xdist worker runs this file (pyproject's --dist loadgroup): its module fixture (a nominal
+#: tuning and a worst-case search, ~1 min) is built once, not once per worker.
+pytestmark = pytest.mark.xdist_group("test_robust_worst")
+
 N_MODES = 4
 
 

@@ -34,6 +34,10 @@ from reactionboom.response import linear_response
 from reactionboom.testing import assert_poles_within
 from reactionboom.tuning import tune_gimbal_loop, tune_loops, tune_wheel_loop
 
+#: One pytest-xdist worker runs this file (pyproject's --dist loadgroup): its module fixtures (the tuned
+#: 4-mode loops) are built once, not once per worker.
+pytestmark = pytest.mark.xdist_group("test_tuning")
+
 HZ = 2 * math.pi
 
 
