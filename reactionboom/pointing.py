@@ -259,7 +259,7 @@ class PointingBudget:
                  "mean square)"]
         for b in self.outputs.values():
             big = ", ".join(f"{s} {100 * v:.3g} %" for s, v in b.largest())
-            lines.append(f"{b.name:<9}{b.unit:>7}{b.mean:>13.4g}{b.rms:>13.4g}{b.total:>13.4g}  {big}")
+            lines.append(f"{b.name:<9}{b.unit:>7}{b.mean + 0.0:>13.4g}{b.rms:>13.4g}{b.total:>13.4g}  {big}")
         theta = self.outputs.get("theta")
         if theta is not None and theta.modes:
             var = sum(theta.modes.values())
