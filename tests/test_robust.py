@@ -156,7 +156,10 @@ def test_single_parameter_study_reproduces_the_root_locus_sweep(design, paramete
                     refine=False)
     for i, sample in enumerate(study.samples):
         ours = np.sort_complex(np.array([p.value for p in sample.poles]))
-        assert np.array_equal(ours, np.sort_complex(rl.loci[i]))  # the same closed-loop matrix: exactly
+        # the same closed-loop matrix; both paths report its eigenvalues through reactionboom.spectrum, each
+        # within 1e-9 relative of the exact ones (its stated bound, REFINE_BOUND and the refinement), so
+        # within 2e-9 of each other; exact zeros are exact in both
+        np.testing.assert_allclose(ours, np.sort_complex(rl.loci[i]), rtol=2e-9, atol=0.0)
 
 
 def test_monte_carlo_agrees_with_a_brute_force_loop(design):
