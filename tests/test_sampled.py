@@ -389,3 +389,14 @@ def test_help_of_the_sampling_commands_does_not_import_control():
             "print(sorted({m.split('.')[0] for m in sys.modules} & {'control', 'matplotlib'}))")
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert result.stdout.strip().splitlines()[-1] == "[]", result.stdout + result.stderr
+
+
+def test_the_command_lines_copies_of_the_choices_agree():
+    """The CLI keeps its own lists (so that --help imports neither control nor scipy.signal): they must be the
+    library's."""
+    from reactionboom import export, sampled
+    from reactionboom.cli import _discretize, _export
+
+    assert _discretize.METHODS == sampled.METHODS
+    assert _discretize.DELAY_TREATMENTS == sampled.DELAY_TREATMENTS
+    assert tuple(_export.SUFFIXES) == export.FORMATS
