@@ -262,3 +262,47 @@ def test_closed_loop_librations_agree_with_the_referee(which, g1):
     for s in np.r_[slow, ours[np.argsort(np.abs(ours - 0.0856j))[:1]]]:
         nearest = ref[np.argmin(np.abs(ref - s))]
         assert abs(s - nearest) <= 3e-7 * abs(nearest), (s, nearest)
+
+
+#: Closed-loop poles (1/s) the loops act on: below 3.3 Hz (the 16th gimbal-free mode is 3.45 Hz).
+_BAND = 2 * np.pi * 3.3
+#: Requirement on every closed-loop pole in that band (relative): the basis truncation is
+#: deterministic (no rounding in it), measured 1.9e-4 (default loops) and 4.5e-4 (design) at the top
+#: of the band; the referee's mesh error at 80 elements is below 8e-5 there (against 160 elements).
+_CLOSED_LOOP_BAND_TOLERANCE = 1e-3
+
+
+@pytest.mark.parametrize("which", ["default", "design"])
+def test_the_default_basis_gives_every_closed_loop_pole_of_the_band(which):
+    """Why the default is 16 clamped-free-with-tip shapes and not the artefact-free 16
+    pinned-free-with-tip ones (docs/model.md, "Poles against zeros"): with the loops closed the gimbal
+    is nearly locked at the boom's frequencies, so the closed-loop flexible poles sit near the
+    antiresonances, which only the default basis converges.  Orbit on, g1 = 3 ft, no damping, both
+    loops, no delay or filters; against the tilted referee at 80 elements.
+
+    * default: every closed-loop pole below 3.3 Hz within 1e-3 of the referee, and the one pole of
+      the model with no referee pole near it is real and above 30 Hz (the top shape's residual
+      flexibility: the overdamped branch of the 6 Hz artefact; measured -663 and -341 1/s);
+    * pinned-free-with-tip: every closed-loop flexible pole of the band more than 1e-3 off (measured
+      2.6e-3 to 6e-2; the zeros' truncation, docs/model.md), so it is not the default."""
+    from reactionboom.loops import closed_loop
+    from reactionboom.statespace import BoomModel
+
+    config = dataclasses.replace(with_g1(NOMINAL, 3 * FT), damping=dataclasses.replace(NOMINAL.damping, ratio=0.0))
+    gimbal, wheel = _loops(which)
+    ref = _referee_closed_loop_poles(config, gimbal, wheel, n_elements=80)
+    band = ref[(ref.imag >= 0) & (np.abs(ref) < _BAND)]
+    assert len(band) >= 19  # the slow poles and 16 flexible pairs
+
+    def errors(basis):
+        ours = np.linalg.eigvals(closed_loop(BoomModel(config, n_modes=16, basis=basis), gimbal, wheel).A)
+        return ours, np.array([np.min(np.abs(ours - r)) / abs(r) for r in band])
+
+    ours, default_errors = errors("cantilever-tip")
+    assert np.all(default_errors <= _CLOSED_LOOP_BAND_TOLERANCE), default_errors
+    unmatched = [s for s in ours[ours.imag >= 0] if np.min(np.abs(ref - s)) > _CLOSED_LOOP_BAND_TOLERANCE * abs(s)]
+    assert len(unmatched) == 1 and unmatched[0].imag == 0.0 and -unmatched[0].real > 2 * np.pi * 30, unmatched
+
+    _, pinned_errors = errors("pin-free-tip")
+    flexible = np.abs(band) >= 0.05
+    assert np.all(pinned_errors[flexible] > _CLOSED_LOOP_BAND_TOLERANCE), pinned_errors

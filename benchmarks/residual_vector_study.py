@@ -1,0 +1,134 @@
+"""Study: which 16-mode model gets the closed loop right -- the default basis, the artefact-free one, or
+exact modes plus a residual-flexibility vector.
+
+Issue 12, item 2 asks for a default model with no artefact mode (every gimbal-free mode within 1e-4
+of the finite-element referee).  16 pinned-free-with-tip shapes meet that, but the loops nearly lock
+the gimbal at the boom's frequencies, so the closed-loop flexible poles sit near the antiresonances,
+which that basis gets 2-6 % high (docs/model.md, "Poles against zeros").  This script measures, against
+the tilted Hill-frame referee (``reactionboom.fem.tilted``, 80 elements: its mesh error is below 8e-5
+on these poles), orbit on, ``g1 = 3 ft``, no structural damping, both loops closed (no delay or filters):
+
+* the package's two 16-mode models (``cantilever-tip``, the default; ``pin-free-tip``);
+* two Ritz reductions of the referee itself: its first 18 gimbal-free modes (2 librations, 16
+  flexible; the exact counterpart of the artefact-free basis) and the same plus one residual-flexibility
+  vector (the static response to the gimbal torque less its part in those modes: "modal truncation
+  augmentation").  These show what a residual vector would buy before it is built into the model.
+
+Printed per model: the worst relative error of the closed-loop slow poles (below 0.05 1/s) and of the
+closed-loop flexible poles below 3.3 Hz, the poles of the model with no referee pole within 1e-3, and
+for the Ritz reductions the open-loop resonances and antiresonances against the referee.
+
+Run: ``OPENBLAS_NUM_THREADS=1 python benchmarks/residual_vector_study.py`` (about 10 s).
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+from scipy import linalg
+
+import reactionboom as rb
+from reactionboom.fem import tilted
+from reactionboom.loops import DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP, GimbalLoop, WheelLoop, closed_loop
+
+FT = 0.3048
+ELEMENTS = 80
+BAND = 2 * math.pi * 3.3  # rad/s
+SLOW = 0.05  # 1/s
+MATCH = 1e-3
+
+
+def satellite():
+    c = rb.nominal()
+    vehicle = dataclasses.replace(c.vehicle, gimbal_offset=(3 * FT, c.vehicle.gimbal_offset[1]))
+    return dataclasses.replace(c, vehicle=vehicle, damping=dataclasses.replace(c.damping, ratio=0.0))
+
+
+def loops(which):
+    if which == "default":
+        g, w = DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP
+    else:
+        g, w = rb.load_loops("examples/design.toml")
+    return GimbalLoop(g.K_B, g.D_B, delay=0.0, roll_off=None), WheelLoop(w.K_W, w.D_W, roll_off=None)
+
+
+def second_order_poles(M, G, K, e_theta, e_eps, I_w, gimbal, wheel):
+    """Closed-loop poles (1/s) of ``M u'' + G u' + K u = e_eps T_B`` with the wheel (inertia ``I_w``
+    on ``theta``) and the laws ``T_B = K_B theta - D_B eps_dot``, ``T_W = K_W (theta + eps) - K_W D_W
+    omega_w`` (reactionboom.loops); eigenvalues of ``A^-1 E`` inverted, so the slow poles keep their
+    own relative accuracy."""
+    n = M.shape[0]
+    E = np.zeros((2 * n + 1, 2 * n + 1))
+    E[:n, :n] = np.eye(n)
+    E[n:2 * n, n:2 * n] = M + I_w * np.outer(e_theta, e_theta)
+    E[n:2 * n, 2 * n] = E[2 * n, n:2 * n] = I_w * e_theta
+    E[2 * n, 2 * n] = I_w
+    A = np.zeros_like(E)
+    A[:n, n:2 * n] = np.eye(n)
+    A[n:2 * n, :n] = -(K - gimbal.K_B * np.outer(e_eps, e_theta))
+    A[n:2 * n, n:2 * n] = -(G + gimbal.D_B * np.outer(e_eps, e_eps))
+    A[2 * n, :n] = wheel.K_W * (e_theta + e_eps)
+    A[2 * n, 2 * n] = -wheel.K_W * wheel.D_W
+    mu = linalg.eigvals(linalg.solve(A, E))
+    return 1.0 / mu[np.abs(mu) > 0]
+
+
+def free_and_locked(M, K, e_eps):
+    """Undamped frequencies (rad/s), gimbal free and locked (``e_eps^T u = 0``), Coriolis left out."""
+    free = np.sqrt(np.abs(linalg.eigh(K, M, eigvals_only=True)))
+    N = linalg.null_space(e_eps[None, :])
+    locked = np.sqrt(np.abs(linalg.eigh(N.T @ K @ N, N.T @ M @ N, eigvals_only=True)))
+    return free, locked
+
+
+def report(name, poles, ref, band):
+    errors = np.array([np.min(np.abs(poles - r)) / abs(r) for r in band])
+    slow = np.abs(band) < SLOW
+    unmatched = [s for s in poles[poles.imag >= 0] if np.min(np.abs(ref - s)) > MATCH * abs(s)]
+    listed = ", ".join(f"{s:.3g}" for s in unmatched[:4]) + (f" and {len(unmatched) - 4} more" if len(unmatched) > 4
+                                                             else "")
+    print(f"  {name:34s} slow {errors[slow].max():.1e}, flexible {errors[~slow].min():.0e} to "
+          f"{errors[~slow].max():.0e}; {len(unmatched)} unmatched: {listed}")
+
+
+def main():
+    config = satellite()
+    mats = tilted.tilted_matrices(config, n_elements=ELEMENTS, gimbal="free")
+    M, G, K, e_eps = (np.asarray(x, dtype=float)
+                      for x in (mats.mass, mats.gyroscopic, mats.stiffness, mats.gimbal_torque))
+    e_theta = np.eye(M.shape[0])[0]
+    I_w = config.wheel.inertia
+    _, Phi = linalg.eigh(K, M)  # M-orthonormal gimbal-free modes (Coriolis left out)
+    modes = Phi[:, :18]  # 2 librations + 16 flexible
+    residual = linalg.solve(K, e_eps)
+    residual -= modes @ (modes.T @ (M @ residual))
+    ritz = {"referee: 18 free modes": modes, "referee: 18 free modes + residual": np.c_[modes, residual]}
+
+    free0, locked0 = free_and_locked(M, K, e_eps)
+    print(f"open loop, orbit on, g1 = 3 ft; referee {ELEMENTS} elements")
+    for name, V in ritz.items():
+        V = linalg.qr(V, mode="economic")[0]
+        free, locked = free_and_locked(V.T @ M @ V, V.T @ K @ V, V.T @ e_eps)
+        f_err = np.abs(free[2:18] - free0[2:18]) / free0[2:18]
+        l_err = np.abs(locked[1:17] - locked0[1:17]) / locked0[1:17]
+        print(f"  {name:34s} resonances 1-16 within {f_err.max():.0e}; antiresonances 1-16 {l_err.min():.0e} to "
+              f"{l_err.max():.0e}; top resonance {free[-1] / (2 * math.pi):.2f} Hz (referee's 17th "
+              f"{free0[18] / (2 * math.pi):.2f})")
+    for which in ("default", "design"):
+        gimbal, wheel = loops(which)
+        ref = second_order_poles(M, G, K, e_theta, e_eps, I_w, gimbal, wheel)
+        band = ref[(ref.imag >= 0) & (np.abs(ref) < BAND)]
+        print(f"closed loop, {which} gains (K_B {gimbal.K_B:.4g}, D_B {gimbal.D_B:.4g}); {len(band)} referee poles "
+              f"below 3.3 Hz")
+        for basis in ("cantilever-tip", "pin-free-tip"):
+            sys = closed_loop(rb.BoomModel(config, n_modes=16, basis=basis), gimbal, wheel)
+            report(f"model: 16 {basis}", np.linalg.eigvals(sys.A), ref, band)
+        for name, V in ritz.items():
+            V = linalg.qr(V, mode="economic")[0]
+            poles = second_order_poles(V.T @ M @ V, V.T @ G @ V, V.T @ K @ V, V.T @ e_theta, V.T @ e_eps, I_w,
+                                       gimbal, wheel)
+            report(name, poles, ref, band)
+
+
+if __name__ == "__main__":
+    main()
