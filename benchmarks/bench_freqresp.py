@@ -11,6 +11,14 @@ frequencies next to the two librations, where SLICOT is least accurate).  Each r
 relative and in units of ``eps * kappa``, ``kappa`` the componentwise condition number of the channel at
 that frequency (see tests/test_frequency.py): freqresp's stated bound is ``10 eps kappa``.
 
+The hardware's limit: the kernel's floating-point work is counted (one quasi-triangular solve, the
+products by ``Z``, ``A`` and ``Z^T`` of the refinement step, its second solve and the two output
+products: about ``(8 n^2 + 4 q n) * 2 p`` real flops per frequency for ``n`` states, ``p`` inputs, ``q``
+outputs) and its rate printed against that of one real GEMM of the kernel's own block shape (``n x n``
+times ``n x 2 p * CHUNK``, the operation the kernel is made of), timed in the same process.  A rate
+near the GEMM's means the kernel is at the machine's limit for an O(n^2)-per-frequency method, and a
+larger ratio against python-control needs fewer flops (a modal form: see docs/performance.md).
+
 Run: ``OPENBLAS_NUM_THREADS=1 python benchmarks/bench_freqresp.py``
 """
 
@@ -24,6 +32,7 @@ import mpmath
 import numpy as np
 
 import reactionboom
+from reactionboom import frequency
 from reactionboom.frequency import freqresp
 from reactionboom.statespace import BoomModel
 
@@ -64,6 +73,22 @@ def reference(sys, omega) -> np.ndarray:
     return out
 
 
+def kernel_flops(sys, n_frequencies: int) -> float:
+    """Real flops of one :func:`freqresp` call on all channels (see the module docstring)."""
+    n, p, q = sys.nstates, sys.ninputs, sys.noutputs
+    return (8 * n * n + 4 * q * n) * 2 * p * n_frequencies
+
+
+def gemm_rate(n: int, columns: int) -> float:
+    """Flop rate (1/s) of one real GEMM ``(n x n) @ (n x columns)``, the kernel's building block."""
+    from scipy.linalg.blas import dgemm
+
+    rng = np.random.default_rng(0)
+    M, X = rng.standard_normal((n, n)), rng.standard_normal((columns, n))
+    seconds, _ = timed(lambda: dgemm(1.0, X, M.T), repeats=200)
+    return 2 * n * n * columns / seconds
+
+
 def baseline() -> str:
     """Which path control.frequency_response takes for a state-space system with more than one state."""
     if control.exception.slycot_check():
@@ -92,6 +117,9 @@ def main() -> None:
     print(f"reactionboom.frequency.freqresp : {1e3 * t_ours:8.1f} ms")
     print(f"control.frequency_response      : {1e3 * t_theirs:8.1f} ms")
     print(f"ratio (python-control / ours)   : {t_theirs / t_ours:8.1f}")
+    rate, peak = kernel_flops(sys, N_FREQUENCIES) / t_ours, gemm_rate(sys.nstates, 2 * sys.ninputs * frequency._CHUNK)
+    print(f"freqresp's flop rate            : {rate / 1e9:8.2f} GFlop/s against {peak / 1e9:.2f} GFlop/s of one GEMM "
+          f"of its block shape ({rate / peak:.2f} of it)")
     print(f"accuracy against {DIGITS}-digit mpmath at {len(sample)} frequencies x 24 channels "
           f"(eps * kappa from {np.nanmin(eps_kappa):.1e} to {np.nanmax(eps_kappa):.1e}):")
     finite = np.isfinite(eps_kappa) & (exact != 0)
