@@ -292,10 +292,11 @@ def test_unit_is_the_inverse_of_values(design):
 
 
 def test_cli_objectives_are_the_search_objectives():
+    from reactionboom.cli._robust import AUTO as CLI_AUTO
     from reactionboom.cli._robust import OBJECTIVES as CLI_OBJECTIVES
-    from reactionboom.robust.worst import OBJECTIVES
+    from reactionboom.robust.worst import AUTO, OBJECTIVES
 
-    assert CLI_OBJECTIVES == tuple(OBJECTIVES)
+    assert CLI_OBJECTIVES == tuple(OBJECTIVES) and CLI_AUTO == AUTO
 
 
 def test_robust_worst_case_is_at_least_as_bad_as_the_worst_sample(tmp_path, capsys):
@@ -329,16 +330,71 @@ def test_robust_worst_case_is_at_least_as_bad_as_the_worst_sample(tmp_path, caps
     assert "worst case of" in text and "checked on the satellite rebuilt from scratch" in text
 
 
-def test_worst_case_objective_by_default_is_the_least_passing_requirement(design):
-    from reactionboom.cli._robust import worst_objective
+@pytest.fixture(scope="module")
+def damping_study(design):
+    """3 satellites of boom damping 0.001 to 0.004 (the flexible damping requirement fails most), 2 modes."""
     from reactionboom.robust import run_study
 
-    u = load_uncertainty({"damping.ratio": [0.001, 0.004]}, design=design)  # flexible damping fails most
-    study = run_study(design, u, samples=3, n_modes=2, margins=False)
+    u = load_uncertainty({"damping.ratio": [0.001, 0.004]}, design=design)
+    return run_study(design, u, samples=3, n_modes=2, margins=False)
+
+
+def test_worst_case_objective_by_default_is_the_least_passing_requirement(damping_study):
+    from reactionboom.robust import worst_objective
+
+    study = damping_study
     fractions = {s.name: s.fraction for s in study.summaries if s.name != "bandwidth_hz"}
     chosen = worst_objective(study)
     assert fractions[chosen] == min(fractions.values()) and chosen == "min_flexible_damping"
-    assert worst_objective(study, "gain_margin") == "gain_margin"
+    assert worst_objective(study, objective="gain_margin") == "gain_margin"
+
+
+def test_worst_of_study_refuses_a_bad_objective_naming_it_and_the_accepted_ones(damping_study):
+    # the library's own errors (ParameterError, a ValueError), raised before any measurement
+    from reactionboom.robust import OBJECTIVES, worst_of_study
+
+    study = damping_study
+    with pytest.raises(ParameterError) as info:
+        worst_of_study(study, study.design, study.uncertainty, objective="nonsense")
+    message = str(info.value)
+    assert isinstance(info.value, ValueError) and "unknown objective 'nonsense'" in message
+    assert all(name in message for name in OBJECTIVES)  # the named objectives, and the study's requirements
+    assert all(s.name in message for s in study.summaries if s.name != "bandwidth_hz")
+    assert "bandwidth_hz" not in message
+    with pytest.raises(ParameterError, match="objective 'bandwidth_hz': the bandwidth is an equality"):
+        worst_of_study(study, study.design, study.uncertainty, objective="bandwidth_hz")
+    for n_start in (0, 2.5, True):
+        with pytest.raises(ParameterError, match="n_start must be a positive integer"):
+            worst_of_study(study, study.design, study.uncertainty, n_start=n_start)
+    with pytest.raises(TypeError):  # the options are keyword-only
+        worst_of_study(study, study.design, study.uncertainty, "gain_margin")
+
+
+def test_worst_of_study_with_no_evaluated_sample_says_so(damping_study):
+    import dataclasses as dc
+
+    from reactionboom.robust import worst_objective, worst_of_study
+
+    empty = dc.replace(damping_study, summaries=tuple(dc.replace(s, worst_index=None)
+                                                      for s in damping_study.summaries))
+    for call in (lambda: worst_objective(empty), lambda: worst_of_study(empty, empty.design, empty.uncertainty)):
+        with pytest.raises(ParameterError, match="no sample of the study was evaluated"):
+            call()
+
+
+def test_worst_of_study_starts_from_the_studys_worst_samples(damping_study):
+    # no local search (max_evaluations=0): the start points are the study's 2 worst samples of the requirement,
+    # their values as the study measured them, and the worst of them is the one the study names
+    from reactionboom.robust import worst_of_study
+
+    study = damping_study
+    found = worst_of_study(study, study.design, study.uncertainty, objective="min_flexible_damping",
+                           max_evaluations=0, n_start=2)
+    summary = study.summary("min_flexible_damping")
+    assert found.start_points == 2 and found.evaluations == 0 and found.sense == "min"
+    assert found.value == found.start_value == summary.worst_value
+    assert found.values == pytest.approx(summary.worst_parameters, rel=1e-12)
+    assert found.checked == pytest.approx(found.value, rel=1e-9)  # the rebuilt satellite measures the same
 
 
 def test_worst_case_option_errors(capsys):
@@ -350,6 +406,18 @@ def test_worst_case_option_errors(capsys):
         assert main(["robust", "--samples", "1", *extra]) == 2
         err = capsys.readouterr().err
         assert words in err and len(err.strip().splitlines()) == 1
+
+
+def test_the_command_line_names_worst_case_in_the_librarys_errors(tmp_path, capsys):
+    from reactionboom.cli import main
+
+    path = tmp_path / "u.toml"
+    path.write_text('[uncertainty]\n"damping.ratio" = [0.001, 0.004]\n', encoding="utf-8")
+    argv = ["robust", "--uncertainty", str(path), "--samples", "1", "--modes", "1", "--no-margins"]
+    assert main([*argv, "--worst-case", "nonsense"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("reactionboom: error: --worst-case: unknown objective 'nonsense'; objectives: gain_margin")
+    assert len(err.strip().splitlines()) == 1
 
 
 def test_a_target_out_of_reach_stops_with_a_reason():

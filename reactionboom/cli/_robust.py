@@ -5,21 +5,20 @@ from __future__ import annotations
 import math
 import sys
 
+from ..errors import ParameterError
 from ._common import OptionError, add_force_option, add_quiet_option, announce, check_outputs, print_json, progress_bar
 from ._design import add_config_option, design, model_options
 
 #: Sampling methods of the command line (a user's list is the Python API's ``points=``).
 CLI_METHODS = ("mc", "lhs", "sobol", "corners")
-#: ``--worst-case`` without a value: the requirement that fails most.
+#: ``--worst-case`` without a value: the requirement that fails most (:data:`reactionboom.robust.worst.AUTO`).
 AUTO = "auto"
-#: Named objectives of ``--worst-case`` (:data:`reactionboom.robust.worst.OBJECTIVES`; not imported here, the
-#: command line's parser stays light; tests/test_robust_worst.py checks they agree).
+#: Named objectives of ``--worst-case`` (:data:`reactionboom.robust.worst.OBJECTIVES`).  Neither is imported
+#: here, so the command line's parser stays light; tests/test_robust_worst.py checks they agree.
 OBJECTIVES = ("gain_margin", "flexible_damping", "rigid_damping", "libration_damping", "stability", "real_part",
               "wheel_speed")
 #: The pictures of ``--plot`` (:data:`reactionboom.robust.study.PLOTS`).
 PLOT_KINDS = ("pass", "poles", "histograms", "band", "sensitivity")
-#: Start points of the ``--worst-case`` search: the study's worst samples of the requirement.
-WORST_STARTS = 5
 
 
 def register(sub) -> None:
@@ -58,7 +57,7 @@ def register(sub) -> None:
                    "(its rows checked against this study); --force starts it afresh")
     p.add_argument("--worst-case", metavar="OBJECTIVE", nargs="?", const=AUTO, default=None,
                    help="after the study, search the uncertainty box for the worst satellite "
-                   "(reactionboom.robust.worst.worst_case): started from the study's 5 worst samples of the "
+                   "(reactionboom.robust.worst_of_study): started from the study's 5 worst samples of the "
                    "requirement, then a bounded Nelder-Mead, and checked on the satellite rebuilt from a design "
                    "file. Without OBJECTIVE: the requirement of least pass fraction (ties: of least relative slack "
                    "at its worst sample; the bandwidth, an equality of the tuner, is not searched); or a "
@@ -112,52 +111,15 @@ def _check_args(args) -> None:
     check_outputs(("-o", args.output, "figure"), ("--csv", args.csv, "file"))
 
 
-def worst_objective(study, choice: str = AUTO) -> str:
-    """The ``--worst-case`` objective: ``choice``, or (:data:`AUTO`) the requirement of least pass fraction,
-    ties broken by the least relative slack of its worst sample; the bandwidth (an equality of the tuner's
-    measurement) and requirements without a worst sample are not candidates."""
-    from ..robust.study import slack
+def _worst_case(args, study, design, uncertainty):
+    """``--worst-case``: :func:`reactionboom.robust.worst.worst_of_study`, its errors naming the option."""
+    from ..robust.worst import worst_of_study
 
-    if choice != AUTO:
-        return choice
-    candidates = [s for s in study.summaries if s.name != "bandwidth_hz" and s.worst_index is not None]
-    if not candidates:
-        raise OptionError("--worst-case: no sample of the study was evaluated; nothing to start from")
-
-    def key(s):
-        scale = abs(s.required) if math.isfinite(s.required) and s.required != 0.0 else 1.0
-        return s.fraction, slack(s.relation, s.worst_value, s.required) / scale
-
-    return min(candidates, key=key).name
-
-
-def worst_of_study(study, design, uncertainty, choice: str = AUTO, *, max_evaluations=None, k: int = WORST_STARTS):
-    """:func:`reactionboom.robust.worst.worst_case` of ``study``'s design, started from its ``k`` worst
-    samples of the objective's requirement (:meth:`RobustStudy.worst_samples`; their measured values given
-    when the objective is that requirement, else measured again), with the study's requirements (the tuners'
-    keywords) and model."""
-    from ..robust.worst import OBJECTIVES as NAMED
-    from ..robust.worst import worst_case
-
-    objective = worst_objective(study, choice)
-    names = [s.name for s in study.summaries]
-    if objective not in NAMED and objective not in names:
-        raise OptionError(f"--worst-case: unknown objective {objective!r}; objectives: {', '.join(NAMED)}, or a "
-                          f"requirement: {', '.join(n for n in names if n != 'bandwidth_hz')}")
-    if objective == "bandwidth_hz":
-        raise OptionError("--worst-case bandwidth_hz: the bandwidth is an equality of the tuner; it has no worst "
-                          "direction")
-    # the requirement whose worst samples start the search: the objective's own, or the one it reads
-    prefix = NAMED[objective][0] if objective in NAMED else objective
-    ranked = [n for n in names if n == prefix or (prefix and n.startswith(prefix + "_"))]
-    start_from = min(ranked, key=lambda n: study.summary(n).fraction) if ranked else worst_objective(study)
-    samples = study.worst_samples(start_from, k)
-    start = uncertainty.unit([s.values for s in samples])
-    start_values = [s.requirements[objective][0] for s in samples] if objective in names else None
-    requirements = {key: v for key, v in study.requirements.items() if key != "min_bandwidth_hz"}
-    return worst_case(design, uncertainty, objective, requirements=requirements, start=start,
-                      start_values=start_values, max_evaluations=max_evaluations, n_modes=study.n_modes,
-                      basis=study.basis)
+    try:
+        return worst_of_study(study, design, uncertainty, objective=args.worst_case,
+                              max_evaluations=args.worst_evaluations)
+    except ParameterError as exc:
+        raise OptionError(f"--worst-case: {exc}") from None
 
 
 def run(args) -> int:
@@ -188,8 +150,7 @@ def run(args) -> int:
         from ._common import write_figure
 
         write_figure(study.plot(args.plot), args.output, force=args.force)
-    found = None if args.worst_case is None else worst_of_study(study, d, uncertainty, args.worst_case,
-                                                                max_evaluations=args.worst_evaluations)
+    found = None if args.worst_case is None else _worst_case(args, study, d, uncertainty)
     if args.json:
         out = study.as_dict()
         out.update(n_modes=n_modes, basis=basis, csv=args.csv)

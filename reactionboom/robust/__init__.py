@@ -9,7 +9,10 @@
 * :mod:`~reactionboom.robust.executors` -- serial, local processes, Dask;
 * :mod:`~reactionboom.robust.results_file` -- the CSV a study writes and resumes from;
 * :mod:`~reactionboom.robust.study` -- :func:`run_study` -> :class:`RobustStudy` (pass fractions with
-  Clopper-Pearson intervals, worst samples, rank-correlation sensitivities).
+  Clopper-Pearson intervals, worst samples, rank-correlation sensitivities);
+* :mod:`~reactionboom.robust.worst` -- the worst satellite of the box: :func:`worst_case` -> :class:`WorstCase`
+  (a bounded local search, checked on the satellite rebuilt from scratch), :func:`worst_of_study` (started
+  from a study's worst samples), :func:`worst_objective`, the named :data:`OBJECTIVES`.
 
 See docs/robust.md.  Analysis layer (python-control; no matplotlib).
 
@@ -37,10 +40,12 @@ from .uncertainty import (
     load_uncertainty,
     uncertainty_set,
 )
+from .worst import OBJECTIVES, WorstCase, worst_case, worst_objective, worst_of_study
 
 __all__ = [
-    "BANDWIDTH_FRACTION", "CONNECT_TIMEOUT", "DEFAULT_MIN_PASS", "DESIGN_ONLY", "METHODS", "RequirementSummary",
-    "RobustStudy", "SampleResult", "UncertainParameter", "UncertaintySet", "apply_values", "clopper_pearson",
-    "connect", "design_value", "evaluate_sample", "load_uncertainty", "robust_requirements", "run_study",
-    "sample_values", "uncertainty_set", "unit_points",
+    "BANDWIDTH_FRACTION", "CONNECT_TIMEOUT", "DEFAULT_MIN_PASS", "DESIGN_ONLY", "METHODS", "OBJECTIVES",
+    "RequirementSummary", "RobustStudy", "SampleResult", "UncertainParameter", "UncertaintySet", "WorstCase",
+    "apply_values", "clopper_pearson", "connect", "design_value", "evaluate_sample", "load_uncertainty",
+    "robust_requirements", "run_study", "sample_values", "uncertainty_set", "unit_points", "worst_case",
+    "worst_objective", "worst_of_study",
 ]

@@ -18,6 +18,11 @@ pole group, the largest real part -- for given loops:
    :class:`~reactionboom.statespace.BoomModel` -- and measured again by
    :func:`reactionboom.tuning.evaluate_loops`; both values are reported.
 
+From a study (``reactionboom robust --worst-case``): :func:`worst_of_study` starts the search from a
+:class:`~reactionboom.robust.study.RobustStudy`'s worst samples of the objective's requirement, with the
+study's requirements and model; :func:`worst_objective` picks the objective when none is given (the
+requirement of least pass fraction).
+
 The measurement is :func:`reactionboom.tuning.evaluate_loops` (every requirement of the tuners); the
 objective is one of :data:`OBJECTIVES` or any requirement's name, its sense ("worst") the direction that
 breaks the requirement (least for ``>=``, largest for ``<=`` and ``<``).  A measurement that gives NaN
@@ -45,9 +50,10 @@ from ..errors import ParameterError
 from ..model import DEFAULT_BASIS, DEFAULT_N_MODES
 from ..tuning import evaluate_loops
 from ..tuning.result import TuningResult, format_number, json_float
+from .study import slack
 
-__all__ = ["OBJECTIVES", "WorstCase", "box_points", "evaluator", "loop_responses", "objective_value", "rebuild",
-           "unit_box", "worst_case"]
+__all__ = ["AUTO", "OBJECTIVES", "WORST_STARTS", "WorstCase", "box_points", "evaluator", "loop_responses",
+           "objective_value", "rebuild", "unit_box", "worst_case", "worst_objective", "worst_of_study"]
 
 #: Named objectives: ``name: (requirement name or prefix, what it is, sense)``; ``sense`` is ``"min"``
 #: (the worst is the least value) or ``"max"``.  ``real_part`` is read from the closed-loop poles.
@@ -65,6 +71,10 @@ OBJECTIVES = {
 UNBOUNDED_QUANTILE = 1e-3
 #: Fraction of the box along each axis of the local search's first simplex.
 SIMPLEX_STEP = 0.2
+#: ``objective`` of :func:`worst_of_study`: the requirement of least pass fraction (:func:`worst_objective`).
+AUTO = "auto"
+#: Start points of :func:`worst_of_study`: the study's worst samples of the objective's requirement.
+WORST_STARTS = 5
 
 
 def objective_value(result: TuningResult, objective: str) -> tuple[float, str, str]:
@@ -359,6 +369,103 @@ def worst_case(design: Design, uncertainty, objective: str = "gain_margin", *, r
                      values=values, nominal_values=nominal_values, value=sign * best_score, checked=checked,
                      nominal_value=nominal_value, start_value=sign * start_score, start_points=len(start),
                      evaluations=evaluations, method=method, design=fresh, result=result)
+
+
+def worst_objective(study, *, objective: str = AUTO) -> str:
+    """The objective of a study's worst-case search: ``objective`` as given, or the requirement failing most.
+
+    Parameters
+    ----------
+    study : RobustStudy
+        A finished study (:func:`reactionboom.robust.run_study`).
+    objective : str, optional
+        :data:`AUTO` (default): the requirement of least pass fraction, ties broken by the least relative
+        slack of its worst sample (the slack over ``|required|``, dimensionless; over 1, in the requirement's
+        own unit, when the bound is 0 or not finite).  The bandwidth (``bandwidth_hz``, an equality of the
+        tuner's measurement) and requirements without a worst sample are not candidates.  Any other value is
+        returned as given (:func:`worst_of_study` checks it).
+
+    Returns
+    -------
+    str
+        A requirement's name, or ``objective``.
+
+    Raises
+    ------
+    ParameterError
+        With :data:`AUTO`, when no sample of the study was evaluated.
+    """
+    if objective != AUTO:
+        return objective
+    candidates = [s for s in study.summaries if s.name != "bandwidth_hz" and s.worst_index is not None]
+    if not candidates:
+        raise ParameterError("no sample of the study was evaluated; nothing to start from")
+
+    def key(s):
+        scale = abs(s.required) if math.isfinite(s.required) and s.required != 0.0 else 1.0
+        return s.fraction, slack(s.relation, s.worst_value, s.required) / scale
+
+    return min(candidates, key=key).name
+
+
+def worst_of_study(study, design: Design, uncertainty, *, objective: str = AUTO, max_evaluations: int | None = None,
+                   n_start: int = WORST_STARTS) -> WorstCase:
+    """:func:`worst_case` of a study's design, started from the study's worst samples.
+
+    The start points are the ``n_start`` worst samples (:meth:`RobustStudy.worst_samples`) of the objective's
+    requirement: the objective itself when it is a requirement (their measured values are then given, not
+    measured again), else the requirement a named objective reads (of those, the one of least pass
+    fraction; ``real_part`` reads none: the requirement :func:`worst_objective` picks).  The measurement
+    uses the study's requirements (the tuners' keywords, the bandwidth's excepted) and model options.
+
+    Parameters
+    ----------
+    study : RobustStudy
+        A finished study of ``design`` over ``uncertainty`` (:func:`reactionboom.robust.run_study`).
+    design : Design
+        The satellite and loops studied.
+    uncertainty : UncertaintySet
+        The box studied.
+    objective : str, optional
+        :data:`AUTO` (default; :func:`worst_objective`), one of :data:`OBJECTIVES`, or the name of one of the
+        study's requirements other than ``bandwidth_hz``.
+    max_evaluations : int, optional
+        Measurements of the local search at most (default ``40 p`` for ``p`` uncertain parameters).
+    n_start : int, optional
+        How many of the study's worst samples start the search (default :data:`WORST_STARTS`).
+
+    Returns
+    -------
+    WorstCase
+
+    Raises
+    ------
+    ParameterError
+        For an objective that is neither named nor a requirement of the study (the message names the
+        accepted values), for ``bandwidth_hz``, for ``n_start`` not a positive integer, and when no sample of
+        the study was evaluated.
+    """
+    if isinstance(n_start, bool) or not isinstance(n_start, int | np.integer) or n_start < 1:
+        raise ParameterError(f"n_start must be a positive integer (start points), got {n_start!r}")
+    objective = worst_objective(study, objective=objective)
+    names = [s.name for s in study.summaries]
+    if objective not in OBJECTIVES and objective not in names:
+        raise ParameterError(f"unknown objective {objective!r}; objectives: {', '.join(OBJECTIVES)}, or a "
+                             f"requirement: {', '.join(n for n in names if n != 'bandwidth_hz')}")
+    if objective == "bandwidth_hz":
+        raise ParameterError("objective 'bandwidth_hz': the bandwidth is an equality of the tuner; it has no worst "
+                             "direction")
+    # the requirement whose worst samples start the search: the objective's own, or the one it reads
+    prefix = OBJECTIVES[objective][0] if objective in OBJECTIVES else objective
+    ranked = [n for n in names if n == prefix or (prefix and n.startswith(prefix + "_"))]
+    start_from = min(ranked, key=lambda n: study.summary(n).fraction) if ranked else worst_objective(study)
+    samples = study.worst_samples(start_from, int(n_start))
+    start = uncertainty.unit([s.values for s in samples])
+    start_values = [s.requirements[objective][0] for s in samples] if objective in names else None
+    requirements = {key: v for key, v in study.requirements.items() if key != "min_bandwidth_hz"}
+    return worst_case(design, uncertainty, objective, requirements=requirements, start=start,
+                      start_values=start_values, max_evaluations=max_evaluations, n_modes=study.n_modes,
+                      basis=study.basis)
 
 
 def loop_responses(pairs, frequency_hz, *, loop: str = "gimbal") -> np.ndarray:
