@@ -268,3 +268,70 @@ def test_defect4_out_of_memory_is_one_line(capsys, monkeypatch):
     status, _, err = run(capsys, "modes", "--modes", "304773")
     assert status == 2 and "out of memory" in err
     assert_one_line_error(err)
+
+
+# --- robust --csv: an existing results file is judged before the nominal satellite is measured ------------------
+@pytest.fixture
+def no_measurement(monkeypatch, no_computation):
+    """Fail the test if ``robust`` measures a satellite (the nominal one comes first in run_study)."""
+    import reactionboom.robust.study
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("the command computed before checking its results file")
+
+    monkeypatch.setattr(reactionboom.robust.study, "evaluate_sample", refuse)
+
+
+def _results_file(path, tip_mass: float) -> None:
+    """A results file of the one-parameter study below (one requirement column), sample 0 at ``tip_mass``."""
+    from reactionboom.robust.results_file import columns
+
+    header = columns(["tip.mass"], ["rigid_damping"])
+    row = ["0", repr(tip_mass), "0.75", "1", "1"] + [""] * (len(header) - 5)
+    path.write_text(",".join(header) + "\n" + ",".join(row) + "\n", encoding="utf-8")
+
+
+@pytest.mark.parametrize("content, words", [
+    ("my notes\n", "not the results file of this study"),
+    (b"\xff\xfe\x00binary", "not a UTF-8 text file"),
+    ("another seed", "other parameter values than this study draws"),
+    ("locked", "cannot be read and appended to"),
+])
+def test_robust_csv_to_resume_is_refused_before_measuring(tmp_path, capsys, monkeypatch, no_measurement, content,
+                                                          words):
+    import os
+
+    u = tmp_path / "u.toml"
+    u.write_text('[uncertainty]\n"tip.mass" = "+-5 %"\n', encoding="utf-8")
+    table = tmp_path / "results.csv"
+    if content == "another seed":
+        _results_file(table, 1.0)  # 1 kg: not the tip mass seed 0 draws for sample 0
+    elif content == "locked":
+        _results_file(table, 1.0)
+        real_access = os.access
+        monkeypatch.setattr(os, "access", lambda p, mode, **kw: False if os.fspath(p) == str(table) and mode & os.W_OK
+                            else real_access(p, mode, **kw))
+    elif isinstance(content, bytes):
+        table.write_bytes(content)
+    else:
+        table.write_text(content, encoding="utf-8")
+    before = table.read_bytes()
+    status, out, err = run(capsys, "robust", "--uncertainty", u, "--samples", "1", "--modes", "1", "--csv", table)
+    assert status == 2 and out == "" and words in err and str(table) in err
+    assert_one_line_error(err)
+    assert table.read_bytes() == before  # kept
+
+
+def test_robust_csv_of_this_study_passes_the_check_and_reaches_the_measurement(tmp_path, capsys, no_measurement):
+    # the probe of the test above is not vacuous: a file this study can resume gets past the check, and the
+    # first thing after it is the nominal measurement
+    from reactionboom.config import load_design
+    from reactionboom.robust import load_uncertainty, sample_values
+
+    u = tmp_path / "u.toml"
+    u.write_text('[uncertainty]\n"tip.mass" = "+-5 %"\n', encoding="utf-8")
+    drawn = sample_values(load_uncertainty(u, design=load_design()), "mc", 1, seed=0)[0, 0]
+    table = tmp_path / "results.csv"
+    _results_file(table, float(drawn))
+    with pytest.raises(AssertionError, match="computed before checking its results file"):
+        main(["robust", "--uncertainty", str(u), "--samples", "1", "--modes", "1", "--csv", str(table)])

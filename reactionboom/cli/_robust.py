@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import csv
 import math
+import os
 import sys
 
 from ..errors import ParameterError
@@ -111,6 +113,35 @@ def _check_args(args) -> None:
     check_outputs(("-o", args.output, "figure"), ("--csv", args.csv, "file"))
 
 
+def _check_resume(args, uncertainty) -> None:
+    """An existing ``--csv`` file to resume (no ``--force``), refused before any computation when it cannot be:
+    not readable and writable, not UTF-8 text, other parameter columns or layout, or rows of other parameter
+    values than this study draws (:func:`reactionboom.robust.results_file.read_results`).  Its requirement
+    columns are compared with this study's by :func:`reactionboom.robust.run_study`, after the nominal
+    measurement that names them."""
+    path = args.csv
+    if path is None or args.force or not os.path.exists(path):
+        return
+    from ..robust import sample_values
+    from ..robust.results_file import read_results
+
+    again = "give another file, or --force to start it afresh"
+    if not os.access(path, os.R_OK | os.W_OK):
+        raise OptionError(f"--csv {path}: the results file exists but cannot be read and appended to; {again}")
+    names = list(uncertainty.names)
+    try:
+        with open(path, encoding="utf-8", newline="") as f:
+            header = next(csv.reader(f), [])
+        if header[:1 + len(names)] != ["index", *names] or "stable" not in header:
+            raise OptionError(f"--csv {path}: not the results file of this study (its columns differ: other "
+                              f"parameters); {again}")
+        requirements = header[1 + len(names):header.index("stable"):2]  # NAME, NAME.met, ...
+        values = sample_values(uncertainty, args.method, args.samples, seed=args.seed)
+        read_results(path, names, requirements, values)
+    except UnicodeDecodeError:
+        raise OptionError(f"--csv {path}: not a UTF-8 text file, so not a results file; {again}") from None
+
+
 def _worst_case(args, study, design, uncertainty):
     """``--worst-case``: :func:`reactionboom.robust.worst.worst_of_study`, its errors naming the option."""
     from ..robust.worst import worst_of_study
@@ -130,6 +161,7 @@ def run(args) -> int:
     d = design(args)
     uncertainty = load_uncertainty(args.uncertainty if args.uncertainty is not None else d, design=d)
     n_modes, basis = model_options(args)
+    _check_resume(args, uncertainty)  # before computing: the nominal measurement comes first in run_study
     timeout = CONNECT_TIMEOUT if args.scheduler_timeout is None else args.scheduler_timeout
     client = None if args.scheduler is None else connect(args.scheduler, timeout=timeout)  # before computing
     try:
