@@ -8,7 +8,7 @@ import math
 from ..errors import ParameterError
 from ..units import HZ, RATE
 from ._common import add_force_option, announce, check_outputs, option_quantity, output_file, write_figure
-from ._design import add_model_options, build_model, design_file
+from ._design import add_model_options, build_model, check_model_args
 
 #: Default plotting range (Hz): the rigid-body region up to the first six boom modes.
 DEFAULT_FMIN_HZ, DEFAULT_FMAX_HZ = 1e-4, 1.0
@@ -75,7 +75,7 @@ def run(args) -> int:
     if not fmin < fmax:
         raise ParameterError(f"--fmin must be below --fmax, got {fmin!r} and {fmax!r} Hz")
     check_outputs(("-o", args.figure, "figure"), ("--csv", args.csv, "file"))
-    design_file(args)  # the whole --config file is validated
+    check_model_args(args)  # the whole --config file and the model options, before the imports
     from ..frequency import bode_data, frequency_grid
 
     model = build_model(args)

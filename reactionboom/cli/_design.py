@@ -107,13 +107,22 @@ def model_config(args):
 
 
 def model_options(args) -> tuple[int, str]:
-    """``(n_modes, basis)``: the options, else the file's ``[model]``, else the defaults."""
+    """``(n_modes, basis)``: the options, else the file's ``[model]``, else the defaults; both checked."""
     given = design_file(args).model
     n_modes = args.modes if args.modes is not None else given.n_modes or DEFAULT_N_MODES
     basis = args.basis if args.basis is not None else given.basis or DEFAULT_BASIS
+    if args.modes is not None and args.modes < 1:  # as reactionboom.model.check_n_modes, without importing it
+        raise OptionError(f"n_modes must be a positive integer (number of flexible modes), got {args.modes!r}")
     if args.basis is not None:
         check_basis_option("--basis", args.basis)
     return n_modes, basis
+
+
+def check_model_args(args) -> None:
+    """Refuse a bad ``--config`` file, ``--modes``, ``--basis``, ``--orbit-rate`` or ``--damping`` at the bottom
+    layer, before a command imports python-control or scipy.optimize (a bad option costs no start-up)."""
+    model_options(args)
+    model_config(args)
 
 
 def check_basis_option(option: str, basis: str) -> None:
@@ -124,10 +133,11 @@ def check_basis_option(option: str, basis: str) -> None:
 
 def build_model(args):
     """The :class:`~reactionboom.statespace.BoomModel` of the model options."""
+    n_modes, basis = model_options(args)
+    config = model_config(args)  # the options checked before the model's imports
     from ..statespace import BoomModel
 
-    n_modes, basis = model_options(args)
-    return BoomModel(model_config(args), n_modes=n_modes, basis=basis)
+    return BoomModel(config, n_modes=n_modes, basis=basis)
 
 
 # --- the loops --------------------------------------------------------------------------------------------

@@ -17,7 +17,7 @@ from ._common import (
     print_json,
     write_figure,
 )
-from ._design import add_gains_option, add_model_options, build_model, loops_from_args
+from ._design import add_gains_option, add_model_options, build_model, check_model_args, loops_from_args
 
 #: Discretisation methods (as reactionboom.sampled.METHODS, which importing would cost the start-up).
 METHODS = ("zoh", "tustin", "matched")
@@ -91,10 +91,11 @@ def check_bandwidth(rate_hz: float, margins_by_loop: dict) -> None:
 def sampled_setup(args):
     """``(rate Hz, sampling options, gimbal, wheel, model, continuous margins)`` of a sampling command, with
     the rate checked against the loops' bandwidth."""
-    from ..margins import margins
-
     rate = rate_option(args)
     options = sampling_from_args(args, 1.0 / rate)
+    check_model_args(args)  # before the imports
+    from ..margins import margins
+
     gimbal, wheel = loops_from_args(args)
     model = build_model(args)
     gains = {"gimbal": (gimbal.K_B, gimbal.D_B), "wheel": (wheel.K_W, wheel.D_W)}
@@ -126,10 +127,10 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from ..sampled_margins import sampled_design
-
     check_outputs(("-o", args.output, "figure"))
     rate, options, gimbal, wheel, model, cont = sampled_setup(args)
+    from ..sampled_margins import sampled_design
+
     result = sampled_design(model, gimbal, wheel, 1.0 / rate, delay=args.pickoff_delay, continuous=False, **options)
     result = dataclasses.replace(result, continuous_margins=cont)
     from ._design import design

@@ -47,16 +47,16 @@ def _requirements(source) -> list[str]:
 
 
 def run(args) -> int:
-    from ..export import c_header, controller_document, to_json, write_mat
-    from ..sampled import discretize, sampled_plant
-
     check_outputs(("-o", args.output, "file"))
     suffix = SUFFIXES[args.format]
     if Path(args.output).suffix.lower() != suffix:
         raise OptionError(f"-o {args.output}: a --format {args.format} file must end in {suffix}")
     if not args.name.isidentifier() or not args.name.isascii():
         raise OptionError(f"--name {args.name!r}: expected a C identifier")
-    rate, options, gimbal, wheel, model, _ = sampled_setup(args)
+    rate, options, gimbal, wheel, model, _ = sampled_setup(args)  # its options checked before its imports
+    from ..export import c_header, controller_document, to_json, write_mat
+    from ..sampled import discretize, sampled_plant
+
     controller = discretize(gimbal, wheel, 1.0 / rate, model=model, **options)
     document = controller_document(controller, model=model, source=args.config, requirements=_requirements(args.config))
     with output_file(args.output, option="-o", force=args.force) as tmp:

@@ -19,7 +19,14 @@ from ._common import (
     progress_bar,
     write_figure,
 )
-from ._design import add_delay_option, add_gains_option, add_model_options, build_model, loops_from_args
+from ._design import (
+    add_delay_option,
+    add_gains_option,
+    add_model_options,
+    build_model,
+    check_model_args,
+    loops_from_args,
+)
 
 #: Parameters each ``--loop`` may run over (besides the plant's).
 LOOP_PARAMETERS = {"gimbal": ("K_B", "D_B", "delay"), "wheel": ("K_W", "D_W")}
@@ -199,11 +206,12 @@ def margin_checks(result, floors: dict) -> list[dict]:
 
 
 def run_margins(args) -> int:
-    from ..margins import margins
-
     check_outputs(("-o", args.output, "figure"))
     floors = _floors(args)
     fmin, fmax = _band(args)
+    check_model_args(args)  # before the imports
+    from ..margins import margins
+
     gimbal, wheel = loops_from_args(args)
     if "gimbal" in args.no_roll_off:
         gimbal = dataclasses.replace(gimbal, roll_off=None)
@@ -250,12 +258,13 @@ def _parameter(args) -> str:
 
 
 def run(args) -> int:
-    from ..locus import root_locus
-
     check_outputs(("-o", args.output, "figure"))
     max_hz = None if args.max_frequency is None else frequency_hz("--max-frequency", args.max_frequency, None)
-    name = _parameter(args)
     span = parse_range(args.range) if args.range else None
+    check_model_args(args)  # before the imports (the --param names are the root locus's own)
+    from ..locus import root_locus
+
+    name = _parameter(args)
     gimbal, wheel = loops_from_args(args)
     model = build_model(args)
     with progress_bar(args) as progress:

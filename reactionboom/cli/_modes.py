@@ -4,7 +4,15 @@ from __future__ import annotations
 
 from ..units import HZ
 from ._common import OptionError, poles_rows, print_json
-from ._design import add_gains_option, add_model_options, build_model, design, design_file, loops_from_args, parse_gains
+from ._design import (
+    add_gains_option,
+    add_model_options,
+    build_model,
+    check_model_args,
+    design,
+    loops_from_args,
+    parse_gains,
+)
 
 
 def register(sub) -> None:
@@ -105,7 +113,7 @@ def _convergence_text(table) -> str:
 
 
 def run_modes(args) -> int:
-    design_file(args)  # the whole file is validated, loop tables included
+    check_model_args(args)  # the whole file is validated, loop tables included, and the model options
     table = modes_table(build_model(args))
     if args.json:
         print_json(table)
@@ -135,6 +143,7 @@ def run_poles(args) -> int:
         raise OptionError("--gains needs --closed-loop")
     if args.gains is not None:
         parse_gains(args.gains)  # refused before the model is assembled
+    check_model_args(args)  # the whole file, loop tables included, and the model options: before the imports
     if args.check is not None:
         return _check_poles(args)
     if args.closed_loop:
@@ -143,8 +152,7 @@ def run_poles(args) -> int:
         gimbal, wheel = loops_from_args(args)
         poles = closed_loop_poles(build_model(args), gimbal, wheel)
     else:
-        design_file(args)  # the whole file is validated, loop tables included
-        poles = build_model(args).poles()
+        poles = build_model(args).poles()  # the whole file was validated above, loop tables included
     if args.json:
         print_json(poles_rows(poles))
     else:

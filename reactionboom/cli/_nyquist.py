@@ -4,7 +4,7 @@ distance to -1 (:func:`reactionboom.nyquist.nyquist`)."""
 from __future__ import annotations
 
 from ._common import add_force_option, announce, check_outputs, print_json, write_figure
-from ._design import add_gains_option, add_model_options, build_model, loops_from_args
+from ._design import add_gains_option, add_model_options, build_model, check_model_args, loops_from_args
 
 
 def register(sub) -> None:
@@ -30,9 +30,10 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    check_outputs(("-o", args.figure, "figure"))
+    check_model_args(args)  # before the imports
     from ..nyquist import nyquist
 
-    check_outputs(("-o", args.figure, "figure"))
     gimbal, wheel = loops_from_args(args)
     model = build_model(args)
     data = nyquist(model, args.loop, gimbal=gimbal, wheel=wheel)

@@ -5,7 +5,14 @@ from __future__ import annotations
 
 from ..units import DIMENSIONLESS, RATE, TORQUE
 from ._common import OptionError, option_quantity, print_json
-from ._design import add_gains_option, add_model_options, build_model, design_file, loops_from_args
+from ._design import (
+    add_gains_option,
+    add_model_options,
+    build_model,
+    check_model_args,
+    design_file,
+    loops_from_args,
+)
 
 #: ``step --nonlinear`` limit options: option -> (Limits field, config table, config key, dimension).
 LIMIT_OPTIONS = {
@@ -116,6 +123,7 @@ def noise_spec(values: dict):
 
 
 def run(args) -> int:
+    check_model_args(args)  # before the imports (the noise's checks need the pointing module)
     from ..pointing import pointing_budget
 
     spec = noise_spec(_noise_values(args))

@@ -9,7 +9,7 @@ import sys
 
 from ..errors import ParameterError
 from ._common import OptionError, add_force_option, add_quiet_option, announce, check_outputs, print_json, progress_bar
-from ._design import add_config_option, design, model_options
+from ._design import add_config_option, check_model_args, design, model_options
 
 #: Sampling methods of the command line (a user's list is the Python API's ``points=``).
 CLI_METHODS = ("mc", "lhs", "sobol", "corners")
@@ -154,10 +154,11 @@ def _worst_case(args, study, design, uncertainty):
 
 
 def run(args) -> int:
+    _check_args(args)
+    check_model_args(args)  # before the imports
     from ..robust import load_uncertainty, run_study
     from ..robust.executors import CONNECT_TIMEOUT, connect
 
-    _check_args(args)
     d = design(args)
     uncertainty = load_uncertainty(args.uncertainty if args.uncertainty is not None else d, design=d)
     n_modes, basis = model_options(args)

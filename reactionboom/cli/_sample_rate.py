@@ -13,7 +13,7 @@ from ._common import (
     progress_bar,
     write_figure,
 )
-from ._design import add_gains_option, add_model_options, build_model, loops_from_args
+from ._design import add_gains_option, add_model_options, build_model, check_model_args, loops_from_args
 from ._discretize import add_sampling_options, sampling_from_args
 
 
@@ -49,9 +49,6 @@ def register(sub) -> None:
 def run(args) -> int:
     import math
 
-    from ..rate_study import rate_study
-    from ..tuning.defaults import DEFAULT_MIN_FLEXIBLE_DAMPING, DEFAULT_MIN_GAIN_MARGIN
-
     check_outputs(("-o", args.output, "figure"))
     fmin = frequency_hz("--fmin", args.fmin, None) if args.fmin is not None else None
     fmax = frequency_hz("--fmax", args.fmax, None) if args.fmax is not None else None
@@ -59,13 +56,18 @@ def run(args) -> int:
         raise OptionError(f"--fmin must be below --fmax, got {args.fmin!r} and {args.fmax!r}")
     if args.points < 2:
         raise OptionError(f"--points must be at least 2, got {args.points}")
-    gm = DEFAULT_MIN_GAIN_MARGIN if args.min_gain_margin is None else args.min_gain_margin
-    fd = DEFAULT_MIN_FLEXIBLE_DAMPING if args.min_flexible_damping is None else args.min_flexible_damping
-    if not (math.isfinite(gm) and gm >= 1.0):
+    gm, fd = args.min_gain_margin, args.min_flexible_damping  # the defaults (None) are the tuner's, valid
+    if gm is not None and not (math.isfinite(gm) and gm >= 1.0):
         raise OptionError(f"--min-gain-margin must be a factor >= 1, got {args.min_gain_margin!r}")
-    if not (math.isfinite(fd) and 0.0 <= fd < 1.0):
+    if fd is not None and not (math.isfinite(fd) and 0.0 <= fd < 1.0):
         raise OptionError(f"--min-flexible-damping must lie in [0, 1), got {args.min_flexible_damping!r}")
     options = sampling_from_args(args, None)
+    check_model_args(args)  # before the imports
+    from ..rate_study import rate_study
+    from ..tuning.defaults import DEFAULT_MIN_FLEXIBLE_DAMPING, DEFAULT_MIN_GAIN_MARGIN
+
+    gm = DEFAULT_MIN_GAIN_MARGIN if gm is None else gm
+    fd = DEFAULT_MIN_FLEXIBLE_DAMPING if fd is None else fd
     gimbal, wheel = loops_from_args(args)
     model = build_model(args)
     with progress_bar(args) as progress:

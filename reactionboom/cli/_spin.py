@@ -120,14 +120,14 @@ def _write_figure(filename: str, response, construction, path, force: bool) -> N
 
 
 def run(args) -> int:
+    check_outputs(("-o", args.output, "figure"), ("--csv", args.csv, "file"))
+    if args.points is not None and args.points < 2:  # before the imports
+        raise ParameterError(f"--points must be at least 2, got {args.points}")
     from ..coaxial import default_t_end, graphical_construction, linear_response, spin_axis_path
 
-    check_outputs(("-o", args.output, "figure"), ("--csv", args.csv, "file"))
     cluster = _cluster(args)
     response = linear_response(cluster, args.torque, args.duration)
     t_end = default_t_end(cluster, response.duration) if args.time is None else args.time
-    if args.points is not None and args.points < 2:
-        raise ParameterError(f"--points must be at least 2, got {args.points}")
     path = spin_axis_path(response, t_end, points=args.points)
     try:
         construction = graphical_construction(response)

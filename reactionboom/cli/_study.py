@@ -40,14 +40,14 @@ def mode_counts(max_modes: int) -> tuple[int, ...]:
 
 
 def run(args) -> int:
-    from ..convergence import convergence_table
-
     check_outputs(("-o", args.output, "figure"))
     for basis in args.basis:
         check_basis_option("--basis", basis)
+    config, counts = model_config(args), mode_counts(args.max_modes)  # checked before the imports
+    from ..convergence import convergence_table
+
     with progress_bar(args) as progress:
-        table = convergence_table(model_config(args), bases=args.basis, mode_counts=mode_counts(args.max_modes),
-                                  k=args.k, progress=progress)
+        table = convergence_table(config, bases=args.basis, mode_counts=counts, k=args.k, progress=progress)
     if args.output is not None:
         from ..plots.convergence import convergence_plot
 

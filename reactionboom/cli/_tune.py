@@ -27,6 +27,7 @@ from ._design import (
     add_gains_option,
     add_model_options,
     build_model,
+    check_model_args,
     design,
     design_file,
     loops_from_args,
@@ -217,11 +218,12 @@ def _check_unused(args, wheel, gimbal):
 
 
 def run_tune(args) -> int:
-    from ..tuning import tune_gimbal_loop, tune_loops, tune_wheel_loop
-
     if args.write_config is not None and Path(args.write_config).suffix.lower() != ".toml":
         raise TuneOptionError(f"--write-config must name a .toml file, got {args.write_config!r}")
     check_outputs(("--write-config", args.write_config, "file"))
+    check_model_args(args)  # before the imports (the design's loops import python-control)
+    from ..tuning import tune_gimbal_loop, tune_loops, tune_wheel_loop
+
     config_loops = design(args).loops
     gimbal, wheel, shared = _requirements(args, config_loops)
     _check_unused(args, wheel, gimbal)
@@ -355,8 +357,6 @@ _AMPLITUDE_DIMENSIONS = {"attitude": DIMENSIONLESS, "thrust": FORCE, "disturbanc
 
 
 def run_step(args) -> int:
-    from ..response import AMPLITUDE_UNITS, linear_response, nonlinear_response
-
     check_outputs(("-o", args.output, "figure"), ("--csv", args.csv, "file"))
     if args.points < 2:
         raise TuneOptionError(f"--points must be at least 2, got {args.points}")
@@ -373,6 +373,9 @@ def run_step(args) -> int:
     if not args.nonlinear and limit_options_given(args):
         raise TuneOptionError(f"{limit_options_given(args)[0]} needs --nonlinear")
     limits, quantum = limits_from_args(args, quantum) if args.nonlinear else (None, 0.0)
+    check_model_args(args)  # before the imports
+    from ..response import AMPLITUDE_UNITS, linear_response, nonlinear_response
+
     gimbal, wheel = loops_from_args(args)
     if step is not None:
         _say_effective_step(step, gimbal.delay)
