@@ -2,24 +2,25 @@
 
 from __future__ import annotations
 
+import csv
 import math
+import os
 import sys
 
+from ..errors import ParameterError
 from ._common import OptionError, add_force_option, add_quiet_option, announce, check_outputs, print_json, progress_bar
-from ._design import add_config_option, design, model_options
+from ._design import add_config_option, check_model_args, design, model_options
 
 #: Sampling methods of the command line (a user's list is the Python API's ``points=``).
 CLI_METHODS = ("mc", "lhs", "sobol", "corners")
-#: ``--worst-case`` without a value: the requirement that fails most.
+#: ``--worst-case`` without a value: the requirement that fails most (:data:`reactionboom.robust.worst.AUTO`).
 AUTO = "auto"
-#: Named objectives of ``--worst-case`` (:data:`reactionboom.robust.worst.OBJECTIVES`; not imported here, the
-#: command line's parser stays light; tests/test_robust_worst.py checks they agree).
+#: Named objectives of ``--worst-case`` (:data:`reactionboom.robust.worst.OBJECTIVES`).  Neither is imported
+#: here, so the command line's parser stays light; tests/test_robust_worst.py checks they agree.
 OBJECTIVES = ("gain_margin", "flexible_damping", "rigid_damping", "libration_damping", "stability", "real_part",
               "wheel_speed")
 #: The pictures of ``--plot`` (:data:`reactionboom.robust.study.PLOTS`).
 PLOT_KINDS = ("pass", "poles", "histograms", "band", "sensitivity")
-#: Start points of the ``--worst-case`` search: the study's worst samples of the requirement.
-WORST_STARTS = 5
 
 
 def register(sub) -> None:
@@ -58,7 +59,7 @@ def register(sub) -> None:
                    "(its rows checked against this study); --force starts it afresh")
     p.add_argument("--worst-case", metavar="OBJECTIVE", nargs="?", const=AUTO, default=None,
                    help="after the study, search the uncertainty box for the worst satellite "
-                   "(reactionboom.robust.worst.worst_case): started from the study's 5 worst samples of the "
+                   "(reactionboom.robust.worst_of_study): started from the study's 5 worst samples of the "
                    "requirement, then a bounded Nelder-Mead, and checked on the satellite rebuilt from a design "
                    "file. Without OBJECTIVE: the requirement of least pass fraction (ties: of least relative slack "
                    "at its worst sample; the bandwidth, an equality of the tuner, is not searched); or a "
@@ -112,62 +113,56 @@ def _check_args(args) -> None:
     check_outputs(("-o", args.output, "figure"), ("--csv", args.csv, "file"))
 
 
-def worst_objective(study, choice: str = AUTO) -> str:
-    """The ``--worst-case`` objective: ``choice``, or (:data:`AUTO`) the requirement of least pass fraction,
-    ties broken by the least relative slack of its worst sample; the bandwidth (an equality of the tuner's
-    measurement) and requirements without a worst sample are not candidates."""
-    from ..robust.study import slack
+def _check_resume(args, uncertainty) -> None:
+    """An existing ``--csv`` file to resume (no ``--force``), refused before any computation when it cannot be:
+    not readable and writable, not UTF-8 text, other parameter columns or layout, or rows of other parameter
+    values than this study draws (:func:`reactionboom.robust.results_file.read_results`).  Its requirement
+    columns are compared with this study's by :func:`reactionboom.robust.run_study`, after the nominal
+    measurement that names them."""
+    path = args.csv
+    if path is None or args.force or not os.path.exists(path):
+        return
+    from ..robust import sample_values
+    from ..robust.results_file import read_results
 
-    if choice != AUTO:
-        return choice
-    candidates = [s for s in study.summaries if s.name != "bandwidth_hz" and s.worst_index is not None]
-    if not candidates:
-        raise OptionError("--worst-case: no sample of the study was evaluated; nothing to start from")
+    again = "give another file, or --force to start it afresh"
+    if not os.access(path, os.R_OK | os.W_OK):
+        raise OptionError(f"--csv {path}: the results file exists but cannot be read and appended to; {again}")
+    names = list(uncertainty.names)
+    try:
+        with open(path, encoding="utf-8", newline="") as f:
+            header = next(csv.reader(f), [])
+        if header[:1 + len(names)] != ["index", *names] or "stable" not in header:
+            raise OptionError(f"--csv {path}: not the results file of this study (its columns differ: other "
+                              f"parameters); {again}")
+        requirements = header[1 + len(names):header.index("stable"):2]  # NAME, NAME.met, ...
+        values = sample_values(uncertainty, args.method, args.samples, seed=args.seed)
+        read_results(path, names, requirements, values)
+    except UnicodeDecodeError:
+        raise OptionError(f"--csv {path}: not a UTF-8 text file, so not a results file; {again}") from None
 
-    def key(s):
-        scale = abs(s.required) if math.isfinite(s.required) and s.required != 0.0 else 1.0
-        return s.fraction, slack(s.relation, s.worst_value, s.required) / scale
 
-    return min(candidates, key=key).name
+def _worst_case(args, study, design, uncertainty):
+    """``--worst-case``: :func:`reactionboom.robust.worst.worst_of_study`, its errors naming the option."""
+    from ..robust.worst import worst_of_study
 
-
-def worst_of_study(study, design, uncertainty, choice: str = AUTO, *, max_evaluations=None, k: int = WORST_STARTS):
-    """:func:`reactionboom.robust.worst.worst_case` of ``study``'s design, started from its ``k`` worst
-    samples of the objective's requirement (:meth:`RobustStudy.worst_samples`; their measured values given
-    when the objective is that requirement, else measured again), with the study's requirements (the tuners'
-    keywords) and model."""
-    from ..robust.worst import OBJECTIVES as NAMED
-    from ..robust.worst import worst_case
-
-    objective = worst_objective(study, choice)
-    names = [s.name for s in study.summaries]
-    if objective not in NAMED and objective not in names:
-        raise OptionError(f"--worst-case: unknown objective {objective!r}; objectives: {', '.join(NAMED)}, or a "
-                          f"requirement: {', '.join(n for n in names if n != 'bandwidth_hz')}")
-    if objective == "bandwidth_hz":
-        raise OptionError("--worst-case bandwidth_hz: the bandwidth is an equality of the tuner; it has no worst "
-                          "direction")
-    # the requirement whose worst samples start the search: the objective's own, or the one it reads
-    prefix = NAMED[objective][0] if objective in NAMED else objective
-    ranked = [n for n in names if n == prefix or (prefix and n.startswith(prefix + "_"))]
-    start_from = min(ranked, key=lambda n: study.summary(n).fraction) if ranked else worst_objective(study)
-    samples = study.worst_samples(start_from, k)
-    start = uncertainty.unit([s.values for s in samples])
-    start_values = [s.requirements[objective][0] for s in samples] if objective in names else None
-    requirements = {key: v for key, v in study.requirements.items() if key != "min_bandwidth_hz"}
-    return worst_case(design, uncertainty, objective, requirements=requirements, start=start,
-                      start_values=start_values, max_evaluations=max_evaluations, n_modes=study.n_modes,
-                      basis=study.basis)
+    try:
+        return worst_of_study(study, design, uncertainty, objective=args.worst_case,
+                              max_evaluations=args.worst_evaluations)
+    except ParameterError as exc:
+        raise OptionError(f"--worst-case: {exc}") from None
 
 
 def run(args) -> int:
+    _check_args(args)
+    check_model_args(args)  # before the imports
     from ..robust import load_uncertainty, run_study
     from ..robust.executors import CONNECT_TIMEOUT, connect
 
-    _check_args(args)
     d = design(args)
     uncertainty = load_uncertainty(args.uncertainty if args.uncertainty is not None else d, design=d)
     n_modes, basis = model_options(args)
+    _check_resume(args, uncertainty)  # before computing: the nominal measurement comes first in run_study
     timeout = CONNECT_TIMEOUT if args.scheduler_timeout is None else args.scheduler_timeout
     client = None if args.scheduler is None else connect(args.scheduler, timeout=timeout)  # before computing
     try:
@@ -188,8 +183,7 @@ def run(args) -> int:
         from ._common import write_figure
 
         write_figure(study.plot(args.plot), args.output, force=args.force)
-    found = None if args.worst_case is None else worst_of_study(study, d, uncertainty, args.worst_case,
-                                                                max_evaluations=args.worst_evaluations)
+    found = None if args.worst_case is None else _worst_case(args, study, d, uncertainty)
     if args.json:
         out = study.as_dict()
         out.update(n_modes=n_modes, basis=basis, csv=args.csv)
