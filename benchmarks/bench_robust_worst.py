@@ -17,9 +17,8 @@ import argparse
 import time
 from pathlib import Path
 
-from reactionboom.cli._robust import worst_of_study
 from reactionboom.config import load_design
-from reactionboom.robust import load_uncertainty, run_study
+from reactionboom.robust import load_uncertainty, run_study, worst_of_study
 
 ROOT = Path(__file__).resolve().parents[1]
 REQUIREMENT = "min_gain_margin_gimbal"
@@ -54,7 +53,7 @@ def main() -> None:
     print(f"{args.samples} samples on {args.workers} workers: {t1 - t0:.0f} s "
           f"({args.samples / (t1 - t0) * 3600:.0f} samples per hour); worst {REQUIREMENT} {worst.worst_value:.6g} "
           f"(sample {worst.worst_index}); pass fraction {worst.fraction:.4f}")
-    found = worst_of_study(study, design, uncertainty, "gain_margin")
+    found = worst_of_study(study, design, uncertainty, objective="gain_margin")
     t2 = time.perf_counter()
     print(f"worst case: {found.value:.6g} (rebuilt from scratch: {found.checked:.6g}) after {found.evaluations} "
           f"evaluations, {t2 - t1:.0f} s; values {dict(zip(found.names, found.values.round(6), strict=True))}")
