@@ -29,6 +29,7 @@ from scipy import linalg
 
 import reactionboom as rb
 from reactionboom.fem import tilted
+from reactionboom.fem.tilted import second_order_closed_loop_poles
 from reactionboom.loops import DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP, GimbalLoop, WheelLoop, closed_loop
 
 FT = 0.3048
@@ -50,27 +51,6 @@ def loops(which):
     else:
         g, w = rb.load_loops("examples/design.toml")
     return GimbalLoop(g.K_B, g.D_B, delay=0.0, roll_off=None), WheelLoop(w.K_W, w.D_W, roll_off=None)
-
-
-def second_order_poles(M, G, K, e_theta, e_eps, I_w, gimbal, wheel):
-    """Closed-loop poles (1/s) of ``M u'' + G u' + K u = e_eps T_B`` with the wheel (inertia ``I_w``
-    on ``theta``) and the laws ``T_B = K_B theta - D_B eps_dot``, ``T_W = K_W (theta + eps) - K_W D_W
-    omega_w`` (reactionboom.loops); eigenvalues of ``A^-1 E`` inverted, so the slow poles keep their
-    own relative accuracy."""
-    n = M.shape[0]
-    E = np.zeros((2 * n + 1, 2 * n + 1))
-    E[:n, :n] = np.eye(n)
-    E[n:2 * n, n:2 * n] = M + I_w * np.outer(e_theta, e_theta)
-    E[n:2 * n, 2 * n] = E[2 * n, n:2 * n] = I_w * e_theta
-    E[2 * n, 2 * n] = I_w
-    A = np.zeros_like(E)
-    A[:n, n:2 * n] = np.eye(n)
-    A[n:2 * n, :n] = -(K - gimbal.K_B * np.outer(e_eps, e_theta))
-    A[n:2 * n, n:2 * n] = -(G + gimbal.D_B * np.outer(e_eps, e_eps))
-    A[2 * n, :n] = wheel.K_W * (e_theta + e_eps)
-    A[2 * n, 2 * n] = -wheel.K_W * wheel.D_W
-    mu = linalg.eigvals(linalg.solve(A, E))
-    return 1.0 / mu[np.abs(mu) > 0]
 
 
 def free_and_locked(M, K, e_eps):
@@ -116,7 +96,7 @@ def main():
               f"{free0[18] / (2 * math.pi):.2f})")
     for which in ("default", "design"):
         gimbal, wheel = loops(which)
-        ref = second_order_poles(M, G, K, e_theta, e_eps, I_w, gimbal, wheel)
+        ref = second_order_closed_loop_poles(M, G, K, e_theta, e_eps, I_w, gimbal, wheel)
         band = ref[(ref.imag >= 0) & (np.abs(ref) < BAND)]
         print(f"closed loop, {which} gains (K_B {gimbal.K_B:.4g}, D_B {gimbal.D_B:.4g}); {len(band)} referee poles "
               f"below 3.3 Hz")
@@ -125,8 +105,8 @@ def main():
             report(f"model: 16 {basis}", np.linalg.eigvals(sys.A), ref, band)
         for name, V in ritz.items():
             V = linalg.qr(V, mode="economic")[0]
-            poles = second_order_poles(V.T @ M @ V, V.T @ G @ V, V.T @ K @ V, V.T @ e_theta, V.T @ e_eps, I_w,
-                                       gimbal, wheel)
+            poles = second_order_closed_loop_poles(V.T @ M @ V, V.T @ G @ V, V.T @ K @ V, V.T @ e_theta,
+                                                   V.T @ e_eps, I_w, gimbal, wheel)
             report(name, poles, ref, band)
 
 

@@ -197,31 +197,11 @@ def test_refuses_the_orbit_off_and_bad_input():
 # --- closed loop with the orbit on --------------------------------------------------------------
 def _referee_closed_loop_poles(config, gimbal, wheel, n_elements=40):
     """Poles (1/s) of the referee (gimbal free, tilted equilibrium) with the reaction wheel and both
-    laws closed, no delay, no filters: ``T_B = K_B theta - D_B eps_dot``, ``T_W = K_W (theta + eps)
-    - K_W D_W omega_w`` (reactionboom.loops), the wheel (inertia I_w, spinning with the vehicle)
-    driven by ``T_W`` relative to it.  States ``(u, u_dot, omega_w)``; the eigenvalues ``1 / s`` of
-    ``A^-1 E`` (``E x_dot = A x``) are computed, so the slow poles (librations, wheel) come out to
-    ~eps relative to themselves despite the mesh's ~1e3 rad/s modes."""
+    laws closed, no delay, no filters (:func:`reactionboom.fem.tilted.second_order_closed_loop_poles`)."""
     mats = tilted.tilted_matrices(config, n_elements=n_elements, gimbal="free")
-    M, G, K = mats.mass, mats.gyroscopic, mats.stiffness
-    size = M.shape[0]
-    e_theta, e_eps = np.eye(size)[0], mats.gimbal_torque
-    I_w = config.wheel.inertia
-    stiffness = K - gimbal.K_B * np.outer(e_eps, e_theta)
-    damping = G + gimbal.D_B * np.outer(e_eps, e_eps)
-    E = np.zeros((2 * size + 1, 2 * size + 1))
-    E[:size, :size] = np.eye(size)
-    E[size : 2 * size, size : 2 * size] = M + I_w * np.outer(e_theta, e_theta)
-    E[size : 2 * size, 2 * size] = E[2 * size, size : 2 * size] = I_w * e_theta
-    E[2 * size, 2 * size] = I_w
-    A = np.zeros_like(E)
-    A[:size, size : 2 * size] = np.eye(size)
-    A[size : 2 * size, :size] = -stiffness
-    A[size : 2 * size, size : 2 * size] = -damping
-    A[2 * size, :size] = wheel.K_W * (e_theta + e_eps)
-    A[2 * size, 2 * size] = -wheel.K_W * wheel.D_W
-    mu = linalg.eigvals(linalg.solve(A, E))
-    return 1.0 / mu[np.abs(mu) > 0]
+    e_theta = np.eye(mats.mass.shape[0])[0]
+    return tilted.second_order_closed_loop_poles(mats.mass, mats.gyroscopic, mats.stiffness, e_theta,
+                                                 mats.gimbal_torque, config.wheel.inertia, gimbal, wheel)
 
 
 def _loops(which):

@@ -454,6 +454,34 @@ def gyroscopic_frequencies(mass, gyroscopic, stiffness) -> np.ndarray:
     return np.sort(1.0 / mu[mu > 0])
 
 
+def second_order_closed_loop_poles(mass, gyroscopic, stiffness, e_theta, e_eps, wheel_inertia: float, gimbal,
+                                   wheel) -> np.ndarray:
+    """Poles (1/s) of ``M u'' + G u' + K u = e_eps T_B`` with a reaction wheel and both loops closed.
+
+    The wheel (inertia ``I_w``, spinning with the vehicle's ``theta = e_theta^T u``) is driven by
+    ``T_W`` relative to it; the laws are those of reactionboom.loops without delay or filters:
+    ``T_B = K_B theta - D_B eps_dot`` and ``T_W = K_W (theta + eps) - K_W D_W omega_w``, ``eps =
+    e_eps^T u`` (``gimbal`` and ``wheel`` need only the attributes ``K_B, D_B`` and ``K_W, D_W``).  The
+    eigenvalues ``1 / s`` of ``A^-1 E`` (``E x_dot = A x``) are computed, so the slow poles (librations,
+    the wheel) come out to about eps relative to themselves beside the mesh's fast modes.  Used as the
+    referee of the closed loop (tests/test_fem_tilted.py) and on Ritz reductions of it.
+    """
+    size = mass.shape[0]
+    E = np.zeros((2 * size + 1, 2 * size + 1))
+    E[:size, :size] = np.eye(size)
+    E[size : 2 * size, size : 2 * size] = mass + wheel_inertia * np.outer(e_theta, e_theta)
+    E[size : 2 * size, 2 * size] = E[2 * size, size : 2 * size] = wheel_inertia * e_theta
+    E[2 * size, 2 * size] = wheel_inertia
+    A = np.zeros_like(E)
+    A[:size, size : 2 * size] = np.eye(size)
+    A[size : 2 * size, :size] = -(stiffness - gimbal.K_B * np.outer(e_eps, e_theta))
+    A[size : 2 * size, size : 2 * size] = -(gyroscopic + gimbal.D_B * np.outer(e_eps, e_eps))
+    A[2 * size, :size] = wheel.K_W * (e_theta + e_eps)
+    A[2 * size, 2 * size] = -wheel.K_W * wheel.D_W
+    mu = linalg.eigvals(linalg.solve(A, E))
+    return 1.0 / mu[np.abs(mu) > 0]
+
+
 def tilted_frequencies(config, *, n_elements: int = DEFAULT_TILTED_ELEMENTS, n_modes: int | None = None,
                        beta0: float = 0.0, coriolis: bool = True) -> TiltedFrequencies:
     """Librations and flexible frequencies about the tilted equilibrium, gimbal free and locked.
