@@ -519,6 +519,15 @@ def _reporting(matrix, values: np.ndarray, progress: Progress):
     return reporting
 
 
+def _conserved_rows(model: BoomModel, matrices) -> np.ndarray | None:
+    """The momentum rows (:func:`reactionboom.spectrum.momentum_rows`) conserved by every one of
+    ``matrices`` (then by every affine combination of them: the whole gain family), or ``None``."""
+    found = [dict(zip(names, rows, strict=True)) for rows, names in
+             (momentum_rows(model.dynamics, A) for A in matrices)]
+    common = [name for name in found[0] if all(name in f for f in found[1:])]
+    return np.array([found[0][name] for name in common]) if common else None
+
+
 def pole_grid(model: BoomModel, first: str, first_values, second: str, second_values, *,
               gimbal: GimbalLoop | None = None, wheel: WheelLoop | None = None, chunk: int = 256) -> np.ndarray:
     """Closed-loop poles over a grid of two gains, ``poles[i, j]`` at ``(first_values[i], second_values[j])``.
@@ -555,7 +564,10 @@ def pole_grid(model: BoomModel, first: str, first_values, second: str, second_va
     n = A00.shape[0]
     scale = max(np.linalg.norm(A, 1) for A in (A00, A10, A01, A11))
     bilinear = np.linalg.norm(dxy, 1) > 8 * n * np.finfo(float).eps * scale  # round-off of the four matrices
-    family = None if bilinear or not (len(x) and len(y)) else RankOneFamily.of(A00, dx, dy)
+    family = None
+    if not bilinear and len(x) and len(y):
+        conserved = _conserved_rows(model, (A00, A10, A01, A11))
+        family = RankOneFamily.of(A00, dx, dy, conserved=conserved)
     if family is not None:
         return grid_poles(family, x, y).poles
     X, Y = np.meshgrid(x, y, indexing="ij")

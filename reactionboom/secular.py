@@ -1,4 +1,4 @@
-"""Closed-loop poles of a rank-one gain family by a secular equation, tracked over a grid.
+"""Closed-loop poles of a rank-one gain family by a secular equation, tracked over a grid or a locus.
 
 A loop closed through one input column ``b`` gives ``A(x, y) = A_0 + b (x u + y v)^T``: a rank-one
 update of the open loop for every pair of gains (the gimbal loop's ``K_B, D_B``: ``T_B`` enters through
@@ -6,29 +6,44 @@ one column of the closed-loop matrix).  Its characteristic function is
 
     ``q(s) = det(s I - A(x, y)) = det(s I - A_0) (1 - k^T (s I - A_0)^-1 b)``,   ``k = x u + y v``,
 
-evaluated in O(n) per root from one decomposition of ``A_0``: the eigenvalues near the origin (the
-rigid modes, the wheel and the librations, defective or nearly so: a Jordan block at ``s = 0`` with the
-orbit off) stay together in a small block in complex Schur form, decoupled from the rest by a Sylvester
-equation, and the rest (the flexible modes, well separated) is diagonalised.  The poles are the roots
-of ``q``: Newton steps, all roots of a row of the grid at once, from the poles at the previous two rows
-extrapolated linearly.  ``q`` itself has no poles (the factor ``det(s I - A_0)`` cancels those of the
-secular term), so a root next to an open-loop eigenvalue with a tiny residue is found as well.
+evaluated in O(n) per root from one decomposition of ``A_0``: the eigenvalues near the origin stay
+together in a small block in complex Schur form, decoupled from the rest by a Sylvester equation, and
+the rest (the flexible modes, well separated) is diagonalised; the small block too when its eigenvector
+matrix is well conditioned (:data:`_DIAGONAL_COND`: the librations with the orbit on), not when it is
+defective (the free gimbal's double root at the origin).  The poles are the roots of ``q``: Newton
+steps, all roots of a row of the grid at once, from the poles at the previous rows extrapolated
+(Lagrange, :data:`_ORDER` rows).  ``q`` itself has no poles (the factor ``det(s I - A_0)`` cancels
+those of the secular term), so a root next to an open-loop eigenvalue with a tiny residue is found
+as well.
+
+Structural zeros.  Before the decomposition the family's exact zeros are removed exactly, as
+:mod:`reactionboom.spectrum` removes them from one matrix: a state whose column is zero for every gain
+(the free wheel's speed; ``beta`` with the orbit off) is dropped, and each conserved row the caller
+gives (``c^T A_0 = c^T b = 0``: the momentum integrals, conserved for every gain since the gains only
+add internal torques) is eliminated by the Routh reduction.  Both keep the family rank-one (the reduced
+family is ``A(x, y)[rows] @ P``, :class:`RankOneFamily`), so the tracker never has to find a root at
+the origin: with the orbit off and the wheel free the open loop's five zero eigenvalues (a defective
+cluster) become two.  A state not fed back at one point (``theta`` at ``K_B = 0``) leaves a zero
+column of the reduced matrix there, found exactly (``x u_j + y v_j == 0``), and its zero is deflated
+from ``q`` at that point, ``q(s) / s^k``; so are roots within :data:`ORIGIN_RTOL` of the origin at the
+grid's middle point (a family given without its conserved rows).  Every such zero is reported exactly 0.
 
 Certification.  A point's roots are accepted when every Newton correction has fallen below
 :data:`CERTIFY_RTOL` of its root (floored at :data:`CERTIFY_FLOOR` times the spectral radius) within
 :data:`MAX_STEPS` steps, every root is :data:`SEPARATION` times its last correction away from its
 neighbours (two approximations converged to one root fail this), and the roots sum to the trace of
 the matrix (to :data:`_TRACE_TOL` ``n eps`` of their size: a root lost or found twice fails this); then
-the ``n`` distinct roots of the degree-``n`` polynomial ``q`` are all of them.  A point that fails is
-retried from its neighbour in the row, then computed by ``numpy.linalg.eigvals`` of its matrix
-(:func:`_dense_poles`, the one fallback), and counted (:attr:`GridPoles.fallbacks`, and a message in
-this module's log at level INFO).  Roots at the origin for every gain (the free wheel; the conserved
-momentum with the orbit off) are deflated, ``q(s) / s^k``, and reported as exact zeros.  Only the
-upper half-plane and the real axis are iterated: ``q`` is real, so the conjugates follow.
+the ``r`` distinct roots of the degree-``r`` polynomial ``q`` are all of them.  A root whose correction
+stops contracting is given up early (:data:`_STALL_AFTER`: a real start next to a complex pair).  A
+point that fails is retried from the dense eigenvalues of its reduced matrix as starting values (the
+roots, once certified, are the secular equation's: :attr:`GridPoles.reseeded`), then computed by
+:func:`reactionboom.spectrum.structured_eigvals` of its matrix (:func:`_dense_poles`, the one
+fallback), and counted (:attr:`GridPoles.fallbacks`, and a message in this module's log at level INFO).
+Only the upper half-plane and the real axis are iterated: ``q`` is real, so the conjugates follow.
 
-Accuracy.  The roots are those of one backward-stable decomposition of the balanced open loop
-(error ``~ n eps ||A_0||`` in the matrix, once) rather than of a fresh dense eigenvalue problem at each
-point: against 30-digit eigenvalues of the default model the slow poles (librations, the gimbal's
+Accuracy.  The roots are those of one backward-stable decomposition of the balanced, reduced open
+loop (error ``~ n eps ||A_0||`` in the matrix, once) rather than of a fresh dense eigenvalue problem at
+each point: against 30-digit eigenvalues of the default model the slow poles (librations, the gimbal's
 slow real pole) come out 20 to 300 times more accurately than by ``eig`` (tests/test_secular.py;
 docs/performance.md for the figures and the speed).
 """
@@ -60,10 +75,18 @@ SEPARATION = 1e3
 ORIGIN_RTOL = 1e-10
 #: Newton steps per grid point before it falls back to a dense eigenvalue problem.
 MAX_STEPS = 8
+#: From this step on, a root whose correction has not halved since the last step is given up (its point
+#: is retried from dense starting values): Newton's method converging to a simple root contracts.
+_STALL_AFTER = 3
 #: The slow block holds the eigenvalues below the widest gap (a ratio of at least this) in ``|s|``
 #: among the smallest :data:`_SLOW_MAX` of them.
 _SLOW_GAP = 100.0
 _SLOW_MAX = 16
+#: The slow block is diagonalised (its residues join the others') when its eigenvector matrix's condition
+#: number is at most this: the residues then carry ``cond * eps`` relative rounding (the librations with the
+#: orbit on: 2.6e2 at 16 modes); a defective block (the Jordan block at the origin with the orbit off,
+#: 1e293) stays in Schur form, solved by back substitution.
+_DIAGONAL_COND = 1e3
 #: The roots' sum must match the trace to this many ``n eps`` of the roots' and the matrix's size.
 _TRACE_TOL = 64.0
 #: Up to this many states the first row is seeded by one batched dense eigenvalue call (cheaper than
@@ -71,43 +94,92 @@ _TRACE_TOL = 64.0
 _DENSE_FIRST_ROW = 80
 #: Neighbours in the real-part order checked for separation.
 _NEIGHBOURS = 4
+#: Rows the prediction of the next one extrapolates from (Lagrange, degree ``_ORDER - 1``).
+_ORDER = 3
+#: A row given as conserved must have ``|c^T A_0| <= _CONSERVED_CHECK |c| ||A_0||`` and the same for ``b``
+#: (as :data:`reactionboom.spectrum.CLAIM_CHECK`: a momentum row is at round-off, ~1e-16, a torque at 1).
+_CONSERVED_CHECK = 1e-10
 
 
-def _dense_poles(A: np.ndarray) -> np.ndarray:
-    """The fallback: every eigenvalue of ``A`` by :func:`reactionboom.spectrum.structured_eigvals` (the states
-    whose column is exactly zero deflated to exact zeros, the rest by the dense QR algorithm; not refined,
-    as the grid's own roots are not)."""
-    return structured_eigvals(A, refine=False).astype(complex)
+def _structural_reduction(A0, b, u, v, conserved) -> tuple[np.ndarray, np.ndarray]:
+    """``(rows, P)``: the reduced family is ``A(x, y)[rows] @ P`` (module docstring, 'Structural zeros').
+
+    A state whose column is zero for every gain (the column of ``A_0`` and the entries of ``u``, ``v``) is
+    dropped; each conserved row ``c`` (``c^T A_0 = c^T b = 0``), first combined with the others so that it
+    does not involve a dropped state (the one with the largest entry there is used up by that state's
+    zero), is eliminated by the Routh reduction on its largest entry ``k``: ``x_k = -w^T x_rest``,
+    ``w = c_rest / c_k``, i.e. ``P <- P[:, rest] - P[:, k] w^T`` and the row ``k`` left out."""
+    n = A0.shape[0]
+    dropped = ~A0.any(axis=0) & (u == 0.0) & (v == 0.0)
+    rows_left = np.flatnonzero(~dropped)
+    P = np.eye(n)[:, rows_left]
+    C = np.zeros((0, n)) if conserved is None else np.array(np.atleast_2d(conserved), dtype=float)
+    for j in np.flatnonzero(dropped):
+        if not C[:, j].any():
+            continue
+        p = int(np.argmax(np.abs(C[:, j])))
+        C = np.delete(C - np.outer(C[:, j] / C[p, j], C[p]), p, axis=0)
+        C[:, j] = 0.0
+    C = C @ P
+    while len(C):
+        c, C = C[0], C[1:]
+        if not c.any():
+            continue
+        k = int(np.argmax(np.abs(c)))
+        rest = np.arange(len(c)) != k
+        w = c[rest] / c[k]
+        P = P[:, rest] - np.outer(P[:, k], w)
+        C = C[:, rest] - np.outer(C[:, k], w)
+        rows_left = rows_left[rest]
+    return rows_left, P
 
 
 @dataclass(frozen=True)
 class RankOneFamily:
-    """``A(x, y) = A_0 + b (x u + y v)^T``, with ``A_0`` decomposed for the secular equation.
+    """``A(x, y) = A_0 + b (x u + y v)^T``, its structural zeros removed and decomposed for the secular
+    equation.
 
     Attributes
     ----------
     A0, b, u, v : ndarray
         The family (``b, u, v`` vectors of length ``n``).
+    conserved : ndarray (c, n)
+        The conserved rows given (``c^T A(x, y) = 0`` for every gain), removed exactly.
+    rows, P : ndarray
+        The reduction: the reduced family is ``A(x, y)[rows] @ P``, of size ``r = n - deflated``.
+    Ar, br, ur, vr : ndarray
+        The reduced family, ``Ar + br (x ur + y vr)^T``.
+    cyclic : ndarray of int
+        Columns of ``Ar`` that are zero: where ``x ur_j + y vr_j == 0`` the reduced matrix has a zero
+        column there (a state not fed back at that point: ``theta`` at ``K_B = 0``), an exact zero.
     S : ndarray (m, m) complex
-        Upper triangular: the slow block of ``A_0`` (eigenvalues near the origin), complex Schur form.
+        Upper triangular: the slow block of ``Ar`` (eigenvalues near the origin), complex Schur form.
     b1, u1, v1 : ndarray (m,) complex
-        ``b``, ``u``, ``v`` in the slow block's coordinates.
-    lam : ndarray (n - m,) complex
-        The other eigenvalues of ``A_0``.
-    ru, rv : ndarray (n - m,) complex
-        Their residues in ``u^T (s I - A_0)^-1 b`` and ``v^T (s I - A_0)^-1 b``.
+        ``br``, ``ur``, ``vr`` in the slow block's coordinates.
+    lam : ndarray (r - m,) complex
+        The other eigenvalues of ``Ar``.
+    ru, rv : ndarray (r - m,) complex
+        Their residues in ``ur^T (s I - Ar)^-1 br`` and ``vr^T (s I - Ar)^-1 br``.
     radius : float
-        Spectral radius of ``A_0`` (1/s).
+        Spectral radius of ``Ar`` (1/s).
     norm : float
-        1-norm of the balanced ``A_0`` (1/s).
+        1-norm of the balanced ``Ar`` (1/s).
     trace : tuple of float
-        ``trace A(x, y) = trace[0] + x trace[1] + y trace[2]``.
+        ``trace(Ar + br k_r^T) = trace[0] + x trace[1] + y trace[2]``.
     """
 
     A0: np.ndarray
     b: np.ndarray
     u: np.ndarray
     v: np.ndarray
+    conserved: np.ndarray
+    rows: np.ndarray
+    P: np.ndarray
+    Ar: np.ndarray
+    br: np.ndarray
+    ur: np.ndarray
+    vr: np.ndarray
+    cyclic: np.ndarray
     S: np.ndarray
     b1: np.ndarray
     u1: np.ndarray
@@ -120,24 +192,39 @@ class RankOneFamily:
     trace: tuple
 
     @classmethod
-    def of(cls, A0: np.ndarray, dx: np.ndarray, dy: np.ndarray) -> RankOneFamily | None:
+    def of(cls, A0: np.ndarray, dx: np.ndarray, dy: np.ndarray, *, conserved=None) -> RankOneFamily | None:
         """The family ``A_0 + x dx + y dy``, or ``None`` unless ``[dx, dy]`` is of rank one to round-off
-        (one common column ``b``)."""
+        (one common column ``b``).  ``conserved``: rows ``c`` with ``c^T A_0 = c^T dx = c^T dy = 0`` in
+        exact arithmetic (e.g. :func:`reactionboom.spectrum.momentum_rows` of the family's matrices)."""
         n = A0.shape[0]
-        U, sigma, Vt = np.linalg.svd(np.hstack([dx, dy]))
+        D = np.hstack([dx, dy])
+        U, sigma, Vt = np.linalg.svd(D)
         if n == 0 or sigma[0] == 0.0 or (len(sigma) > 1 and sigma[1] > 8 * n * _EPS * sigma[0]):
             return None
-        b = U[:, 0] * sigma[0]
-        u, v = Vt[0, :n], Vt[0, n:]
-        return cls.decompose(A0, b, u, v)
+        # the factors of an exactly zero row or column of [dx, dy] are exactly zero (the structure)
+        b = np.where(D.any(axis=1), U[:, 0] * sigma[0], 0.0)
+        u = np.where(dx.any(axis=0), Vt[0, :n], 0.0)
+        v = np.where(dy.any(axis=0), Vt[0, n:], 0.0)
+        return cls.decompose(A0, b, u, v, conserved=conserved)
 
     @classmethod
-    def decompose(cls, A0, b, u, v) -> RankOneFamily | None:
+    def decompose(cls, A0, b, u, v, *, conserved=None) -> RankOneFamily | None:
         n = A0.shape[0]
-        A, (scale, _) = scipy.linalg.matrix_balance(A0, permute=False, separate=True)  # exact: powers of 2
+        conserved = np.zeros((0, n)) if conserved is None else np.array(np.atleast_2d(conserved), dtype=float)
+        for c in conserved:
+            scale = _CONSERVED_CHECK * np.linalg.norm(c)
+            if np.linalg.norm(c @ A0) > scale * np.linalg.norm(A0) or abs(c @ b) > scale * np.linalg.norm(b):
+                raise ValueError("a row given as conserved is not conserved by the family")
+        rows, P = _structural_reduction(A0, b, u, v, conserved)
+        Ar, br, ur, vr = A0[rows] @ P, b[rows], P.T @ u, P.T @ v
+        r = len(rows)
+        if r == 0:
+            return None
+        cyclic = np.flatnonzero(~Ar.any(axis=0))
+        A, (scale, _) = scipy.linalg.matrix_balance(Ar, permute=False, separate=True)  # exact: powers of 2
         magnitude = np.sort(np.abs(np.linalg.eigvals(A)))
         m = 0
-        for j in range(min(n - 1, _SLOW_MAX)):
+        for j in range(min(r - 1, _SLOW_MAX)):
             if magnitude[j + 1] >= _SLOW_GAP * magnitude[j]:
                 m = j + 1
         rho = math.sqrt(magnitude[m - 1] * magnitude[m]) if m else -1.0
@@ -145,49 +232,77 @@ class RankOneFamily:
         if sdim != m:
             return None
         T11, T12, T22 = T[:m, :m], T[:m, m:], T[m:, m:]
-        Y = scipy.linalg.solve_sylvester(T11, -T22, -T12) if m else np.zeros((0, n), complex)
+        Y = scipy.linalg.solve_sylvester(T11, -T22, -T12) if m else np.zeros((0, r), complex)
         lam, V = np.linalg.eig(T22)
-        bt, ut, vt = Z.conj().T @ (b / scale), Z.T @ (u * scale), Z.T @ (v * scale)  # u^T S Z: row vectors
+        bt, ut, vt = Z.conj().T @ (br / scale), Z.T @ (ur * scale), Z.T @ (vr * scale)  # u^T S Z: row vectors
         b1, b2 = bt[:m] - Y @ bt[m:], np.linalg.solve(V, bt[m:])
         u2, v2 = (ut[:m] @ Y + ut[m:]) @ V, (vt[:m] @ Y + vt[m:]) @ V
-        trace = (float(np.trace(A0)), float(u @ b), float(v @ b))
-        return cls(A0, b, u, v, T11, b1, ut[:m], vt[:m], lam, u2 * b2, v2 * b2, float(magnitude[-1]),
-                   float(np.linalg.norm(A, 1)), trace)
+        u1, v1 = ut[:m], vt[:m]
+        ru, rv = u2 * b2, v2 * b2
+        if m:
+            w, Vs = np.linalg.eig(T11)
+            if np.linalg.cond(Vs) <= _DIAGONAL_COND:  # not defective, nor nearly: one sum of residues
+                bs = np.linalg.solve(Vs, b1)
+                lam, ru, rv = np.r_[lam, w], np.r_[ru, (u1 @ Vs) * bs], np.r_[rv, (v1 @ Vs) * bs]
+                T11, b1, u1, v1 = np.zeros((0, 0), complex), b1[:0], u1[:0], v1[:0]
+        trace = (float(np.trace(Ar)), float(ur @ br), float(vr @ br))
+        return cls(A0, b, u, v, conserved, rows, P, Ar, br, ur, vr, cyclic, T11, b1, u1, v1, lam,
+                   ru, rv, float(magnitude[-1]), float(np.linalg.norm(A, 1)), trace)
+
+    def __post_init__(self):
+        ones = np.ones(len(self.lam))
+        object.__setattr__(self, "_residues", np.stack([self.ru, self.rv], axis=1))
+        object.__setattr__(self, "_residues_and_ones", np.stack([self.ru, self.rv, ones], axis=1))
 
     @property
     def residues(self) -> np.ndarray:
-        """``[ru, rv]`` as columns, ``(n - m, 2)``."""
+        """``[ru, rv]`` as columns, ``(r - m, 2)``."""
         return self._residues
 
-    def __post_init__(self):
-        object.__setattr__(self, "_residues", np.stack([self.ru, self.rv], axis=1))
+    @property
+    def deflated(self) -> int:
+        """Structural zeros removed from the family (exact zeros at every gain)."""
+        return self.A0.shape[0] - len(self.rows)
 
     def matrix(self, x: float, y: float) -> np.ndarray:
+        """The full matrix ``A(x, y)``."""
         return self.A0 + np.outer(self.b, x * self.u + y * self.v)
 
-    def newton(self, z: np.ndarray, x: np.ndarray, y: np.ndarray, zeros: int = 0) -> np.ndarray:
+    def reduced_matrices(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """The reduced matrices at the points ``(x[p], y[p])``, stacked ``(P, r, r)``."""
+        k = np.asarray(x, float)[:, None] * self.ur[None, :] + np.asarray(y, float)[:, None] * self.vr[None, :]
+        return self.Ar[None] + self.br[None, :, None] * k[:, None, :]
+
+    def cyclic_zeros(self, x, y) -> np.ndarray:
+        """The number of zero columns of the reduced matrix at each point (broadcast ``x``, ``y``): exact zeros
+        there beyond the deflated ones."""
+        x, y = np.asarray(x, float), np.asarray(y, float)
+        out = np.zeros(np.broadcast(x, y).shape, int)
+        for j in self.cyclic:
+            out += (x * self.ur[j] + y * self.vr[j]) == 0.0
+        return out
+
+    def newton(self, z: np.ndarray, x: np.ndarray, y: np.ndarray, zeros=0) -> np.ndarray:
         """Newton corrections ``q(z) / q'(z)`` for roots ``z`` at gains ``x, y`` (1-D, one each), of
-        ``q(s) / s^zeros`` with ``zeros`` roots at the origin deflated."""
-        W = 1.0 / (z[:, None] - self.lam[None, :])
-        R = self.residues
-        fu, fv = (W @ R).T
-        du, dv = ((W * W) @ R).T  # -f' = k^T (s I - A_0)^-2 b
-        trace = W.sum(axis=1)
-        f, df = x * fu + y * fv, x * du + y * dv
+        ``q(s) / s^zeros`` with ``zeros`` roots at the origin deflated (a number, or one per root)."""
+        W = np.reciprocal(np.subtract(z[:, None], self.lam[None, :]))
+        F = W @ self._residues_and_ones
+        G = (W * W) @ self._residues  # -f' = k^T (s I - A_0)^-2 b
+        f, df, trace = x * F[:, 0] + y * F[:, 1], x * G[:, 0] + y * G[:, 1], F[:, 2]
         m = len(self.b1)
         if m:
             S = self.S
             X = np.empty((m, len(z)), complex)
             X2 = np.empty_like(X)
+            inv = 1.0 / (z[None, :] - np.diagonal(S)[:, None])
             for i in range(m - 1, -1, -1):
-                inv = 1.0 / (z - S[i, i])
-                X[i] = (self.b1[i] + S[i, i + 1 :] @ X[i + 1 :]) * inv
-                X2[i] = (X[i] + S[i, i + 1 :] @ X2[i + 1 :]) * inv
-                trace += inv
-            f += x * (self.u1 @ X) + y * (self.v1 @ X)
-            df += x * (self.u1 @ X2) + y * (self.v1 @ X2)
-        if zeros:
-            trace -= zeros / z
+                X[i] = (self.b1[i] + S[i, i + 1 :] @ X[i + 1 :]) * inv[i]
+                X2[i] = (X[i] + S[i, i + 1 :] @ X2[i + 1 :]) * inv[i]
+            trace = trace + inv.sum(axis=0)
+            f = f + x * (self.u1 @ X) + y * (self.v1 @ X)
+            df = df + x * (self.u1 @ X2) + y * (self.v1 @ X2)
+        if np.any(zeros):
+            trace = trace - zeros / z
         return 1.0 / (trace + df / (1.0 - f))
 
 
@@ -197,58 +312,68 @@ def _mirrored(z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     their real roots; the polynomial is real, so Newton steps keep that symmetry and only the upper
     half and the real axis need computing."""
     P, n = z.shape
+    last = complex(np.inf, np.inf)  # sorts after every finite root
+    positive, negative = z.imag > 0, z.imag < 0
+    offset = (np.arange(P) * n)[:, None]
+    upper = np.argsort(np.where(positive, z, last), axis=1) + offset  # numpy's complex order: real, imag
+    lower = np.argsort(np.where(negative, z.conj(), last), axis=1) + offset
+    count = positive.sum(axis=1)
+    pair = np.arange(n)[None, :] < count[:, None]
     flat = z.ravel()
-    point = np.arange(P * n) // n
-    lower, upper = np.flatnonzero(flat.imag < 0), np.flatnonzero(flat.imag > 0)
-    even = np.bincount(point[lower], minlength=P) == np.bincount(point[upper], minlength=P)
-    lower, upper = lower[even[point[lower]]], upper[even[point[upper]]]
-    lower = lower[np.lexsort((-flat[lower].imag, flat[lower].real, point[lower]))]
-    upper = upper[np.lexsort((flat[upper].imag, flat[upper].real, point[upper]))]
-    symmetric = even.copy()
-    symmetric[point[lower[flat[lower] != flat[upper].conj()]]] = False
-    pairs = symmetric[point[lower]]
-    real = np.flatnonzero((flat.imag == 0) & symmetric[point])
-    return lower[pairs], upper[pairs], real
+    symmetric = (count == negative.sum(axis=1)) & ~np.any(pair & (flat[lower] != flat[upper].conj()), axis=1)
+    keep = pair & symmetric[:, None]
+    return lower[keep], upper[keep], np.flatnonzero(~(positive | negative) & symmetric[:, None])
 
 
-def _newton(family: RankOneFamily, z: np.ndarray, x: np.ndarray, y: np.ndarray, zeros: int = 0
+def _newton(family: RankOneFamily, z: np.ndarray, x: np.ndarray, y: np.ndarray, zeros=0
             ) -> tuple[np.ndarray, np.ndarray]:
-    """Newton steps on every root ``z (P, n)`` at gains ``x, y (P,)`` until each correction is below the
+    """Newton steps on every root ``z (P, r)`` at gains ``x, y (P,)`` until each correction is below the
     certification tolerance; returns the roots and whether each point is certified: every root
-    converged and separated from the others (so that the ``n`` distinct roots of the degree-``n``
-    characteristic polynomial are all of them), and their sum equal to the trace of the matrix."""
+    converged and separated from the others (so that the ``r`` distinct roots of the degree-``r``
+    characteristic polynomial are all of them), and their sum equal to the trace of the matrix.  The last
+    ``zeros`` roots of each point (a number, or one per point) are exact zeros, deflated."""
     P, n = z.shape
+    zeros = np.broadcast_to(np.asarray(zeros, int), (P,))
     floor = CERTIFY_FLOOR * max(family.radius, np.finfo(float).tiny)
+    at_origin = np.arange(n)[None, :] >= (n - zeros)[:, None]
+    z = np.where(at_origin, 0.0, z).astype(complex)
     lower, upper, real = _mirrored(z)
-    z = z.ravel().astype(complex)
-    xs, ys = np.repeat(x, n), np.repeat(y, n)
+    z = z.ravel()
+    xs, ys, zs = np.repeat(x, n), np.repeat(y, n), np.repeat(zeros, n)
     step = np.full(z.shape, np.inf)
-    skip = np.zeros(len(z), bool)
+    skip = at_origin.ravel().copy()
+    step[skip] = 0.0  # the roots at the origin (exact zeros) stay
     skip[lower] = True
-    skip.reshape(P, n)[:, n - zeros :] = True  # the roots at the origin (exact zeros) stay
-    step.reshape(P, n)[:, n - zeros :] = 0.0
     active = np.flatnonzero(~skip)
     on_axis = np.zeros(len(z), bool)
     on_axis[real] = True
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        for _ in range(MAX_STEPS):
+        given_up, previous = np.zeros(0, int), step
+        for k in range(MAX_STEPS):
             if not len(active):
                 break
             za = z[active]
-            N = family.newton(za, xs[active], ys[active], zeros)
+            N = family.newton(za, xs[active], ys[active], zs[active])
             hit = ~np.isfinite(N)  # a root exactly at an open-loop eigenvalue: evaluate next to it
             if hit.any():
                 za[hit] += 0.25 * floor
-                N[hit] = family.newton(za[hit], xs[active[hit]], ys[active[hit]], zeros)
+                N[hit] = family.newton(za[hit], xs[active[hit]], ys[active[hit]], zs[active[hit]])
             N[on_axis[active]] = N[on_axis[active]].real  # a real root of a real polynomial stays real
             z[active] = za - N
             step[active] = np.abs(N)
             active = active[~(step[active] <= np.maximum(CERTIFY_RTOL * np.abs(z[active]), floor))]
+            if k >= _STALL_AFTER:  # not contracting (a real start next to a complex pair): give the point up
+                stalled = step[active] > 0.5 * previous[active]
+                if stalled.any():
+                    given_up = np.concatenate([given_up, active[stalled]])
+                    active = active[~stalled]
+            previous = step.copy()
         crossed = point_of(upper[z[upper].imag <= 0], n)
         z[lower], step[lower] = z[upper].conj(), step[upper]
         z, step = z.reshape(P, n), step.reshape(P, n)
         ok = np.all(np.isfinite(z), axis=1)
         ok[point_of(active, n)] = False
+        ok[point_of(given_up, n)] = False
         ok[crossed] = False
         ok &= _separated(z, step)
         trace = family.trace[0] + x * family.trace[1] + y * family.trace[2]
@@ -260,15 +385,15 @@ def _newton(family: RankOneFamily, z: np.ndarray, x: np.ndarray, y: np.ndarray, 
 def _separated(z: np.ndarray, step: np.ndarray) -> np.ndarray:
     """Whether each root of each point is :data:`SEPARATION` times its last step away from the roots
     next to it in the order of real, then imaginary part (:data:`_NEIGHBOURS` each side: a pair of
-    near-coincident roots has near-equal real parts, so it is among them)."""
+    near-coincident roots has near-equal real parts, so it is among them).  Exact zeros (step 0) are
+    exempt among themselves: they are the deflated roots, counted, not found."""
     P, n = z.shape
-    order = np.lexsort((z.imag, z.real), axis=1)
-    zs, ss = np.take_along_axis(z, order, axis=1), np.take_along_axis(step, order, axis=1)
-    ok = np.ones(P, bool)
+    order = np.argsort(z, axis=1) + (np.arange(P) * n)[:, None]  # numpy's complex order: real, imag
+    zs, ss = z.ravel()[order], SEPARATION * step.ravel()[order]
+    bad = np.zeros(P, bool)
     for k in range(1, min(_NEIGHBOURS, n - 1) + 1):
-        gap = np.abs(zs[:, k:] - zs[:, :-k])
-        ok &= np.all(gap >= SEPARATION * np.maximum(ss[:, k:], ss[:, :-k]), axis=1)
-    return ok
+        bad |= np.any(np.abs(zs[:, k:] - zs[:, :-k]) < np.maximum(ss[:, k:], ss[:, :-k]), axis=1)
+    return ~bad
 
 
 def point_of(flat_index: np.ndarray, n: int) -> np.ndarray:
@@ -282,17 +407,21 @@ class GridPoles:
     Attributes
     ----------
     poles : ndarray (len(x), len(y), n) complex
-        ``poles[i, j]``: every pole at ``(x[i], y[j])`` (1/s), unordered.
+        ``poles[i, j]``: every pole at ``(x[i], y[j])`` (1/s), unordered; the structural zeros exactly 0.
     fallbacks : int
         Grid points whose roots the tracking could not certify, computed by the dense eigenvalue
         fallback instead.
     points : int
         Grid points in all.
+    reseeded : int
+        Grid points whose roots were certified from the dense eigenvalues as starting values (the first
+        row, and a point whose tracked start did not converge) rather than from the tracking.
     """
 
     poles: np.ndarray
     fallbacks: int
     points: int
+    reseeded: int = 0
 
 
 def _matched(previous: np.ndarray, new: np.ndarray) -> np.ndarray:
@@ -304,50 +433,105 @@ def _matched(previous: np.ndarray, new: np.ndarray) -> np.ndarray:
     return out
 
 
+def _dense_poles(family: RankOneFamily, x: float, y: float) -> np.ndarray:
+    """The fallback: every eigenvalue of ``A(x, y)`` by :func:`reactionboom.spectrum.structured_eigvals`
+    (its zero columns and the family's conserved rows deflated to exact zeros, the rest by the dense QR
+    algorithm; not refined, as the grid's own roots are not)."""
+    return structured_eigvals(family.matrix(x, y), conserved=family.conserved if len(family.conserved) else None,
+                              refine=False).astype(complex)
+
+
+def _dense_seeds(family: RankOneFamily, x: np.ndarray, y: np.ndarray, zeros: np.ndarray) -> np.ndarray:
+    """Starting values at the points ``(x[p], y[p])``: the dense eigenvalues of the reduced matrices (one
+    batched call), the ``zeros[p]`` nearest the origin set to exact zeros at the end."""
+    seeds = np.linalg.eigvals(family.reduced_matrices(x, y)).astype(complex)
+    return np.array([_origin_last(row, k) for row, k in zip(seeds, zeros, strict=True)])
+
+
+def _reduced_roots(family: RankOneFamily, poles: np.ndarray, zeros: int) -> np.ndarray:
+    """The fallback's poles of the full matrix as the reduced problem's roots: the ``deflated`` structural
+    zeros taken out, the ``zeros`` others nearest the origin last, exactly zero."""
+    order = np.argsort(np.abs(poles), kind="stable")
+    return _origin_last(poles[order[family.deflated :]], zeros)
+
+
 def grid_poles(family: RankOneFamily, x: np.ndarray, y: np.ndarray) -> GridPoles:
     """Poles of ``family.matrix(x[i], y[j])`` for every ``i, j``.
 
     Each row ``i`` is tracked from the previous two (linear extrapolation in ``x``), all its points at
-    once.  A point that is not certified is retried from its neighbour in the row (extrapolated in
-    ``y``), and only then computed by the dense fallback; the first row starts from the dense
-    eigenvalues at its first point, polished, and is tracked along ``y``.  Roots at the origin for
-    every gain (conserved quantities: the free wheel, the total momentum with the orbit off), counted
-    at the grid's middle point (within :data:`ORIGIN_RTOL` of the spectral radius), are exact zeros,
+    once.  A point that is not certified is retried from the dense eigenvalues of its (reduced) matrix
+    as starting values (above :data:`_DENSE_FIRST_ROW` states first from its neighbour in the row,
+    extrapolated in ``y``), and only then computed by the dense fallback; the first row starts from the
+    dense eigenvalues (above :data:`_DENSE_FIRST_ROW` states: at its first point, then tracked along
+    ``y``).  The structural zeros are removed from the family before (:class:`RankOneFamily`); a zero
+    column of the reduced matrix at a point (:meth:`RankOneFamily.cyclic_zeros`) and the roots that stay
+    within :data:`ORIGIN_RTOL` of the origin at the grid's middle point are exact zeros there,
     deflated from the secular equation."""
     x, y = np.asarray(x, float), np.asarray(y, float)
-    n = family.A0.shape[0]
-    middle = _dense_poles(family.matrix(x[len(x) // 2], y[len(y) // 2]))
-    zeros = int(np.count_nonzero(np.abs(middle) <= ORIGIN_RTOL * family.radius))
-    out = np.empty((len(x), len(y), n), complex)
-    fallbacks = 0
+    n, r = family.A0.shape[0], len(family.rows)
+    extra = family.cyclic_zeros(x[:, None], y[None, :])
+    i0, j0 = len(x) // 2, len(y) // 2
+    middle = np.linalg.eigvals(family.reduced_matrices(x[i0 : i0 + 1], y[j0 : j0 + 1])[0])
+    counted = int(np.count_nonzero(np.abs(middle) <= ORIGIN_RTOL * family.radius)) - int(extra[i0, j0])
+    zeros = np.minimum(extra + max(counted, 0), r)
+    out = np.empty((len(x), len(y), r), complex)
+    fallbacks = reseeded = 0
     for i, xi in enumerate(x):
-        if i == 0 and n <= _DENSE_FIRST_ROW:  # seeds: dense eigenvalues of the whole row, one batched call
-            start = None
-            rows = xi * family.u[None, :] + y[:, None] * family.v[None, :]  # k^T at each point
-            seeds = np.linalg.eigvals(family.A0 + family.b[None, :, None] * rows[:, None, :]).astype(complex)
-            seeds = np.array([_origin_last(row, zeros) for row in seeds])
-            z, ok = _newton(family, seeds, np.full(len(y), xi), y, zeros)
+        xs = np.full(len(y), xi)
+        if i == 0 and r <= _DENSE_FIRST_ROW:  # seeds: dense eigenvalues of the whole row, one batched call
+            start, fresh = None, np.ones(len(y), bool)
+            z, ok = _newton(family, _dense_seeds(family, xs, y, zeros[0]), xs, y, zeros[0])
         elif i == 0:  # seed the first point only and track along the row
-            start, z, ok = None, np.empty((len(y), n), complex), np.zeros(len(y), bool)
-            seed, certified = _newton(family, _origin_last(_dense_poles(family.matrix(xi, y[0])), zeros)[None],
-                                      x[:1], y[:1], zeros)
-            z[0], ok[0] = (seed[0], True) if certified[0] else (z[0], False)
+            start, fresh = None, np.zeros(len(y), bool)
+            z, ok = np.empty((len(y), r), complex), np.zeros(len(y), bool)
+            seed, certified = _newton(family, _dense_seeds(family, xs[:1], y[:1], zeros[0, :1]), xs[:1], y[:1],
+                                      zeros[0, :1])
+            if certified[0]:
+                z[0], ok[0], fresh[0] = seed[0], True, True
         else:
-            start = out[i - 1].copy()
-            if i > 1 and x[i - 1] != x[i - 2]:
-                start += (out[i - 1] - out[i - 2]) * ((xi - x[i - 1]) / (x[i - 1] - x[i - 2]))
-            z, ok = _newton(family, start, np.full(len(y), xi), y, zeros)
-        for j in np.flatnonzero(~ok):
-            found = _along_row(family, xi, y, j, z, ok, zeros)
-            if found is None:
-                found = _origin_last(_dense_poles(family.matrix(xi, y[j])), zeros)
-                fallbacks += 1
-            z[j] = found if start is None else _matched(start[j], found)
-            ok[j] = True
+            start = _extrapolated(x[max(i - _ORDER, 0) : i], out[max(i - _ORDER, 0) : i], xi)
+            fresh = zeros[i] != zeros[i - 1]  # a root arrives at or leaves the origin: no prediction for it
+            seeds = start.copy()
+            if fresh.any():
+                seeds[fresh] = _dense_seeds(family, xs[fresh], y[fresh], zeros[i, fresh])
+            z, ok = _newton(family, seeds, xs, y, zeros[i])
+        reseeded += int(np.count_nonzero(fresh & ok))
+        bad = np.flatnonzero(~ok)
+        if r > _DENSE_FIRST_ROW:
+            for j in bad:
+                found = _along_row(family, xi, y, j, z, ok, zeros[i, j])
+                if found is not None:
+                    z[j], ok[j] = found, True
+            bad = np.flatnonzero(~ok)
+        if len(bad):
+            seeds = _dense_seeds(family, xs[bad], y[bad], zeros[i, bad])
+            again, certified = _newton(family, seeds, xs[bad], y[bad], zeros[i, bad])
+            reseeded += int(np.count_nonzero(certified))
+            for j, roots, good in zip(bad, again, certified, strict=True):
+                if not good:
+                    roots = _reduced_roots(family, _dense_poles(family, xi, y[j]), zeros[i, j])
+                    fallbacks += 1
+                z[j] = roots if start is None else _matched(start[j], roots)
         out[i] = z
     if fallbacks:
         _LOG.info("%d of %d grid points fell back to dense eigenvalues", fallbacks, len(x) * len(y))
-    return GridPoles(out, fallbacks, len(x) * len(y))
+    poles = np.concatenate([out, np.zeros((len(x), len(y), n - r), complex)], axis=2)
+    return GridPoles(poles, fallbacks, len(x) * len(y), reseeded)
+
+
+def _extrapolated(xs: np.ndarray, rows: np.ndarray, xi: float) -> np.ndarray:
+    """The roots at ``xi`` predicted from ``rows`` (the last rows, at ``xs``): Lagrange extrapolation through
+    them (distinct ``xs`` only)."""
+    keep = np.r_[True, np.diff(xs[::-1]) != 0][::-1] if len(xs) > 1 else np.ones(1, bool)
+    xs, rows = xs[keep], rows[keep]
+    out = np.zeros_like(rows[-1])
+    for a in range(len(xs)):
+        weight = 1.0
+        for c in range(len(xs)):
+            if c != a:
+                weight *= (xi - xs[c]) / (xs[a] - xs[c])
+        out += weight * rows[a]
+    return out
 
 
 def _origin_last(roots: np.ndarray, zeros: int) -> np.ndarray:
