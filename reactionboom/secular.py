@@ -341,17 +341,25 @@ def _newton(family: RankOneFamily, z: np.ndarray, x: np.ndarray, y: np.ndarray, 
     z = z.ravel()
     xs, ys, zs = np.repeat(x, n), np.repeat(y, n), np.repeat(zeros, n)
     step = np.full(z.shape, np.inf)
-    skip = at_origin.ravel().copy()
-    step[skip] = 0.0  # the roots at the origin (exact zeros) stay
-    skip[lower] = True
-    active = np.flatnonzero(~skip)
+    fixed = at_origin.ravel()
+    step[fixed] = 0.0  # the roots at the origin (exact zeros) stay
+    mirror = np.full(len(z), -1)  # the upper-half-plane root whose conjugate each lower one is
+    mirror[lower] = upper
+    active = np.flatnonzero(~fixed & (mirror < 0))
     on_axis = np.zeros(len(z), bool)
     on_axis[real] = True
+    on_axis[fixed] = False
+    turned = np.zeros(P, bool)
+    paired = np.zeros(len(z), bool)  # the upper roots of the conjugate pairs
+    paired[upper] = True
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        given_up, previous = np.zeros(0, int), step
-        for k in range(MAX_STEPS):
+        given_up, previous, age = np.zeros(0, int), step, np.zeros(len(z), int)
+        for _ in range(2 * MAX_STEPS):  # MAX_STEPS for each root, counted again for a pair restarted
+            exhausted = age[active] >= MAX_STEPS
+            given_up, active = np.concatenate([given_up, active[exhausted]]), active[~exhausted]
             if not len(active):
                 break
+            age[active] += 1
             za = z[active]
             N = family.newton(za, xs[active], ys[active], zs[active])
             hit = ~np.isfinite(N)  # a root exactly at an open-loop eigenvalue: evaluate next to it
@@ -360,14 +368,19 @@ def _newton(family: RankOneFamily, z: np.ndarray, x: np.ndarray, y: np.ndarray, 
                 N[hit] = family.newton(za[hit], xs[active[hit]], ys[active[hit]], zs[active[hit]])
             N[on_axis[active]] = N[on_axis[active]].real  # a real root of a real polynomial stays real
             z[active] = za - N
+            z[paired & (z.imag < 0)] = z[paired & (z.imag < 0)].conj()  # an upper root that crossed: its conjugate
             step[active] = np.abs(N)
             active = active[~(step[active] <= np.maximum(CERTIFY_RTOL * np.abs(z[active]), floor))]
-            if k >= _STALL_AFTER:  # not contracting (a real start next to a complex pair): give the point up
-                stalled = step[active] > 0.5 * previous[active]
-                if stalled.any():
-                    given_up = np.concatenate([given_up, active[stalled]])
-                    active = active[~stalled]
+            stalled = (age[active] > _STALL_AFTER) & (step[active] > 0.5 * previous[active])
+            if stalled.any():  # not contracting: a real start next to a complex pair, turned into one
+                restarted, rest = _turned(z, step, on_axis, mirror, turned, paired, active[stalled], n)
+                given_up = np.concatenate([given_up, rest])
+                age[restarted] = 0
+                active = np.union1d(active[~stalled], restarted)
+                active = active[mirror[active] < 0]
             previous = step.copy()
+        lower = np.flatnonzero(mirror >= 0)
+        upper = mirror[lower]
         crossed = point_of(upper[z[upper].imag <= 0], n)
         z[lower], step[lower] = z[upper].conj(), step[upper]
         z, step = z.reshape(P, n), step.reshape(P, n)
@@ -380,6 +393,31 @@ def _newton(family: RankOneFamily, z: np.ndarray, x: np.ndarray, y: np.ndarray, 
         size = np.abs(z).sum(axis=1) + family.norm
         ok &= np.abs(z.sum(axis=1) - trace) <= _TRACE_TOL * n * _EPS * size
     return z, ok
+
+
+def _turned(z, step, on_axis, mirror, turned, paired, stalled, n) -> tuple[np.ndarray, np.ndarray]:
+    """Stalled real roots restarted as complex pairs (Newton's method from a real start stays real, so it
+    cannot reach a complex pair): each with the nearest other real root of its point, from their mean
+    plus and minus ``i`` half their distance, once per point (``turned``).  Returns the restarted roots
+    (the upper one of each new pair) and the stalled roots not restarted."""
+    restarted, rest = [], []
+    for a in stalled:
+        if mirror[a] >= 0:
+            continue  # the partner of a pair just formed
+        p = a // n
+        others = np.flatnonzero(on_axis[p * n : (p + 1) * n]) + p * n
+        others = others[others != a]
+        if turned[p] or not on_axis[a] or not len(others):
+            rest.append(a)
+            continue
+        b = others[np.argmin(np.abs(z[others] - z[a]))]
+        middle, half = 0.5 * (z[a].real + z[b].real), 0.5 * abs(z[a].real - z[b].real)
+        half = max(half, 1e-3 * abs(middle))
+        z[a], z[b] = complex(middle, half), complex(middle, -half)
+        on_axis[a] = on_axis[b] = False
+        mirror[b], step[a], step[b], turned[p], paired[a] = a, np.inf, np.inf, True, True
+        restarted.append(a)
+    return np.array(restarted, int), np.array(rest, int)
 
 
 def _separated(z: np.ndarray, step: np.ndarray) -> np.ndarray:
