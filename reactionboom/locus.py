@@ -74,8 +74,8 @@ from .poles import (
     track_subset,
 )
 from .progress import Progress, notify
-from .secular import RankOneFamily, grid_poles
-from .spectrum import momentum_rows
+from .secular import LocusPoles, RankOneFamily, grid_poles
+from .spectrum import momentum_rows, structured_eigvals
 from .statespace import BoomModel
 from .units import HZ
 
@@ -125,6 +125,16 @@ class _Family:
         elif name == "delay":  # the Pade block is (A/tau, B/tau, C, D): A = A_a + A_b / tau
             A1, A2 = (closed_loop(model, *self._loops(t)).A for t in (1.0, 0.5))
             self._affine = (2.0 * A1 - A2, A2 - A1, True)
+
+    def secular(self) -> LocusPoles | None:
+        """The poles by the secular equation (:class:`reactionboom.secular.LocusPoles`) when the parameter is
+        a gain acting through one input (``dA`` of rank one), else ``None``; made once."""
+        if not hasattr(self, "_secular"):
+            self._secular = None
+            if self._affine is not None and not self._affine[2]:
+                A0, dA, _ = self._affine
+                self._secular = LocusPoles.of(A0, dA, conserved=_conserved_rows(self.model, (A0, A0 + dA)))
+        return self._secular
 
     def _loops(self, value: float) -> tuple[GimbalLoop, WheelLoop]:
         if self.name not in GAIN_UNITS:  # a plant parameter
@@ -241,6 +251,10 @@ class RootLocus:
     crossings : tuple of Crossing
         Every crossing of the stability boundary by a locus, in and out, ordered along :attr:`values`
         (computed by :func:`root_locus`; empty when constructed without them).
+    fallbacks : int
+        For a gain acting through one input (the poles by the secular equation,
+        :class:`reactionboom.secular.LocusPoles`): the values whose poles it could not certify, computed
+        by dense eigenvalues instead (also logged at INFO in the ``reactionboom.secular`` log); 0 otherwise.
     """
 
     parameter: str
@@ -250,6 +264,7 @@ class RootLocus:
     modes: tuple[PoleLabel, ...]
     zeros: np.ndarray
     crossings: tuple[Crossing, ...] = ()
+    fallbacks: int = 0
 
     @property
     def labels(self) -> tuple[str, ...]:
@@ -410,7 +425,7 @@ def _crossing(family: _Family, label: str, lo: float, hi: float, z_lo: complex, 
         mid = _midpoint(lo, hi)
         if mid in (lo, hi):
             break
-        _, path = track_subset(family.matrix, [lo, mid], [z_lo])
+        _, path = track_subset(family.matrix, [lo, mid], [z_lo], poles=family.secular())
         z_mid = complex(path[-1, 0])
         if _unstable(z_mid) != into:
             lo, z_lo = mid, z_mid
@@ -492,17 +507,24 @@ def root_locus(model: BoomModel, parameter: str = "D_B", values=None, *, gimbal:
     for v in values:
         family.check(v)
     start, labels = _continued(*family.setup(values[0]))
-    matrix = family.matrix if progress is None else _reporting(family.matrix, values, progress)
-    v, loci = track(matrix, values, start, refine=refine, rtol=rtol, max_points=max_points)
+    poles = family.secular()
+    solve = (lambda p: structured_eigvals(family.matrix(p), refine=False)) if poles is None else poles
+    solve = solve if progress is None else _reporting(solve, values, progress)
+    v, loci = track(family.matrix, values, start, refine=refine, rtol=rtol, max_points=max_points, poles=solve)
     crossings = find_crossings(family, v, loci, labels)
+    fallbacks = 0
+    if poles is not None:
+        poles.log(f"values of the root locus in {parameter}")
+        fallbacks = poles.fallbacks
     notify(progress, len(values), len(values), "root locus")
-    return RootLocus(parameter, PARAMETERS[parameter], v, loci, tuple(labels), _loop_zeros(family), crossings)
+    return RootLocus(parameter, PARAMETERS[parameter], v, loci, tuple(labels), _loop_zeros(family), crossings,
+                     fallbacks)
 
 
-def _reporting(matrix, values: np.ndarray, progress: Progress):
-    """``matrix`` that also reports how many of ``values`` the tracking has reached (the refinement
-    evaluates midpoints in order between the values, so the count only rises; it stays below the total
-    until :func:`root_locus` has the loci)."""
+def _reporting(solve, values: np.ndarray, progress: Progress):
+    """``solve`` (``p -> poles``) that also reports how many of ``values`` the tracking has reached (the
+    refinement evaluates midpoints in order between the values, so the count only rises; it stays below
+    the total until :func:`root_locus` has the loci)."""
     sign = 1.0 if len(values) < 2 or values[-1] > values[0] else -1.0
     ordered = sign * values
     total = len(values)
@@ -514,7 +536,7 @@ def _reporting(matrix, values: np.ndarray, progress: Progress):
         if done > state["done"]:
             state["done"] = done
             progress(done, total, "root locus")
-        return matrix(p)
+        return solve(p)
 
     return reporting
 

@@ -322,7 +322,8 @@ _TRACKING_EIGVALS = functools.partial(structured_eigvals, refine=False)
 
 def track(matrix: Callable[[float], np.ndarray], values, start, *, subset: bool = False, refine: bool = True,
           rtol: float = 0.05, max_points: int = 2000, max_depth: int = 14,
-          eigvals: Callable[[np.ndarray], np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
+          eigvals: Callable[[np.ndarray], np.ndarray] | None = None,
+          poles: Callable[[float], np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Eigenvalues of ``matrix(p)`` along ``values``, each column one locus continued from ``start``.
 
     Between successive values the eigenvalues are matched to the loci by minimum total distance
@@ -355,6 +356,9 @@ def track(matrix: Callable[[float], np.ndarray], values, start, *, subset: bool 
     eigvals : callable or None
         ``A -> eigenvalues``; default :func:`reactionboom.spectrum.structured_eigvals` without
         refinement (zero columns removed exactly: a cyclic state's pole is exactly 0).
+    poles : callable or None
+        ``p -> eigenvalues of matrix(p)`` computed otherwise (e.g. by the secular equation of a rank-one
+        family, :class:`reactionboom.secular.LocusPoles`); replaces ``eigvals(matrix(p))``.
 
     Returns
     -------
@@ -373,11 +377,12 @@ def track(matrix: Callable[[float], np.ndarray], values, start, *, subset: bool 
     values = [float(v) for v in values]
     start = np.asarray(start, dtype=complex)
     eigvals = _TRACKING_EIGVALS if eigvals is None else eigvals
+    solve = (lambda p: eigvals(matrix(p))) if poles is None else poles
     floor = None
     if subset:
         out_v, out_l = [values[0]], [start]
     else:
-        first = eigvals(matrix(values[0]))
+        first = solve(values[0])
         if len(first) != len(start):
             raise ParameterError(f"start has {len(start)} poles, the system {len(first)}")
         floor = 1e-9 * max(float(np.max(np.abs(first))), 1e-300)
@@ -385,7 +390,7 @@ def track(matrix: Callable[[float], np.ndarray], values, start, *, subset: bool 
     pending = [(v, 0) for v in reversed(values[1:])]
     while pending:
         v, depth = pending[-1]
-        new = eigvals(matrix(v))
+        new = solve(v)
         if floor is None:  # poles within round-off of the origin cannot be resolved (and need not be)
             floor = 1e-9 * max(float(np.max(np.abs(new))), 1e-300)
         prev = out_l[-1]
@@ -410,9 +415,9 @@ def track(matrix: Callable[[float], np.ndarray], values, start, *, subset: bool 
     return np.array(out_v), np.array(out_l)
 
 
-def track_subset(matrix, values, start, *, rtol: float = 0.05, max_depth: int = 20):
+def track_subset(matrix, values, start, *, rtol: float = 0.05, max_depth: int = 20, poles=None):
     """:func:`track` with ``subset=True`` (and up to ``max_depth`` halvings of an interval)."""
-    return track(matrix, values, start, subset=True, rtol=rtol, max_depth=max_depth)
+    return track(matrix, values, start, subset=True, rtol=rtol, max_depth=max_depth, poles=poles)
 
 
 # --- text -----------------------------------------------------------------------------------------------

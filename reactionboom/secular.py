@@ -60,7 +60,7 @@ from scipy.optimize import linear_sum_assignment
 
 from .spectrum import structured_eigvals
 
-__all__ = ["CERTIFY_RTOL", "ORIGIN_RTOL", "GridPoles", "RankOneFamily", "grid_poles"]
+__all__ = ["CERTIFY_RTOL", "LOCUS_COND", "ORIGIN_RTOL", "GridPoles", "LocusPoles", "RankOneFamily", "grid_poles"]
 
 _EPS = np.finfo(float).eps
 _LOG = logging.getLogger(__name__)
@@ -94,6 +94,12 @@ _TRACE_TOL = 64.0
 _DENSE_FIRST_ROW = 80
 #: Neighbours in the real-part order checked for separation.
 _NEIGHBOURS = 4
+#: A root locus takes the secular equation only when the eigenvector matrix it diagonalises has at most
+#: this condition number (the residues then within ``LOCUS_COND * eps`` relative, the roots within that
+#: times their condition, as dense ``eig``'s within ``eps`` times theirs: measured 4e2 for the default
+#: model with the loops open, 1e3 to 1e6 with a delay's Pade states and roll-off filters in ``A_0``, where
+#: near-double slow poles came out 4e-11 off against 1.5e-13 by ``eig``); above, dense eigenvalues.
+LOCUS_COND = 1e3
 #: Rows the prediction of the next one extrapolates from (Lagrange, degree ``_ORDER - 1``).
 _ORDER = 3
 #: A row given as conserved must have ``|c^T A_0| <= _CONSERVED_CHECK |c| ||A_0||`` and the same for ``b``
@@ -166,6 +172,9 @@ class RankOneFamily:
         1-norm of the balanced ``Ar`` (1/s).
     trace : tuple of float
         ``trace(Ar + br k_r^T) = trace[0] + x trace[1] + y trace[2]``.
+    conditioning : float
+        2-norm condition number of the eigenvector matrix of the diagonalised part: the residues carry
+        about ``conditioning * eps`` relative rounding.
     """
 
     A0: np.ndarray
@@ -190,6 +199,7 @@ class RankOneFamily:
     radius: float
     norm: float
     trace: tuple
+    conditioning: float = 1.0
 
     @classmethod
     def of(cls, A0: np.ndarray, dx: np.ndarray, dy: np.ndarray, *, conserved=None) -> RankOneFamily | None:
@@ -234,6 +244,7 @@ class RankOneFamily:
         T11, T12, T22 = T[:m, :m], T[:m, m:], T[m:, m:]
         Y = scipy.linalg.solve_sylvester(T11, -T22, -T12) if m else np.zeros((0, r), complex)
         lam, V = np.linalg.eig(T22)
+        conditioning = float(np.linalg.cond(V)) if len(lam) else 1.0
         bt, ut, vt = Z.conj().T @ (br / scale), Z.T @ (ur * scale), Z.T @ (vr * scale)  # u^T S Z: row vectors
         b1, b2 = bt[:m] - Y @ bt[m:], np.linalg.solve(V, bt[m:])
         u2, v2 = (ut[:m] @ Y + ut[m:]) @ V, (vt[:m] @ Y + vt[m:]) @ V
@@ -241,13 +252,15 @@ class RankOneFamily:
         ru, rv = u2 * b2, v2 * b2
         if m:
             w, Vs = np.linalg.eig(T11)
-            if np.linalg.cond(Vs) <= _DIAGONAL_COND:  # not defective, nor nearly: one sum of residues
+            slow = np.linalg.cond(Vs)
+            if slow <= _DIAGONAL_COND:  # not defective, nor nearly: one sum of residues
+                conditioning = max(conditioning, float(slow))
                 bs = np.linalg.solve(Vs, b1)
                 lam, ru, rv = np.r_[lam, w], np.r_[ru, (u1 @ Vs) * bs], np.r_[rv, (v1 @ Vs) * bs]
                 T11, b1, u1, v1 = np.zeros((0, 0), complex), b1[:0], u1[:0], v1[:0]
         trace = (float(np.trace(Ar)), float(ur @ br), float(vr @ br))
         return cls(A0, b, u, v, conserved, rows, P, Ar, br, ur, vr, cyclic, T11, b1, u1, v1, lam,
-                   ru, rv, float(magnitude[-1]), float(np.linalg.norm(A, 1)), trace)
+                   ru, rv, float(magnitude[-1]), float(np.linalg.norm(A, 1)), trace, conditioning)
 
     def __post_init__(self):
         ones = np.ones(len(self.lam))
@@ -323,6 +336,26 @@ def _mirrored(z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     symmetric = (count == negative.sum(axis=1)) & ~np.any(pair & (flat[lower] != flat[upper].conj()), axis=1)
     keep = pair & symmetric[:, None]
     return lower[keep], upper[keep], np.flatnonzero(~(positive | negative) & symmetric[:, None])
+
+
+def _symmetrized(z: np.ndarray) -> np.ndarray:
+    """Starting values ``z (P, r)`` made exactly closed under conjugation at the points where they are not
+    (an extrapolation across a change of pairing: two real roots meeting): each value paired with the
+    one nearest its conjugate (minimum total distance), a value paired with itself made real, a pair
+    replaced by their mean and its conjugate; a point whose pairing is not mutual is left as it is.
+    Newton's steps then keep the symmetry: real roots exactly real, pairs exactly conjugate."""
+    lower, upper, real = _mirrored(z)
+    P, n = z.shape
+    symmetric = np.zeros(P, bool)
+    symmetric[np.concatenate([lower, upper, real]) // n] = True
+    z = z.copy()
+    for p in np.flatnonzero(~symmetric):
+        w = z[p]
+        _, partner = linear_sum_assignment(np.abs(w[:, None] - w.conj()[None, :]))
+        if not np.array_equal(partner[partner], np.arange(n)):
+            continue
+        z[p] = 0.5 * (w + w[partner].conj())  # exactly conjugate for a pair (IEEE sums commute), real alone
+    return z
 
 
 def _newton(family: RankOneFamily, z: np.ndarray, x: np.ndarray, y: np.ndarray, zeros=0
@@ -529,7 +562,7 @@ def grid_poles(family: RankOneFamily, x: np.ndarray, y: np.ndarray) -> GridPoles
         else:
             start = _extrapolated(x[max(i - _ORDER, 0) : i], out[max(i - _ORDER, 0) : i], xi)
             fresh = zeros[i] != zeros[i - 1]  # a root arrives at or leaves the origin: no prediction for it
-            seeds = start.copy()
+            seeds = _symmetrized(start)
             if fresh.any():
                 seeds[fresh] = _dense_seeds(family, xs[fresh], y[fresh], zeros[i, fresh])
             z, ok = _newton(family, seeds, xs, y, zeros[i])
@@ -591,3 +624,85 @@ def _along_row(family: RankOneFamily, xi: float, y: np.ndarray, j: int, z: np.nd
         start += (z[j - 1] - z[j - 2]) * ((y[j] - y[j - 1]) / (y[j - 1] - y[j - 2]))
     roots, certified = _newton(family, start[None], np.array([xi]), y[j : j + 1], zeros)
     return roots[0] if certified[0] else None
+
+
+class LocusPoles:
+    """Poles of ``family.matrix(p, 0)`` at any value ``p`` of one gain, by the secular equation: what
+    :func:`reactionboom.poles.track` calls (``poles=``) for a root locus in a gain of a rank-one family.
+
+    A new value starts from the roots at the two computed values nearest to it (interpolated, or
+    extrapolated, linearly in ``p``; the one alone, the first time from the dense eigenvalues of the
+    reduced matrix), and is certified as a grid point is (:func:`_newton`).  A value that is not is
+    retried from the dense eigenvalues of its reduced matrix (:attr:`reseeded`), then computed by the
+    fallback (:func:`_dense_poles`, counted in :attr:`fallbacks`; :meth:`log` reports them at INFO in
+    this module's log).  Each value is computed once (a value asked for again returns the same poles).
+
+    Parameters
+    ----------
+    family : RankOneFamily
+        The family; the gain is its ``x`` (``y = 0``).
+    """
+
+    def __init__(self, family: RankOneFamily):
+        self.family = family
+        self.fallbacks = 0
+        self.reseeded = 0
+        self._values: list[float] = []
+        self._roots: list[np.ndarray] = []
+        self._zeros = family.A0.shape[0] - len(family.rows)
+
+    @classmethod
+    def of(cls, A0: np.ndarray, dA: np.ndarray, *, conserved=None) -> LocusPoles | None:
+        """For ``A(p) = A_0 + p dA``, or ``None`` unless ``dA`` is of rank one (:meth:`RankOneFamily.of`) and
+        the decomposition is well conditioned (:data:`LOCUS_COND`)."""
+        family = RankOneFamily.of(A0, dA, np.zeros_like(dA), conserved=conserved)
+        return None if family is None or family.conditioning > LOCUS_COND else cls(family)
+
+    @property
+    def values(self) -> int:
+        """How many values have been computed."""
+        return len(self._values)
+
+    def _prediction(self, p: float) -> np.ndarray | None:
+        if not self._values:
+            return None
+        v = np.array(self._values)
+        near = np.argsort(np.abs(v - p), kind="stable")[:2]
+        if len(near) == 1 or v[near[0]] == v[near[1]]:
+            return self._roots[near[0]].copy()
+        (a, b), (za, zb) = v[near], (self._roots[near[0]], self._roots[near[1]])
+        return za + (zb - za) * ((p - a) / (b - a))
+
+    def __call__(self, p: float) -> np.ndarray:
+        p = float(p)
+        for value, roots in zip(self._values, self._roots, strict=True):
+            if value == p:
+                return self._full(roots)
+        family = self.family
+        xs, ys = np.array([p]), np.zeros(1)
+        zeros = family.cyclic_zeros(xs, ys)
+        start = self._prediction(p)
+        ok = [False]
+        if start is not None:
+            start = _symmetrized(start[None])[0]
+            roots, ok = _newton(family, start[None], xs, ys, zeros)
+        if not ok[0]:  # the dense eigenvalues as starting values
+            roots, ok = _newton(family, _dense_seeds(family, xs, ys, zeros), xs, ys, zeros)
+            self.reseeded += int(ok[0] and start is not None)
+            if not ok[0]:
+                roots = _reduced_roots(family, _dense_poles(family, p, 0.0), int(zeros[0]))[None]
+                self.fallbacks += 1
+            if start is not None:
+                roots = _matched(start, roots[0])[None]
+        found = roots[0]
+        self._values.append(p)
+        self._roots.append(found)
+        return self._full(found)
+
+    def _full(self, roots: np.ndarray) -> np.ndarray:
+        return np.concatenate([roots, np.zeros(self._zeros, complex)])
+
+    def log(self, what: str = "locus values") -> None:
+        """Report the fallbacks at INFO in this module's log (nothing when there are none)."""
+        if self.fallbacks:
+            _LOG.info("%d of %d %s fell back to dense eigenvalues", self.fallbacks, len(self._values), what)
