@@ -338,6 +338,51 @@ def _mirrored(z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return lower[keep], upper[keep], np.flatnonzero(~(positive | negative) & symmetric[:, None])
 
 
+def _newton_one(family: RankOneFamily, z: np.ndarray, x: float, zeros: int) -> np.ndarray | None:
+    """:func:`_newton` for one point at gains ``(x, 0)``, lean (a locus asks for one value at a time): the
+    roots, or ``None`` unless certified the same way (converged within :data:`MAX_STEPS` steps, a root
+    that stops contracting given up, separated, their sum the trace; the ``zeros`` last exact zeros)."""
+    n = len(z)
+    z = z.astype(complex)
+    z[n - zeros :] = 0.0
+    lower, upper, real = _mirrored(z[None])
+    if not (len(lower) or len(real)):  # not closed under conjugation: every root
+        upper, real = np.flatnonzero(z.imag != 0), np.flatnonzero(z.imag == 0)
+    real = real[real < n - zeros]
+    floor = CERTIFY_FLOOR * max(family.radius, np.finfo(float).tiny)
+    active = np.concatenate([upper, real])
+    on_axis = np.zeros(n, bool)
+    on_axis[real] = True
+    step = np.zeros(n)
+    previous = np.full(n, np.inf)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        for k in range(MAX_STEPS):
+            if not len(active):
+                break
+            za = z[active]
+            N = family.newton(za, x, 0.0, zeros)
+            hit = ~np.isfinite(N)
+            if hit.any():
+                za[hit] += 0.25 * floor
+                N[hit] = family.newton(za[hit], x, 0.0, zeros)
+            N[on_axis[active]] = N[on_axis[active]].real
+            z[active] = za - N
+            step[active] = np.abs(N)
+            active = active[~(step[active] <= np.maximum(CERTIFY_RTOL * np.abs(z[active]), floor))]
+            if k >= _STALL_AFTER and np.any(step[active] > 0.5 * previous[active]):
+                return None
+            previous[active] = step[active]
+        if len(active) or np.any(z[lower].imag == 0) or not np.all(np.isfinite(z)):
+            return None
+        z[lower], step[lower] = z[upper].conj(), step[upper]
+        if np.any(z[upper].imag <= 0) or not _separated(z[None], step[None])[0]:
+            return None
+        trace = family.trace[0] + x * family.trace[1]
+        if abs(z.sum() - trace) > _TRACE_TOL * n * _EPS * (np.abs(z).sum() + family.norm):
+            return None
+    return z
+
+
 def _symmetrized(z: np.ndarray) -> np.ndarray:
     """Starting values ``z (P, r)`` made exactly closed under conjugation at the points where they are not
     (an extrapolation across a change of pairing: two real roots meeting): each value paired with the
@@ -649,6 +694,7 @@ class LocusPoles:
         self.reseeded = 0
         self._values: list[float] = []
         self._roots: list[np.ndarray] = []
+        self._cache: dict[float, np.ndarray] = {}
         self._zeros = family.A0.shape[0] - len(family.rows)
 
     @classmethod
@@ -667,7 +713,7 @@ class LocusPoles:
         if not self._values:
             return None
         v = np.array(self._values)
-        near = np.argsort(np.abs(v - p), kind="stable")[:2]
+        near = np.argpartition(np.abs(v - p), 1)[:2] if len(v) > 2 else np.argsort(np.abs(v - p), kind="stable")[:2]
         if len(near) == 1 or v[near[0]] == v[near[1]]:
             return self._roots[near[0]].copy()
         (a, b), (za, zb) = v[near], (self._roots[near[0]], self._roots[near[1]])
@@ -675,29 +721,25 @@ class LocusPoles:
 
     def __call__(self, p: float) -> np.ndarray:
         p = float(p)
-        for value, roots in zip(self._values, self._roots, strict=True):
-            if value == p:
-                return self._full(roots)
+        if p in self._cache:
+            return self._full(self._cache[p])
         family = self.family
-        xs, ys = np.array([p]), np.zeros(1)
-        zeros = family.cyclic_zeros(xs, ys)
+        zeros = int(family.cyclic_zeros(p, 0.0))
         start = self._prediction(p)
-        ok = [False]
-        if start is not None:
-            start = _symmetrized(start[None])[0]
-            roots, ok = _newton(family, start[None], xs, ys, zeros)
-        if not ok[0]:  # the dense eigenvalues as starting values
-            roots, ok = _newton(family, _dense_seeds(family, xs, ys, zeros), xs, ys, zeros)
-            self.reseeded += int(ok[0] and start is not None)
-            if not ok[0]:
-                roots = _reduced_roots(family, _dense_poles(family, p, 0.0), int(zeros[0]))[None]
+        roots = None if start is None else _newton_one(family, _symmetrized(start[None])[0], p, zeros)
+        if roots is None:  # the dense eigenvalues as starting values
+            seeds = _dense_seeds(family, np.array([p]), np.zeros(1), np.array([zeros]))[0]
+            roots = _newton_one(family, seeds, p, zeros)
+            self.reseeded += int(roots is not None and start is not None)
+            if roots is None:
+                roots = _reduced_roots(family, _dense_poles(family, p, 0.0), zeros)
                 self.fallbacks += 1
             if start is not None:
-                roots = _matched(start, roots[0])[None]
-        found = roots[0]
+                roots = _matched(start, roots)
+        self._cache[p] = roots
         self._values.append(p)
-        self._roots.append(found)
-        return self._full(found)
+        self._roots.append(roots)
+        return self._full(roots)
 
     def _full(self, roots: np.ndarray) -> np.ndarray:
         return np.concatenate([roots, np.zeros(self._zeros, complex)])
