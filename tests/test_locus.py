@@ -21,11 +21,12 @@ from reactionboom import locus
 from reactionboom.cli import main
 from reactionboom.errors import ParameterError
 from reactionboom.locus import closed_loop_poles, is_rigid, max_delay, max_rate_gain, root_locus
-from reactionboom.loops import DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP, GimbalLoop, WheelLoop, closed_loop
+from reactionboom.loops import DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP, GimbalLoop, WheelLoop, check_loops, closed_loop
 from reactionboom.params import Orbit
 from reactionboom.plots.locus import root_locus_plot
 
 HZ = 2 * math.pi
+EPS = np.finfo(float).eps
 
 
 @pytest.fixture(scope="module")
@@ -463,3 +464,56 @@ def test_rlocus_cli_prints_the_report_with_crossings(model4, capsys):
     assert main(["rlocus", "--loop", "gimbal", "--modes", "4", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert [c["label"] for c in data["crossings"]] == [c.label for c in rl.crossings]
+
+
+# --- the root locus in a gain through the secular equation (reactionboom.secular.LocusPoles) ------------
+def _kappa_and_norm(A):
+    """Eigenvalues of ``A``, their condition numbers ``||x|| ||y|| / |y^H x|`` and ``||A||_1``, in the balanced
+    coordinates LAPACK's ``geev`` and the secular decomposition both work in."""
+    B, _ = scipy.linalg.matrix_balance(A, permute=False)
+    w, vl, vr = scipy.linalg.eig(B, left=True, right=True)
+    kappa = np.linalg.norm(vl, axis=0) * np.linalg.norm(vr, axis=0) / np.abs(np.sum(vl.conj() * vr, axis=0))
+    return w, kappa, np.linalg.norm(B, 1)
+
+
+@pytest.mark.parametrize("parameter", ["D_B", "K_B"])
+def test_root_locus_through_the_secular_equation_agrees_with_dense_eigenvalues(parameter, monkeypatch):
+    """The default model's locus in ``D_B`` and ``K_B`` (loops open) takes the secular path, certifies every
+    value, and at every value agrees with the dense path's eigenvalues within the sum of both errors'
+    first-order bounds: dense ``eig`` ``10 n eps ||A|| kappa_i`` (backward stable), the secular roots the
+    same for the one decomposition, its residues' rounding ``LOCUS_COND eps`` relative more
+    (``(10 n + LOCUS_COND) eps ||A|| kappa_i``), and the Newton certificate's tolerance times 4
+    (``max(CERTIFY_RTOL |s|, CERTIFY_FLOOR rho)``).  Only the labelled loci (the values) are compared; the
+    order of two loci that meet is a tie and is matched here."""
+    from reactionboom import secular
+
+    model = rb.BoomModel(rb.nominal())
+    family = locus._Family(model, parameter, *check_loops(None, None))
+    solver = family.secular()
+    assert solver is not None and solver.family.conditioning <= secular.LOCUS_COND
+    rl = root_locus(model, parameter)
+    assert rl.fallbacks == 0
+    n = rl.loci.shape[1]
+    tolerance = 4 * np.maximum(secular.CERTIFY_RTOL * np.abs(rl.loci), secular.CERTIFY_FLOOR * solver.family.radius)
+    for k in range(0, len(rl.values), 3):
+        A = family.matrix(rl.values[k])
+        dense = np.linalg.eigvals(A)
+        w, kappa, norm = _kappa_and_norm(A)
+        kappa = kappa[linear_sum_assignment(np.abs(dense[:, None] - w[None, :]))[1]]
+        cost = np.abs(rl.loci[k][:, None] - dense[None, :])
+        rows, cols = linear_sum_assignment(cost)
+        bound = (20 * n + secular.LOCUS_COND) * EPS * norm * kappa[cols] + tolerance[k, rows]
+        assert np.all(cost[rows, cols] <= bound), (rl.values[k], (cost[rows, cols] / bound).max())
+
+
+def test_root_locus_takes_the_dense_path_where_the_decomposition_is_ill_conditioned(model4):
+    """With a delay's Pade states and the roll-off filters in ``A_0`` (the default loops) the eigenvector
+    matrix the secular equation would diagonalise has a condition number of 1e3 to 1e4 at 4 modes
+    (near-double slow poles came out 4e-11 off against 1.5e-13 by ``eig``): the dense path, no fallbacks."""
+    from reactionboom import secular
+
+    family = locus._Family(model4, "D_B", DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP)
+    assert family.secular() is None
+    whole = secular.RankOneFamily.of(family._affine[0], family._affine[1], np.zeros_like(family._affine[1]))
+    assert whole.conditioning > secular.LOCUS_COND
+    assert root_locus(model4, "D_B", gimbal=DEFAULT_GIMBAL_LOOP, wheel=DEFAULT_WHEEL_LOOP, points=11).fallbacks == 0

@@ -42,6 +42,14 @@ def family_of(model, gimbal=OPEN, wheel=None):
     return secular.RankOneFamily.of(A0, dx, dy)
 
 
+def structural_family_of(model, gimbal=OPEN, wheel=None):
+    """The family as :func:`reactionboom.locus.pole_grid` builds it: with the momentum rows conserved by
+    all four corner matrices, removed exactly."""
+    A = [closed_loop(model, dataclasses.replace(gimbal, K_B=k, D_B=d), wheel).A for k, d in ((0, 0), (1, 0), (0, 1),
+                                                                                             (1, 1))]
+    return secular.RankOneFamily.of(A[0], A[1] - A[0], A[2] - A[0], conserved=locus._conserved_rows(model, A))
+
+
 def matched(a, b):
     """``a`` reordered to match ``b`` one to one (minimum total distance)."""
     return np.asarray(a)[_assignment(a, b)]
@@ -66,13 +74,19 @@ def perturbation_bound(family, A):
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("modes", [16, 64])
 @pytest.mark.parametrize("config", [NOMINAL, FREE_SPACE], ids=["orbit", "free"])
-def test_grid_poles_against_30_digit_eigenvalues(config):
-    """Every pole with ``|s| >= 1e-9`` within the perturbation bound of the 30-digit eigenvalues, and
-    (16 modes, the default model) more accurate than dense ``eig`` of the same matrix at the slow poles."""
-    model = rb.BoomModel(config, n_modes=16)
+@pytest.mark.parametrize("conserved", [False, True], ids=["counted", "structural"])
+def test_grid_poles_against_30_digit_eigenvalues(config, modes, conserved):
+    """Every pole with ``|s| >= 1e-9`` within the perturbation bound of the 30-digit eigenvalues, and more
+    accurate than dense ``eig`` of the same matrix at the slow poles: the default model and 64 modes,
+    orbit on and off, the structural zeros found at the grid's middle (no conserved rows given) or
+    removed exactly (pole_grid's momentum rows; mpmath takes about 150 s a matrix at 64 modes)."""
+    if modes == 64 and not conserved:
+        pytest.skip("one family per configuration at 64 modes (the 30-digit reference is slow)")
+    model = rb.BoomModel(config, n_modes=modes)
     K, D = rigid_body_gimbal_gains(model)
-    family = family_of(model)
+    family = structural_family_of(model) if conserved else family_of(model)
     x, y = np.array([0.98, 0.99, 1.0]) * K, np.array([0.98, 0.99, 1.0]) * D
     grid = secular.grid_poles(family, x, y)
     assert grid.fallbacks == 0  # (2, 2) is tracked, not the dense fallback
@@ -157,3 +171,77 @@ def test_families_that_are_not_rank_one_are_refused():
     grid = secular.grid_poles(fam, np.array([0.0, 0.5, 1.0]), np.array([0.0, 2.0]))
     dense = np.linalg.eigvals(fam.matrix(1.0, 2.0))
     np.testing.assert_allclose(np.sort_complex(grid.poles[2, 1]), np.sort_complex(dense), rtol=1e-12)
+
+
+@pytest.mark.parametrize("config", [NOMINAL, FREE_SPACE], ids=["orbit", "free"])
+def test_the_fallbacks_of_the_default_grid_are_those_claimed(config, monkeypatch, caplog):
+    """The 100 x 100 grid of docs/performance.md (0 to 10 times the rigid-body design, wheel free) as
+    pole_grid builds it: with the orbit on no point falls back; with it off only the open loop itself,
+    ``(0, 0)``, where the free gimbal's double root at the origin is a Jordan block that no structure
+    removes (the reduced matrix keeps one zero there beside the deflated ``theta`` column).  Before the
+    structural zeros were removed: 33 and 603 fallbacks."""
+    model = rb.BoomModel(config)
+    K, D = rigid_body_gimbal_gains(model)
+    family = structural_family_of(model)
+    x, y = np.linspace(0, 10 * K, 100), np.linspace(0, 10 * D, 100)
+    where = []
+    dense = secular._dense_poles
+    monkeypatch.setattr(secular, "_dense_poles", lambda f, a, b: where.append((a, b)) or dense(f, a, b))
+    with caplog.at_level(logging.INFO, logger="reactionboom.secular"):
+        grid = secular.grid_poles(family, x, y)
+    expected = [] if config is NOMINAL else [(0.0, 0.0)]
+    assert where == expected and grid.fallbacks == len(expected)
+    assert ("1 of 10000 grid points fell back" in caplog.text) == bool(expected)
+    assert family.deflated == (1 if config is NOMINAL else 3)  # omega_w; with the orbit off also beta, momentum
+    assert np.all(grid.poles[..., -family.deflated :] == 0)
+
+
+def jordan_family():
+    """A family whose characteristic polynomial keeps a double root at ``-1`` for every gain: a Jordan block
+    the input does not reach (``b``, ``u``, ``v`` zero on it).  Newton's method converges to a double root
+    only linearly and two approximations of it cannot be separated, so no point can be certified."""
+    A0 = np.zeros((5, 5))
+    A0[:2, :2] = [[-1.0, 1.0], [0.0, -1.0]]
+    A0[2:, 2:] = np.diag([-10.0, -20.0, -30.0])
+    b, u, v = np.array([0, 0, 1.0, 1.0, 1.0]), np.array([0, 0, 1.0, 0, 0]), np.array([0, 0, 0, 1.0, 0])
+    return secular.RankOneFamily.decompose(A0, b, u, v)
+
+
+def test_a_family_that_cannot_be_certified_falls_back_everywhere_and_says_so(caplog):
+    """The grid and the locus on :func:`jordan_family`: every point is computed by the dense fallback,
+    counted and logged; the result is the fallback's (its double root within ``sqrt(eps)`` of ``-1``)."""
+    family = jordan_family()
+    x, y = np.array([0.0, 1.0, 2.0]), np.array([0.5, 1.5])
+    with caplog.at_level(logging.INFO, logger="reactionboom.secular"):
+        grid = secular.grid_poles(family, x, y)
+        solver = secular.LocusPoles(family)
+        values = [solver(p) for p in (0.5, 1.0, 2.0, 1.0)]  # the last one asked again: computed once
+        solver.log("test values")
+    assert (grid.fallbacks, grid.points) == (6, 6)
+    assert "6 of 6 grid points fell back" in caplog.text
+    assert (solver.fallbacks, solver.values) == (3, 3)
+    assert "3 of 3 test values fell back" in caplog.text
+    for poles, (p, q) in ((grid.poles[1, 1], (1.0, 1.5)), (values[1], (1.0, 0.0))):
+        dense = structured_eigvals(family.matrix(p, q), refine=False)
+        np.testing.assert_array_equal(np.sort_complex(poles), np.sort_complex(dense))
+        assert np.sum(np.abs(poles + 1.0) < 1e-6) == 2  # the double root (dense: within ~sqrt(eps))
+
+
+def test_the_structural_reduction_keeps_the_family_and_its_spectrum():
+    """The reduced family (the zero columns dropped, the momentum eliminated) is the full one on the
+    invariant subspace: its eigenvalues at any gains are the full matrix's less the structural zeros, to the
+    perturbation bound of the reduction's entrywise rounding (16 n eps ||A|| kappa_i, floored at 1e-12 of
+    the spectral radius for the poles next to the origin)."""
+    model = rb.BoomModel(FREE_SPACE, n_modes=4)
+    family = structural_family_of(model)
+    assert family.deflated == 3
+    k, d = 3e-3, 2.0
+    A = family.matrix(k, d)
+    reduced = np.linalg.eigvals(family.reduced_matrices([k], [d])[0])
+    full, vl, vr = scipy.linalg.eig(A, left=True, right=True)
+    kappa = np.linalg.norm(vl, axis=0) * np.linalg.norm(vr, axis=0) / np.abs(np.sum(vl.conj() * vr, axis=0))
+    keep = np.argsort(np.abs(full))[family.deflated :]  # the three nearest the origin are the zeros
+    full, kappa = full[keep], kappa[keep]
+    err = np.abs(matched(reduced, full) - full)
+    bound = 16 * len(A) * EPS * np.linalg.norm(A, 1) * kappa + 1e-12 * family.radius
+    assert np.all(err <= bound), (err / bound).max()
