@@ -383,16 +383,19 @@ def _newton_one(family: RankOneFamily, z: np.ndarray, x: float, zeros: int) -> n
     return z
 
 
-def _symmetrized(z: np.ndarray) -> np.ndarray:
+def _symmetrized(z: np.ndarray, *, pairs: bool = False):
     """Starting values ``z (P, r)`` made exactly closed under conjugation at the points where they are not
     (an extrapolation across a change of pairing: two real roots meeting): each value paired with the
     one nearest its conjugate (minimum total distance), a value paired with itself made real, a pair
     replaced by their mean and its conjugate; a point whose pairing is not mutual is left as it is.
-    Newton's steps then keep the symmetry: real roots exactly real, pairs exactly conjugate."""
-    lower, upper, real = _mirrored(z)
+    Newton's steps then keep the symmetry: real roots exactly real, pairs exactly conjugate.  With
+    ``pairs``, also :func:`_mirrored` of the result when no point needed it (else ``None``)."""
+    found = _mirrored(z)
     P, n = z.shape
     symmetric = np.zeros(P, bool)
-    symmetric[np.concatenate([lower, upper, real]) // n] = True
+    symmetric[np.concatenate(found) // n] = True
+    if symmetric.all():
+        return (z, found) if pairs else z
     z = z.copy()
     for p in np.flatnonzero(~symmetric):
         w = z[p]
@@ -400,22 +403,26 @@ def _symmetrized(z: np.ndarray) -> np.ndarray:
         if not np.array_equal(partner[partner], np.arange(n)):
             continue
         z[p] = 0.5 * (w + w[partner].conj())  # exactly conjugate for a pair (IEEE sums commute), real alone
-    return z
+    return (z, None) if pairs else z
 
 
-def _newton(family: RankOneFamily, z: np.ndarray, x: np.ndarray, y: np.ndarray, zeros=0
+def _newton(family: RankOneFamily, z: np.ndarray, x: np.ndarray, y: np.ndarray, zeros=0, pairs=None
             ) -> tuple[np.ndarray, np.ndarray]:
     """Newton steps on every root ``z (P, r)`` at gains ``x, y (P,)`` until each correction is below the
     certification tolerance; returns the roots and whether each point is certified: every root
     converged and separated from the others (so that the ``r`` distinct roots of the degree-``r``
     characteristic polynomial are all of them), and their sum equal to the trace of the matrix.  The last
-    ``zeros`` roots of each point (a number, or one per point) are exact zeros, deflated."""
+    ``zeros`` roots of each point (a number, or one per point) are exact zeros, deflated; ``pairs``:
+    :func:`_mirrored` of ``z`` when known (with those zeros already exactly zero)."""
     P, n = z.shape
     zeros = np.broadcast_to(np.asarray(zeros, int), (P,))
     floor = CERTIFY_FLOOR * max(family.radius, np.finfo(float).tiny)
     at_origin = np.arange(n)[None, :] >= (n - zeros)[:, None]
-    z = np.where(at_origin, 0.0, z).astype(complex)
-    lower, upper, real = _mirrored(z)
+    if pairs is None or np.any(z[at_origin] != 0):
+        z = np.where(at_origin, 0.0, z).astype(complex)
+        pairs = _mirrored(z)
+    z = z.astype(complex, copy=True)
+    lower, upper, real = pairs
     z = z.ravel()
     xs, ys, zs = np.repeat(x, n), np.repeat(y, n), np.repeat(zeros, n)
     step = np.full(z.shape, np.inf)
@@ -607,10 +614,11 @@ def grid_poles(family: RankOneFamily, x: np.ndarray, y: np.ndarray) -> GridPoles
         else:
             start = _extrapolated(x[max(i - _ORDER, 0) : i], out[max(i - _ORDER, 0) : i], xi)
             fresh = zeros[i] != zeros[i - 1]  # a root arrives at or leaves the origin: no prediction for it
-            seeds = _symmetrized(start)
+            seeds, pairs = _symmetrized(start, pairs=True)
             if fresh.any():
+                seeds, pairs = seeds.copy(), None
                 seeds[fresh] = _dense_seeds(family, xs[fresh], y[fresh], zeros[i, fresh])
-            z, ok = _newton(family, seeds, xs, y, zeros[i])
+            z, ok = _newton(family, seeds, xs, y, zeros[i], pairs)
         reseeded += int(np.count_nonzero(fresh & ok))
         bad = np.flatnonzero(~ok)
         if r > _DENSE_FIRST_ROW:
