@@ -10,7 +10,8 @@ responses when slycot is importable, else numpy's dense LU per frequency):
    at that frequency; freqresp's bound is 10);
 2. the (K_B, D_B) grid, ``reactionboom.locus.pole_grid`` (secular equation, ``reactionboom.secular``)
    against ``control.feedback`` + ``control.poles`` per point, with the number of grid points that fell
-   back to dense eigenvalues;
+   back to dense eigenvalues; then the root locus in ``D_B`` and ``K_B`` (``root_locus``, end to end)
+   against the same baseline at its values and against itself with the secular equation off;
 3. both against the number of modes (4, 8, 16, 32, 64, 100), with the fitted exponent ``t ~ n^p`` of
    the package's time in the number of states.
 
@@ -46,6 +47,7 @@ from reactionboom.params import Orbit
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_freqresp import condition, reference, timed  # benchmarks/ is on the path
+from bench_locus import locus_run
 
 REPEATS = 5
 BASELINE_POINTS = 400
@@ -151,6 +153,24 @@ def grid_section(n: int) -> None:
         print(f"   {'16 modes, orbit ' + orbit:<26}{ours:>10.2f}{base:>13.2f}{base / ours:>7.1f}{fallbacks:>11}")
 
 
+def locus_section(repeats: int) -> None:
+    print("\n2b. root locus in one gain, reactionboom.locus.root_locus, default span and points, loops open,"
+          " end to end")
+    print("   baseline: control.feedback + control.poles at the values the refinement produced; 'dense': the same")
+    print("   root_locus with the secular equation switched off (dense eigenvalues per value)")
+    print(f"   {'model, gain':<26}{'values':>7}{'inserted':>9}{'ours (s)':>10}{'dense (s)':>10}{'control (s)':>12}"
+          f"{'ratio':>7}{'dense':>7}{'fallbacks':>10}")
+    for orbit in ("on", "off"):
+        config = rb.nominal() if orbit == "on" else dataclasses.replace(rb.nominal(), orbit=Orbit(0.0))
+        model = rb.BoomModel(config)
+        for parameter in ("D_B", "K_B"):
+            r = locus_run(model, parameter, repeats)
+            path = "" if r["secular"] else "  (dense path)"
+            print(f"   {'16 modes, orbit ' + orbit + ', ' + parameter:<26}{r['values']:>7}{r['inserted']:>9}"
+                  f"{r['ours']:>10.3f}{r['dense']:>10.3f}{r['control']:>12.3f}{r['control'] / r['ours']:>7.2f}"
+                  f"{r['control'] / r['dense']:>7.2f}{r['fallbacks']:>10}{path}")
+
+
 def scaling_section(modes, frequencies: int, n: int) -> None:
     print(f"\n3. scaling in the number of modes (orbit on; {frequencies} frequencies; {n} x {n} grid)")
     print(f"   {'modes':>5}{'states':>7}{'freqresp (ms)':>15}{'control (ms)':>14}{'ratio':>7}"
@@ -182,6 +202,7 @@ def main() -> None:
     frequencies, n = (2000, 30) if args.quick else (10_000, 100)
     frequency_section(frequencies, accuracy=not args.quick)
     grid_section(n)
+    locus_section(1 if args.quick else 3)
     scaling_section(MODES[:3] if args.quick else MODES, 2000, 30 if args.quick else 50)
 
 

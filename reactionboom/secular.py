@@ -438,13 +438,15 @@ def _newton(family: RankOneFamily, z: np.ndarray, x: np.ndarray, y: np.ndarray, 
     paired = np.zeros(len(z), bool)  # the upper roots of the conjugate pairs
     paired[upper] = True
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        given_up, previous, age = np.zeros(0, int), step, np.zeros(len(z), int)
+        given_up, age = np.zeros(0, int), np.zeros(len(z), int)
         for _ in range(2 * MAX_STEPS):  # MAX_STEPS for each root, counted again for a pair restarted
             exhausted = age[active] >= MAX_STEPS
-            given_up, active = np.concatenate([given_up, active[exhausted]]), active[~exhausted]
+            if exhausted.any():
+                given_up, active = np.concatenate([given_up, active[exhausted]]), active[~exhausted]
             if not len(active):
                 break
             age[active] += 1
+            previous = step[active]
             za = z[active]
             N = family.newton(za, xs[active], ys[active], zs[active])
             hit = ~np.isfinite(N)  # a root exactly at an open-loop eigenvalue: evaluate next to it
@@ -452,18 +454,22 @@ def _newton(family: RankOneFamily, z: np.ndarray, x: np.ndarray, y: np.ndarray, 
                 za[hit] += 0.25 * floor
                 N[hit] = family.newton(za[hit], xs[active[hit]], ys[active[hit]], zs[active[hit]])
             N[on_axis[active]] = N[on_axis[active]].real  # a real root of a real polynomial stays real
-            z[active] = za - N
-            z[paired & (z.imag < 0)] = z[paired & (z.imag < 0)].conj()  # an upper root that crossed: its conjugate
-            step[active] = np.abs(N)
-            active = active[~(step[active] <= np.maximum(CERTIFY_RTOL * np.abs(z[active]), floor))]
-            stalled = (age[active] > _STALL_AFTER) & (step[active] > 0.5 * previous[active])
+            za -= N
+            crossed_now = paired[active] & (za.imag < 0)
+            if crossed_now.any():  # an upper root that crossed the axis: its conjugate, a root as well
+                za[crossed_now] = za[crossed_now].conj()
+            z[active] = za
+            size = np.abs(N)
+            step[active] = size
+            going = ~(size <= np.maximum(CERTIFY_RTOL * np.abs(za), floor))
+            stalled = (age[active] > _STALL_AFTER) & (size > 0.5 * previous)
+            active, stalled = active[going], stalled[going]
             if stalled.any():  # not contracting: a real start next to a complex pair, turned into one
                 restarted, rest = _turned(z, step, on_axis, mirror, turned, paired, active[stalled], n)
                 given_up = np.concatenate([given_up, rest])
                 age[restarted] = 0
                 active = np.union1d(active[~stalled], restarted)
                 active = active[mirror[active] < 0]
-            previous = step.copy()
         lower = np.flatnonzero(mirror >= 0)
         upper = mirror[lower]
         crossed = point_of(upper[z[upper].imag <= 0], n)
