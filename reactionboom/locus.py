@@ -1,8 +1,10 @@
 """Root loci in state space, and the delay study of the gimbal rate loop.
 
 Every pole here is an eigenvalue of the closed-loop state matrix of
-:func:`reactionboom.loops.closed_loop` (``numpy.linalg.eigvals``, backward stable); no polynomial is
-formed.  python-control's :func:`control.root_locus_map` finds the roots of ``den + k num``; for
+:func:`reactionboom.loops.closed_loop` (``numpy.linalg.eigvals``, backward stable; for a gain acting
+through one input, a root of the secular equation of that rank-one update in the open loop's
+eigenbasis, certified, the dense eigenvalues where it cannot be: :mod:`reactionboom.secular`); no
+polynomial in ``s`` is formed.  python-control's :func:`control.root_locus_map` finds the roots of ``den + k num``; for
 the collocated rate loop of this plant that is still accurate to 1e-7 up to some 28 modes (all its
 roots in the left half-plane keep the coefficients free of cancellation), then it collapses: 4e-6 at
 32 modes, 3e-3 at 36 and, at 40 modes and ``D_B = 100 N m s``, 4 % errors with poles in the right
@@ -16,7 +18,8 @@ half-plane where there are none (``tests/test_locus.py``).
   (:func:`scipy.optimize.linear_sum_assignment` between successive sets, with a linear predictor)
   and the grid is refined where a pole moves fast relative to its size or to its neighbours.
   Each locus is labelled with the open-loop mode it starts from.
-* :func:`pole_grid` -- closed-loop poles over a grid of two gains (batched eigenvalues).
+* :func:`pole_grid` -- closed-loop poles over a grid of two gains (the secular equation when both act
+  through one input, batched eigenvalues otherwise).
 * :func:`max_rate_gain`, :func:`max_delay` -- the paper's delay study: the largest ``D_B`` keeping
   every flexible mode stable for a given delay, and the other way round.
 
