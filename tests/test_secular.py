@@ -74,16 +74,16 @@ def perturbation_bound(family, A):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("modes", [16, 64])
+@pytest.mark.parametrize("modes", [16])
 @pytest.mark.parametrize("config", [NOMINAL, FREE_SPACE], ids=["orbit", "free"])
 @pytest.mark.parametrize("conserved", [False, True], ids=["counted", "structural"])
 def test_grid_poles_against_30_digit_eigenvalues(config, modes, conserved):
     """Every pole with ``|s| >= 1e-9`` within the perturbation bound of the 30-digit eigenvalues, and more
-    accurate than dense ``eig`` of the same matrix at the slow poles: the default model and 64 modes,
-    orbit on and off, the structural zeros found at the grid's middle (no conserved rows given) or
-    removed exactly (pole_grid's momentum rows; mpmath takes about 150 s a matrix at 64 modes)."""
-    if modes == 64 and not conserved:
-        pytest.skip("one family per configuration at 64 modes (the 30-digit reference is slow)")
+    accurate than dense ``eig`` of the same matrix at the slow poles: the default model, orbit on and
+    off, the structural zeros found at the grid's middle (no conserved rows given) or removed exactly
+    (pole_grid's momentum rows).  The same check at 64 modes (structural zeros removed, orbit on and off)
+    runs in ``benchmarks/bench_secular_accuracy.py``: mpmath takes about 150 s a matrix there, too long
+    for the suite."""
     model = rb.BoomModel(config, n_modes=modes)
     K, D = rigid_body_gimbal_gains(model)
     family = structural_family_of(model) if conserved else family_of(model)
