@@ -186,3 +186,15 @@ def evaluate_sample(design, values, uncertainty, *, requirements=None, margins: 
         poles=tuple(result.closed_loop_poles), groups=tuple(result.groups),
         stable=bool(result.requirement("stability").met), margins=loop_margins, index=index, details=details,
     )
+
+
+def loop_responses(pairs, frequency_hz, *, loop: str = "gimbal") -> np.ndarray:
+    """The loop transfer ``L(j 2 pi f)`` of each ``(model, gimbal, wheel)`` (broken at ``loop``'s plant input,
+    the other loop closed: :func:`reactionboom.loops.loop_transfer`), shape ``(len(pairs), len(f))``: the
+    input of :func:`reactionboom.plots.robust.bode_band_plot`."""
+    from ..frequency import freqresp
+    from ..loops import loop_transfer
+
+    omega = 2.0 * math.pi * np.asarray(frequency_hz, dtype=float).ravel()
+    return np.array([freqresp(loop_transfer(model, loop, gimbal, wheel), omega, input=0, output=0)
+                     for model, gimbal, wheel in pairs])

@@ -33,7 +33,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..progress import Progress, notify
 from . import results_file
-from .evaluate import BANDWIDTH_FRACTION, LOOPS, MARGIN_NAMES, SampleResult, evaluate_sample
+from .evaluate import BANDWIDTH_FRACTION, LOOPS, MARGIN_NAMES, SampleResult, evaluate_sample, loop_responses
 from .executors import batches_of, check_workers, default_batch_size, run_batches
 from .sampling import METHODS, check_samples, check_seed, sample_values
 
@@ -289,11 +289,9 @@ class RobustStudy:
     def loop_band(self, frequency_hz=None, *, loop: str = "gimbal", max_samples: int | None = 200):
         """``(frequency_hz, responses, nominal)``: the loop transfer ``L(j 2 pi f)`` of ``loop`` (broken at its
         plant input, the other loop closed) of the first ``max_samples`` evaluated samples, each model rebuilt
-        (:func:`reactionboom.robust.worst.loop_responses`), and of the nominal satellite.  Default frequencies:
+        (:func:`reactionboom.robust.evaluate.loop_responses`), and of the nominal satellite.  Default frequencies:
         600 log-spaced points over the nominal loop's own range (:func:`reactionboom.frequency.frequency_grid`:
         a decade below its lowest pole or zero, a decade above its highest pole)."""
-        from .worst import loop_responses
-
         if self.design is None or self.uncertainty is None:
             raise ParameterError("the study does not hold its design and uncertainty set (made by run_study)")
         d, u = self.design, self.uncertainty

@@ -50,6 +50,7 @@ from ..errors import ParameterError
 from ..model import DEFAULT_BASIS, DEFAULT_N_MODES
 from ..tuning import evaluate_loops
 from ..tuning.result import TuningResult, format_number, json_float
+from .evaluate import loop_responses  # re-exported: its documented home
 from .study import slack
 
 __all__ = ["AUTO", "OBJECTIVES", "WORST_STARTS", "WorstCase", "box_points", "evaluator", "loop_responses",
@@ -466,15 +467,3 @@ def worst_of_study(study, design: Design, uncertainty, *, objective: str = AUTO,
     return worst_case(design, uncertainty, objective, requirements=requirements, start=start,
                       start_values=start_values, max_evaluations=max_evaluations, n_modes=study.n_modes,
                       basis=study.basis)
-
-
-def loop_responses(pairs, frequency_hz, *, loop: str = "gimbal") -> np.ndarray:
-    """The loop transfer ``L(j 2 pi f)`` of each ``(model, gimbal, wheel)`` (broken at ``loop``'s plant input,
-    the other loop closed: :func:`reactionboom.loops.loop_transfer`), shape ``(len(pairs), len(f))``: the
-    input of :func:`reactionboom.plots.robust.bode_band_plot`."""
-    from ..frequency import freqresp
-    from ..loops import loop_transfer
-
-    omega = 2.0 * math.pi * np.asarray(frequency_hz, dtype=float).ravel()
-    return np.array([freqresp(loop_transfer(model, loop, gimbal, wheel), omega, input=0, output=0)
-                     for model, gimbal, wheel in pairs])
