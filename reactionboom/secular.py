@@ -58,7 +58,7 @@ import numpy as np
 import scipy.linalg
 from scipy.optimize import linear_sum_assignment
 
-from .spectrum import structured_eigvals
+from .spectrum import free_of_dropped, structured_eigvals
 
 __all__ = ["CERTIFY_RTOL", "LOCUS_COND", "ORIGIN_RTOL", "GridPoles", "LocusPoles", "RankOneFamily", "grid_poles"]
 
@@ -120,12 +120,7 @@ def _structural_reduction(A0, b, u, v, conserved) -> tuple[np.ndarray, np.ndarra
     rows_left = np.flatnonzero(~dropped)
     P = np.eye(n)[:, rows_left]
     C = np.zeros((0, n)) if conserved is None else np.array(np.atleast_2d(conserved), dtype=float)
-    for j in np.flatnonzero(dropped):
-        if not C[:, j].any():
-            continue
-        p = int(np.argmax(np.abs(C[:, j])))
-        C = np.delete(C - np.outer(C[:, j] / C[p, j], C[p]), p, axis=0)
-        C[:, j] = 0.0
+    C, _ = free_of_dropped(np.flatnonzero(dropped), C, [""] * len(C))
     C = C @ P
     while len(C):
         c, C = C[0], C[1:]

@@ -92,9 +92,10 @@ class Spectrum:
         return len(self.zero_labels)
 
 
-def _eliminate(zero: np.ndarray, rows: np.ndarray, names: list[str]):
+def free_of_dropped(zero, rows: np.ndarray, names: list[str]) -> tuple[np.ndarray, list[str]]:
     """The conserved rows made free of the dropped states ``zero`` (pivoting on the largest entry of
-    each dropped state's column: that conserved quantity is used up by the zero eigenvalue it shares)."""
+    each dropped state's column: that conserved quantity is used up by the zero eigenvalue it shares);
+    ``(rows, names)`` of those left.  Also the first step of :mod:`reactionboom.secular`'s reduction."""
     rows, names = rows.copy(), list(names)
     for j in zero:
         if not len(rows):
@@ -124,7 +125,7 @@ def _reduce(A: np.ndarray, conserved: np.ndarray, names: list[str]):
     zero = np.flatnonzero(is_zero)
     if not len(conserved) and not len(zero):
         return A, zero, []
-    rows, row_names = _eliminate(zero, conserved, names)
+    rows, row_names = free_of_dropped(zero, conserved, names)
     keep = np.flatnonzero(~is_zero)
     B = A[np.ix_(keep, keep)] if len(zero) else A
     rows = rows[:, keep]
@@ -458,5 +459,5 @@ def momentum_rows(dynamics, A) -> tuple[np.ndarray, list[str]]:
     return (np.array(out) if out else np.zeros((0, n))), names
 
 
-__all__ = ["REFINE_BOUND", "REFINE_RTOL", "Spectrum", "momentum_rows", "refine_eigenvalues", "spectrum",
-           "structured_eigvals"]
+__all__ = ["REFINE_BOUND", "REFINE_RTOL", "Spectrum", "free_of_dropped", "momentum_rows", "refine_eigenvalues",
+           "spectrum", "structured_eigvals"]
