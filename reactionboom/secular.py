@@ -58,7 +58,7 @@ import numpy as np
 import scipy.linalg
 from scipy.optimize import linear_sum_assignment
 
-from .spectrum import free_of_dropped, structured_eigvals
+from .spectrum import CLAIM_CHECK, free_of_dropped, structured_eigvals
 
 __all__ = ["CERTIFY_RTOL", "LOCUS_COND", "ORIGIN_RTOL", "GridPoles", "LocusPoles", "RankOneFamily", "grid_poles"]
 
@@ -102,9 +102,6 @@ _NEIGHBOURS = 4
 LOCUS_COND = 1e3
 #: Rows the prediction of the next one extrapolates from (Lagrange, degree ``_ORDER - 1``).
 _ORDER = 3
-#: A row given as conserved must have ``|c^T A_0| <= _CONSERVED_CHECK |c| ||A_0||`` and the same for ``b``
-#: (as :data:`reactionboom.spectrum.CLAIM_CHECK`: a momentum row is at round-off, ~1e-16, a torque at 1).
-_CONSERVED_CHECK = 1e-10
 
 
 def _structural_reduction(A0, b, u, v, conserved) -> tuple[np.ndarray, np.ndarray]:
@@ -217,7 +214,7 @@ class RankOneFamily:
         n = A0.shape[0]
         conserved = np.zeros((0, n)) if conserved is None else np.array(np.atleast_2d(conserved), dtype=float)
         for c in conserved:
-            scale = _CONSERVED_CHECK * np.linalg.norm(c)
+            scale = CLAIM_CHECK * np.linalg.norm(c)  # a momentum row is at round-off, ~1e-16, a torque at 1
             if np.linalg.norm(c @ A0) > scale * np.linalg.norm(A0) or abs(c @ b) > scale * np.linalg.norm(b):
                 raise ValueError("a row given as conserved is not conserved by the family")
         rows, P = _structural_reduction(A0, b, u, v, conserved)
