@@ -1,7 +1,17 @@
 """The linear closed loop with the rate pick-off's delay exact: a delay line instead of a Pade approximation.
 
-:func:`simulate` discretises the delay-free loop exactly for inputs linear between samples (first-order
-hold, :func:`hold_matrices`) on a step ``h = delay / m``, so the delayed rate is a stored sample.
+:func:`simulate` steps the delay-free loop exactly on a step ``h = delay / m``.  Over a step the delayed
+rate is ``eps_dot(t - delay) = c y(t)`` with ``y(t) = z(t - delay)`` the loop's own state one delay back,
+which is stored (``z_{k-m}``).  So the step propagates the pair ``(z, y)`` exactly
+(:func:`delayed_state_holds`): ``z_{k+1} = Phi z_k + Q z_{k-m} + ...``, the delayed state's free motion
+(every flexible mode it carries, at any ``h``) exact, and only the inputs *of* ``y`` held: the
+excitations one delay back (piecewise constant: exact) and the rate two delays back, which reaches
+``y`` only through the rate filter (first-order hold, error ``O(h^2)`` there).  Holding the delayed
+rate itself between samples instead, as a first-order (or any polynomial) hold, is accurate only to
+``O(h^2)`` of the whole response: the rate's kink at a torque step (``eps_ddot`` jumps) enters the
+filter's integral through the hold's end-point term (the trapezoidal rule's ``h^2/12`` jump in
+``eps_ddot``), and it is that one-off error the slow modes carry (2.2e-5 of the response at ``m = 8``
+on the default model, 2.5e-9 with the delayed state at ``m = 1``; docs/performance.md).
 :mod:`reactionboom.response` steps the nonlinear loop with the same holds and re-exports :func:`simulate`.
 """
 
@@ -26,13 +36,33 @@ def hold_matrices(A, B, h):
     return E[:n, :n], E[:n, n : n + m], E[:n, n + m :]
 
 
+def delayed_state_holds(A, B, b, c, h):
+    """One step ``h`` of the delay-free loop ``z' = A z + B u + b v`` whose input ``v(t) = c z(t - tau)``
+    is the loop's own output one delay back (``tau = m h``, ``m >= 1``).
+
+    With ``y(t) = z(t - tau)``, ``y' = A y + B u(t - tau) + b v(t - tau)``, the pair steps exactly as
+    ``z_{k+1} = Phi z_k + Q y_k + G (u_k, u_{k+1}) + D (u_{k-m}, u_{k+1-m}) + g (v_{k-m}, v_{k+1-m})``, the
+    inputs by a first-order hold (constant inputs: give the same value twice, exact).  Returns
+    ``(Phi, Q, (G0, G1), (D0, D1), (g0, g1))``, the holds' weights on the step's start and end values.
+    """
+    n, p = A.shape[0], B.shape[1]
+    A2 = np.block([[A, np.outer(b, c)], [np.zeros((n, n)), A]])
+    B2 = np.zeros((2 * n, 2 * p + 1))
+    B2[:n, :p], B2[n:, p : 2 * p], B2[n:, 2 * p] = B, B, b
+    P, G1, G2 = hold_matrices(A2, B2, h)
+    F0, F1 = G1[:n] - G2[:n], G2[:n]
+    return (P[:n, :n], P[:n, n:], (F0[:, :p], F1[:, :p]), (F0[:, p : 2 * p], F1[:, p : 2 * p]),
+            (F0[:, 2 * p], F1[:, 2 * p]))
+
+
 def simulate(model: BoomModel, timepts, gimbal: GimbalLoop | None = None, wheel: WheelLoop | None = None, *,
              inputs=None, initial_state=None, outputs=CLOSED_LOOP_OUTPUTS, steps_per_delay: int = 20):
     """Linear closed-loop response with the rate pick-off's delay exact (a delay line, not Pade).
 
-    The loop without the delay is discretised exactly for inputs linear between samples (first-order
-    hold) on a uniform step ``h = delay / m``; the delayed rate is then a stored sample, so the only
-    approximation is the hold between samples (error ``O(h^2)``).
+    The loop without the delay is stepped exactly on a uniform step ``h = delay / m``, the delayed rate
+    as the loop's own stored state one delay back (:func:`delayed_state_holds`, module docstring): the
+    inputs linear between samples, and the rate two delays back held first-order where it enters the
+    rate filter (the only approximation; 2.5e-9 of the default model's step response at ``m = 1``).
 
     Parameters
     ----------
@@ -48,7 +78,7 @@ def simulate(model: BoomModel, timepts, gimbal: GimbalLoop | None = None, wheel:
         starts from zero.
     outputs : sequence of str
     steps_per_delay : int
-        ``m``, the internal steps per delay (at least).
+        ``m``, the internal steps per delay (at least; 1 is as accurate as more, which only sample finer).
 
     Returns
     -------
@@ -82,8 +112,13 @@ def simulate(model: BoomModel, timepts, gimbal: GimbalLoop | None = None, wheel:
         u[CLOSED_LOOP_INPUTS.index(name)] = np.interp(tf, t, value)
     A, B, C, D = sys.A, sys.B, sys.C, sys.D
     n = A.shape[0]
-    Phi, G1, G2 = hold_matrices(A, B, h)  # first-order hold
-    Gam0, Gam1 = G1 - G2, G2
+    rate_row = C[names.index("eps_dot")]  # D is zero for the plant's outputs
+    p = len(CLOSED_LOOP_INPUTS)
+    if m:
+        Phi, Q, (Gam0, Gam1), (Del0, Del1), (g0, g1) = delayed_state_holds(A, B[:, :p], B[:, p], rate_row, h)
+    else:
+        Phi, G1, G2 = hold_matrices(A, B, h)  # first-order hold
+        Gam0, Gam1 = G1 - G2, G2
     x = np.zeros((n, n_fine))
     if initial_state is not None:
         x0 = np.asarray(initial_state, dtype=float)
@@ -91,15 +126,20 @@ def simulate(model: BoomModel, timepts, gimbal: GimbalLoop | None = None, wheel:
             raise ParameterError(f"initial_state must have {n} entries (the loop's states without the delay), "
                                  f"got shape {x0.shape}")
         x[:, 0] = x0
-    rate_row = C[names.index("eps_dot")]  # D is zero for the plant's outputs
     y_rate = np.zeros(n_fine)
     y_rate[0] = rate_row @ x[:, 0]
+    forced = Gam0 @ u[:p, :-1] + Gam1 @ u[:p, 1:]  # the loop's own inputs, every step
+    if m:  # one delay back, zero before the start (the operating point)
+        forced[:, m:] += Del0 @ u[:p, : n_fine - 1 - m] + Del1 @ u[:p, 1 : n_fine - m]
     for k in range(n_fine - 1):
-        if m:
-            u[-1, k] = y_rate[k - m] if k >= m else 0.0
-            u[-1, k + 1] = y_rate[k + 1 - m] if k + 1 >= m else 0.0
-        x[:, k + 1] = Phi @ x[:, k] + Gam0 @ u[:, k] + Gam1 @ u[:, k + 1]
+        x[:, k + 1] = Phi @ x[:, k] + forced[:, k]
+        j = k - m
+        if m and j >= 0:  # the delayed state y_k = z_{k-m}; its rate input v two delays back
+            x[:, k + 1] += Q @ x[:, j] + g0 * (y_rate[j - m] if j >= m else 0.0) + g1 * (y_rate[j + 1 - m]
+                                                                                        if j + 1 >= m else 0.0)
         y_rate[k + 1] = rate_row @ x[:, k + 1]
+    if m:
+        u[-1, m:] = y_rate[: n_fine - m]  # the delayed rate, as an input of the delay-free loop
     y = (C @ x + D @ u)[: len(outputs)]
     keep = slice(0, n_fine, sub)
     return control.TimeResponseData(
@@ -122,4 +162,4 @@ def _fine_steps(dt: float, tau: float, steps_per_delay: int) -> tuple[int, int]:
     )
 
 
-__all__ = ["hold_matrices", "simulate"]
+__all__ = ["delayed_state_holds", "hold_matrices", "simulate"]

@@ -39,15 +39,21 @@ attitude ``theta0 + theta_c`` and the holding torque ``T_B0``), with
 Integrator: an exponential integrator with waveform relaxation.  The plant is split as
 ``x_dot = A dx + B du + r(x, u)`` with ``A, B`` its exact linearisation and ``r`` the nonlinear
 remainder.  The linear closed loop (plant, filters, delay line, quantizer) is stepped exactly
-(``expm``) with a first-order hold on the remainder and the measured rate, a zero-order hold on the
-external inputs, exactly as :func:`simulate` steps the linear loop; the remainder
+(``expm``) with a first-order hold on the remainder, a zero-order hold on the external inputs, and the
+delayed rate as the loop's own stored state one delay back (:func:`reactionboom.delayline.delayed_state_holds`:
+exact at any step ``h <= delay``; a quantized reading, not a linear function of that state, is held
+first-order between samples instead), exactly as :func:`simulate` steps the linear loop; the remainder
 along a window of steps is evaluated in one batched call of the equations of motion from the previous
 iterate, and the window is iterated until the outputs change by less than ``rtol`` of their size
 (Picard iteration on ``r`` only: the quantizer acts inside the sequential step, on the current
 iterate).  The stiff flexible modes cost nothing (their propagation is exact), so the step ``h``
-is set by the delay (``h = delay / m``) and by the hold's accuracy at the fastest retained mode
+is set by the delay (``h = delay / m``) and by the remainder's hold at the fastest retained mode
 (``h omega_max <= 0.5`` by default).  Errors: the hold is second order in ``h`` on smooth signals and
-first order at each quantizer switch; with ``r = 0`` and ``q = 0`` the integrator *is*
+first order at each quantizer switch.  Default 16-mode model, the default attitude step over 2000 s,
+against the same at ``h = delay / 16``: 7e-8 of the peaks at the default step (0.0125 s; 2.2e-5 when
+the delayed rate was held first-order: its kink at the torque step entered the rate filter's integral
+as a one-off ``O(h^2)`` error), 2.1e-6 at ``h = delay = 0.1 s`` in 1.6 s of computing (the default step:
+9.8 s); with ``r = 0`` and ``q = 0`` the integrator *is*
 :func:`simulate` (tested to round-off), and against ``scipy.integrate.solve_ivp`` (DOP853,
 ``rtol = 1e-11``) on the nonlinear equations it agrees to 1e-7 of the motion (tested).  The window
 adapts (halved when the relaxation converges slowly, doubled when fast) and the plant is re-linearised
@@ -85,7 +91,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .delayline import hold_matrices, simulate
+from .delayline import delayed_state_holds, hold_matrices, simulate
 from .errors import ParameterError, ReactionBoomError, check_finite
 from .limits import SATURATIONS, LimitReport, Limits, limit_hit
 from .loops import GimbalLoop, WheelLoop, check_loops, check_model, closed_loop
@@ -474,6 +480,12 @@ class _NonlinearLoop:
         self.rate_row = self.C[SIGNALS.index("eps_dot")]
         self.x0, self.u0 = model.equilibrium()
         self.states, self.sub, self.flags, self.demand, self._prev = None, 1, None, None, None
+        # the delayed rate as the loop's own state one delay back (delayline.delayed_state_holds); a quantized
+        # reading is not a linear function of it, and is held first-order instead
+        self.delayed_state = self.m > 0 and quantum == 0
+        self.excitations = None  # the whole run's, for the delayed state's inputs (set by nonlinear_response)
+        self.tail_z, self.tail_du = np.zeros((2 * self.m, self.n)), np.zeros((self.m, 4))  # the steps before k0
+        self.tail_d, self.tail_e = np.zeros((self.m, 2)), np.zeros(self.m)  # ... their torque corrections, errors
         self.linearize_at(np.zeros(nx), np.zeros(4), exact=(plant.A, plant.B))
 
     def linearize_at(self, dx_r: np.ndarray, du_r: np.ndarray, *, exact=None) -> None:
@@ -491,8 +503,28 @@ class _NonlinearLoop:
         A[:nx] += (A_r - self.A_p) @ np.eye(nx, n) + (B_r - self.B_p) @ self.C_u
         B[:nx] += (B_r - self.B_p) @ self.D_u
         E = np.eye(n, nx)
-        Phi, G1, G2 = hold_matrices(A, np.hstack([B, E]), self.h)
         n_ext, n_in = len(KINDS), self.n_in
+        if self.delayed_state:
+            att = B[:, n_in - 1 : n_in] if self.attitude_quantum else B[:, :0]  # the attitude error, held
+            Phi, self.Q, (G0, G1), (D0, D1), (self.g0, self.g1) = delayed_state_holds(
+                A, np.hstack([B[:, :n_ext], E, att]), B[:, n_ext], self.rate_row, self.h)
+            m, r_ = self.m, slice(n_ext, n_ext + nx)
+            lags = np.zeros((n, 2 * m + 1, n))  # the states' weights by lag 2m .. 0, for one product a step
+            lags[:, 0], lags[:, 1] = np.outer(self.g0, self.rate_row), np.outer(self.g1, self.rate_row)
+            lags[:, m] += self.Q
+            lags[:, 2 * m] += Phi
+            self.Phi, self.lags = Phi, lags.reshape(n, -1)
+            self.G_ext = G0[:, :n_ext] + G1[:, :n_ext]  # the excitations: zero-order hold
+            self.Gr0, self.Gr1 = G0[:, r_], G1[:, r_]
+            self.g_c = (self.Gr0 + self.Gr1) @ self.c
+            # the delayed state's inputs: the excitations and f - A_r dx - B_r du (= c + r) one delay back
+            self.D_ext, self.Dr0, self.Dr1 = D0[:, :n_ext] + D1[:, :n_ext], D0[:, r_], D1[:, r_]
+            self.H0, self.H1 = self.Gr0 @ B_r[:, :2], self.Gr1 @ B_r[:, :2]  # torque corrections, first-order
+            self.HD0, self.HD1 = self.Dr0 @ B_r[:, :2], self.Dr1 @ B_r[:, :2]  # ... and one delay back
+            if self.attitude_quantum:
+                self.g_att, self.gD_att = G0[:, -1] + G1[:, -1], D0[:, -1] + D1[:, -1]
+            return
+        Phi, G1, G2 = hold_matrices(A, np.hstack([B, E]), self.h)
         self.Phi = Phi
         self.G_ext = G1[:, :n_ext]  # zero-order hold: the excitations are piecewise constant
         if self.external_rate:  # first-order hold between delay-line samples; zero-order without delay
@@ -575,7 +607,9 @@ class _NonlinearLoop:
         K = len(w_ext) - 1
         F = w_ext[:-1] @ self.G_ext.T + r[:-1] @ self.Gr0.T + r[1:] @ self.Gr1.T + self.g_c
         if self.limited:
-            return self._sweep_limited(z0, w_ext, F, k0, rates, v0)
+            return self._sweep_limited(z0, w_ext, r, F, k0, rates, v0)
+        if self.delayed_state:
+            return self._sweep_delayed_state(z0, w_ext, r, F, k0)
         z = np.empty((K + 1, self.n))
         z[0] = z0
         Phi = self.Phi
@@ -602,37 +636,102 @@ class _NonlinearLoop:
         y = z @ self.C.T + w @ self.D.T
         return z, y, rate, w
 
-    def _sweep_limited(self, z0, w_ext, F, k0: int, rates: np.ndarray, v0: float):
+    def _delayed_forcing(self, w_ext, r, k0: int):
+        """The delayed state's held inputs over a window (excitations and ``c + r`` one delay back), and the
+        first step whose delayed state is after the start (the operating point before it: zero)."""
+        K, m = len(w_ext) - 1, self.m
+        excitations = w_ext if self.excitations is None else self.excitations
+        with np.errstate(all="ignore"):  # the m steps before k0, against the current linearisation
+            rho = np.concatenate([self.remainder(self.tail_z[m:, : self.nx], self.tail_du), r]) + self.c
+        k_on = max(0, m - k0)
+        J = k0 + np.arange(k_on, K) - m
+        Fd = np.zeros((K, self.n))
+        Fd[k_on:] = excitations[J] @ self.D_ext.T + rho[k_on:K] @ self.Dr0.T + rho[k_on + 1 : K + 1] @ self.Dr1.T
+        return Fd, k_on
+
+    def _sweep_delayed_state(self, z0, w_ext, r, F, k0: int):
+        """:meth:`sweep` with the delayed rate as the loop's stored state one delay back
+        (:func:`reactionboom.delayline.delayed_state_holds`): ``z_{k+1} = Phi z_k + Q z_{k-m} + g0 c z_{k-2m}
+        + g1 c z_{k+1-2m} + F_k``, one product of :attr:`lags` with the last ``2m + 1`` states a step."""
+        K, m, n = len(w_ext) - 1, self.m, self.n
+        F = F + self._delayed_forcing(w_ext, r, k0)[0]
+        Z = np.empty((K + 1 + 2 * m, n))  # local steps -2m .. K, zero before the start
+        Z[: 2 * m], Z[2 * m] = self.tail_z, z0
+        flat, lags, span = Z.reshape(-1), self.lags, (2 * m + 1) * n
+        for k in range(K):
+            Z[2 * m + k + 1] = lags @ flat[k * n : k * n + span] + F[k]
+        z = Z[2 * m :]
+        rate = z @ self.rate_row
+        w = np.column_stack([w_ext, Z[m : m + K + 1] @ self.rate_row])  # the reading: the rate one delay back
+        y = z @ self.C.T + w @ self.D.T
+        return z, y, rate, w
+
+    def keep_tail(self, z: np.ndarray, du: np.ndarray) -> None:
+        """After a converged window: keep the loop's states and the plant's inputs of its last m steps."""
+        if self.delayed_state:
+            self.tail_z = np.concatenate([self.tail_z, z[:-1]])[-2 * self.m :]
+            self.tail_du = np.concatenate([self.tail_du, du[:-1]])[-self.m :]
+            if self.limited:
+                d, e = self._last[2:]
+                self.tail_d = np.concatenate([self.tail_d, d[:-1]])[-self.m :]
+                self.tail_e = np.concatenate([self.tail_e, e[:-1]])[-self.m :]
+
+    def _sweep_limited(self, z0, w_ext, r, F, k0: int, rates: np.ndarray, v0: float):
         """:meth:`sweep` with the limits (module :mod:`reactionboom.limits`): the same steps, plus the torque
         correction ``d`` (held first-order: its end value from the previous sweep of this window) and the
-        attitude error (held over the step) where they are non-zero, so unreached limits change nothing."""
+        attitude error (held over the step) where they are non-zero, so unreached limits change nothing;
+        with the delayed state, the same corrections one delay back enter it (known exactly by then)."""
         K = len(w_ext) - 1
-        n_ext, m, row, measure = len(KINDS), self.m, self.rate_row, self.measure
-        z, rate, v, e = np.empty((K + 1, self.n)), np.empty(K + 1), np.zeros(K + 1), np.zeros(K + 1)
-        d, hits, demand = np.zeros((K + 1, 2)), np.zeros((K + 1, 3), dtype=bool), np.zeros((K + 1, 3))
+        n, n_ext, m, row, measure = self.n, len(KINDS), self.m, self.rate_row, self.measure
+        delayed = self.delayed_state
+        rate, v = np.empty(K + 1), np.zeros(K + 1)
+        hits, demand = np.zeros((K + 1, 3), dtype=bool), np.zeros((K + 1, 3))
+        # the corrections from m steps before the window (the delayed state's), then the window's own
+        d_ext, e_ext = np.zeros((m + K + 1, 2)), np.zeros(m + K + 1)
+        d_ext[:m], e_ext[:m] = self.tail_d, self.tail_e
+        d, e = d_ext[m:], e_ext[m:]
         prev = self._prev[2] if self._prev is not None and self._prev[:2] == (k0, K) else None
         w = np.zeros((K + 1, self.n_in))
         w[:, :n_ext] = w_ext
         i_att = self.n_in - 1
+        if delayed:
+            Fd, k_on = self._delayed_forcing(w_ext, r, k0)
+            F = F + Fd
+            Z = np.empty((K + 1 + 2 * m, n))  # local steps -2m .. K, zero before the start
+            Z[: 2 * m], Z[2 * m] = self.tail_z, z0
+            z, flat, span = Z[2 * m :], Z.reshape(-1), (2 * m + 1) * n
+        else:
+            z = np.empty((K + 1, n))
+            z[0] = z0
 
         def point(k):
             if self.attitude_quantum:
                 e[k] = w[k, i_att] = self.attitude_error(z[k])
             d[k], hits[k], demand[k] = self._applied(z[k], w[k])
 
-        z[0], rate[0] = z0, row @ z0
+        rate[0] = row @ z0
         if self.external_rate:
-            v[0] = w[0, n_ext] = v0
+            v[0] = w[0, n_ext] = row @ Z[m] if delayed else v0
         point(0)
         for k in range(K):
-            zn = Phi_z = self.Phi @ z[k] + F[k]
-            if self.external_rate:
-                if m:
-                    j = k + 1 - m
-                    v[k + 1] = w[k + 1, n_ext] = measure(rate[j] if j >= 0 else (rates[k0 + j] if k0 + j >= 0 else 0.0))
-                    zn = Phi_z + self.g0 * v[k] + self.g1 * v[k + 1]
-                else:
-                    zn = Phi_z + self.g0 * v[k]
+            if delayed:
+                zn = self.lags @ flat[k * n : k * n + span] + F[k]
+                v[k + 1] = w[k + 1, n_ext] = row @ Z[m + k + 1]  # the reading: the rate one delay back
+                if k >= k_on:
+                    if d_ext[k].any() or d_ext[k + 1].any():
+                        zn = zn + self.HD0 @ d_ext[k] + self.HD1 @ d_ext[k + 1]
+                    if e_ext[k]:
+                        zn = zn + self.gD_att * e_ext[k]
+            else:
+                zn = Phi_z = self.Phi @ z[k] + F[k]
+                if self.external_rate:
+                    if m:
+                        j = k + 1 - m
+                        v[k + 1] = w[k + 1, n_ext] = measure(rate[j] if j >= 0 else
+                                                             (rates[k0 + j] if k0 + j >= 0 else 0.0))
+                        zn = Phi_z + self.g0 * v[k] + self.g1 * v[k + 1]
+                    else:
+                        zn = Phi_z + self.g0 * v[k]
             if e[k]:
                 zn = zn + self.g_att * e[k]
             dg = d[k] if prev is None else prev[k + 1]
@@ -645,7 +744,7 @@ class _NonlinearLoop:
         y = z @ self.C.T + w @ self.D.T
         if d.any():
             y[:, [SIGNALS.index("T_B"), SIGNALS.index("T_W")]] += d
-        self._prev, self._last = (k0, K, d), (hits, demand)
+        self._prev, self._last = (k0, K, d.copy()), (hits, demand, d.copy(), e.copy())
         return z, y, rate, w
 
 
@@ -717,7 +816,7 @@ def nonlinear_response(model: BoomModel, gimbal: GimbalLoop | None = None, wheel
     n_steps = sub * (points - 1)
     loop.sub, loop.states = sub, np.zeros((points, loop.nx))
     loop.flags, loop.demand = np.zeros((n_steps + 1, 3), dtype=bool), np.zeros((n_steps + 1, 3))
-    w_ext = _excitation(kind, amplitude, on_time, h, n_steps)
+    w_ext = loop.excitations = _excitation(kind, amplitude, on_time, h, n_steps)
     y_all, sweeps = _integrate(loop, w_ext, rtol=rtol, window=window, progress=progress)
     y = y_all[::sub]
     signals = {n: y[:, i] for i, n in enumerate(SIGNALS)}
@@ -802,7 +901,9 @@ def _integrate(loop: _NonlinearLoop, w_ext: np.ndarray, *, rtol: float, window: 
         rates[k0 : k0 + K + 1] = rate
         loop.accept(k0, z)
         z0, v0 = z[-1], wv[-1, len(KINDS)] if loop.external_rate else 0.0
-        du0 = loop.plant_inputs(z, wv)[-1]
+        du = loop.plant_inputs(z, wv)
+        loop.keep_tail(z, du)
+        du0 = du[-1]
         r0, r_slope = r[-1], r[-1] - r[-2]
         k0 += K
         notify(progress, k0, n_steps, "nonlinear response")

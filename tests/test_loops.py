@@ -18,6 +18,8 @@ from reactionboom.config import load_config, load_loops, loops_from_dict, loops_
 from reactionboom.errors import ConfigError, ParameterError
 from reactionboom.locus import closed_loop_poles, is_rigid
 from reactionboom.loops import (
+    CLOSED_LOOP_INPUTS,
+    CLOSED_LOOP_OUTPUTS,
     DEFAULT_GIMBAL_LOOP,
     DEFAULT_WHEEL_LOOP,
     GimbalLoop,
@@ -316,6 +318,45 @@ def test_simulation_with_delay_matches_the_pade_loop(nominal4):
     pade = control.forced_response(closed_loop(nominal4, g, w, outputs=["theta", "eps"]), t,
                                    [1e-3 * np.ones_like(t), 0 * t, 0 * t])
     assert np.max(np.abs(exact.outputs - pade.outputs)) < 2e-4 * np.max(np.abs(pade.outputs))
+
+
+def _method_of_steps(model, g, w, amplitude, T):
+    """The delay-differential loop solved independently: DOP853 one delay interval at a time, the delayed
+    rate read from the previous interval's dense output (the method of steps); returns t -> outputs."""
+    from scipy.integrate import solve_ivp
+
+    sys = closed_loop(model, g, w, inputs=[*CLOSED_LOOP_INPUTS, "eps_dot_delayed"], outputs=list(CLOSED_LOOP_OUTPUTS),
+                      delay_input=True)
+    A, B, C, D = sys.A, sys.B, sys.C, sys.D
+    row = C[list(CLOSED_LOOP_OUTPUTS).index("eps_dot")]
+    tau, z, pieces = g.delay, np.zeros(A.shape[0]), []
+    for i in range(round(T / tau)):
+        past = pieces[-1] if pieces else None
+
+        def rhs(t, x, past=past):
+            v = row @ past(t - tau) if past is not None else 0.0
+            return A @ x + B[:, 0] * amplitude + B[:, 3] * v
+
+        sol = solve_ivp(rhs, (i * tau, (i + 1) * tau), z, method="DOP853", rtol=1e-12, atol=1e-20, dense_output=True)
+        pieces.append(sol.sol)
+        z = sol.y[:, -1]
+    return lambda t: C @ pieces[min(int(t / tau), len(pieces) - 1)](t) + D[:, 0] * amplitude
+
+
+def test_simulation_with_delay_against_the_method_of_steps():
+    """The delayed rate as the loop's own state one delay back is exact at any step: one step per delay
+    (h = 0.1 s) against an independent DDE solution (DOP853 per delay interval, rtol 1e-12), the default
+    16-mode model, where holding the delayed rate between samples instead is 2e-3 off at this step.
+    Bound: the scheme's one hold is the rate two delays back into the rate filter (O(h^2); 2.5e-9 of the
+    response over 2000 s at this step, docs/performance.md); 1e-7 leaves 40x for it and the reference."""
+    model = rb.BoomModel(rb.nominal(), n_modes=16, basis="cantilever-tip")
+    g, w, T = DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP, 20.0
+    t = np.linspace(0.0, T, 41)
+    ours = response.simulate(model, t, g, w, inputs={"theta_c": 1e-3}, steps_per_delay=1).outputs
+    exact = _method_of_steps(model, g, w, 1e-3, T)
+    ref = np.array([exact(ti) for ti in t]).T
+    scale = np.max(np.abs(ref), axis=1, keepdims=True)
+    assert np.max(np.abs(ours - ref) / scale) < 1e-7
 
 
 def test_simulation_checks_its_inputs(nominal4):

@@ -80,6 +80,24 @@ def test_integrator_without_remainder_is_loops_simulate(model4):
     assert np.max(np.abs(y - sim.outputs.T) / np.abs(sim.outputs).max(axis=1)) < 1e-10
 
 
+def test_nonlinear_integrator_converges_at_second_order_up_to_one_step_a_delay():
+    """With the delayed rate as the loop's own state (no hold of the delayed rate), the step's only error
+    is the remainder's first-order hold: order 2 from h = delay / 4 to h = delay (measured 1.9-2.0; the
+    hold of the delayed rate instead made it 2e-3 at h = delay), against the same integrator at delay / 16
+    (its own error 1/16 of h = delay / 4's, by the same order)."""
+    model = rb.BoomModel(rb.nominal(), n_modes=4, basis="cantilever-tip")
+    kw = dict(duration=300.0, points=301)
+    ref = nonlinear_response(model, G, W, step=G.delay / 16, **kw)
+
+    def error(h):
+        r = nonlinear_response(model, G, W, step=h, **kw)
+        return max(float(np.max(np.abs(r[n] - ref[n])) / np.max(np.abs(ref[n]))) for n in response.SIGNALS)
+
+    e1, e2, e4 = error(G.delay), error(G.delay / 2), error(G.delay / 4)
+    assert 1.7 < math.log2(e1 / e2) < 2.3 and 1.7 < math.log2(e2 / e4) < 2.3
+    assert e1 < 1e-7  # measured 9e-9; the old hold: 2e-3
+
+
 def reference_slew(model, g, amp, T, times, *, gimbal_limit=math.inf, wheel_limit=math.inf):
     """The outputs (deviations) of an attitude step of ``amp`` by DOP853 on BoomDynamics.rhs plus the filters and
     control laws written out here (no delay: an ODE), the torques clipped to the limits (absolute)."""
