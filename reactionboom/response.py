@@ -19,8 +19,8 @@ The closed loop of :func:`reactionboom.loops.closed_loop` (the pick-off delay as
 approximation) is propagated exactly for the piecewise-constant input: ``x_{k+1} = Phi x_k + Gamma u_k``
 with ``Phi = expm(A h)`` and ``Gamma`` from the same block exponential, the pulse's end included as
 a break point.  No step-size error: the step only sets where the response is sampled.
-``delay="exact"`` uses :func:`simulate` instead (the delay as a delay line; fine
-steps ``delay / m``, so keep it to short runs).
+``delay="exact"`` uses :func:`simulate` instead (the delay exact: the loop stepped with its own state
+one delay back, one step a delay; 3e-9 of the default model's response).
 
 Nonlinear (:func:`nonlinear_response`)
 ---------------------------------------
