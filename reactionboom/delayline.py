@@ -72,7 +72,9 @@ def simulate(model: BoomModel, timepts, gimbal: GimbalLoop | None = None, wheel:
     gimbal, wheel : GimbalLoop, WheelLoop or None
     inputs : dict, optional
         ``{"theta_c": values, "F_J": values, "T_D": values}``, each a scalar or an array over
-        ``timepts``; missing inputs are zero.
+        ``timepts`` (linear between them), or a function of time evaluated at the middle of each internal
+        step and held over it (so a pulse ends within one internal step, ``delay / m``, of where the
+        function says); missing inputs are zero.
     initial_state : array_like, optional
         Initial state of the loop without the delay (plant, rate filter, angle filter); the delay line
         starts from zero.
@@ -106,10 +108,14 @@ def simulate(model: BoomModel, timepts, gimbal: GimbalLoop | None = None, wheel:
     n_fine = (len(t) - 1) * sub + 1
     tf = t[0] + h * np.arange(n_fine)
     u = np.zeros((len(ext), n_fine))
+    held = np.zeros((len(CLOSED_LOOP_INPUTS), n_fine))  # the functions' values, each held over its step
     inputs = {} if inputs is None else dict(inputs)
     for name, value in inputs.items():
         if name not in CLOSED_LOOP_INPUTS:
             raise ParameterError(f"unknown input {name!r}; accepted: {', '.join(CLOSED_LOOP_INPUTS)}")
+        if callable(value):
+            held[CLOSED_LOOP_INPUTS.index(name)] = np.broadcast_to(np.asarray(value(tf + 0.5 * h), float), tf.shape)
+            continue
         value = np.broadcast_to(np.asarray(value, dtype=float), t.shape)
         u[CLOSED_LOOP_INPUTS.index(name)] = np.interp(tf, t, value)
     A, B, C, D = sys.A, sys.B, sys.C, sys.D
@@ -130,9 +136,12 @@ def simulate(model: BoomModel, timepts, gimbal: GimbalLoop | None = None, wheel:
         x[:, 0] = x0
     y_rate = np.zeros(n_fine)
     y_rate[0] = rate_row @ x[:, 0]
-    forced = Gam0 @ u[:p, :-1] + Gam1 @ u[:p, 1:]  # the loop's own inputs, every step
+    # the loop's own inputs, every step: linear between the samples, and the held ones
+    forced = Gam0 @ u[:p, :-1] + Gam1 @ u[:p, 1:] + (Gam0 + Gam1) @ held[:, :-1]
     if m:  # one delay back, zero before the start (the operating point)
-        forced[:, m:] += Del0 @ u[:p, : n_fine - 1 - m] + Del1 @ u[:p, 1 : n_fine - m]
+        forced[:, m:] += Del0 @ u[:p, : n_fine - 1 - m] + Del1 @ u[:p, 1 : n_fine - m] + \
+            (Del0 + Del1) @ held[:, : n_fine - 1 - m]
+    u[:p] += held  # as outputs' feedthrough and in the result: the value held from each sample on
     for k in range(n_fine - 1):
         x[:, k + 1] = Phi @ x[:, k] + forced[:, k]
         j = k - m

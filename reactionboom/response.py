@@ -391,8 +391,9 @@ def linear_response(model: BoomModel, gimbal: GimbalLoop | None = None, wheel: W
         Make the input a pulse of this length (s).  A thrust fires for :data:`DEFAULT_FIRING_S` unless
         told otherwise (``on_time >= duration``: continuously); the other kinds are steps.
     delay : {"pade", "exact"}
-        The pick-off delay as the loop's Pade approximation (exact propagation, any step) or as a
-        delay line (:func:`simulate`; fine steps).
+        The pick-off delay as the loop's Pade approximation (exact propagation, any step; a pulse's end
+        a break point) or exact (:func:`simulate`, one step a delay; a pulse ends at the step nearest
+        ``on_time``, as in :func:`nonlinear_response`).
 
     Returns
     -------
@@ -427,9 +428,8 @@ def linear_response(model: BoomModel, gimbal: GimbalLoop | None = None, wheel: W
 
 
 def _linear_exact_delay(model, gimbal, wheel, kind, amplitude, t, on_time) -> Response:
-    value = np.full(len(t), amplitude)
-    if on_time is not None:
-        value[t >= on_time] = 0.0
+    # a pulse held over the internal steps, ending at the step nearest on_time (as the nonlinear response's)
+    value = amplitude if on_time is None else (lambda s: np.where(s < on_time, amplitude, 0.0))
     resp = simulate(model, t, gimbal, wheel, inputs={KINDS[kind]: value}, outputs=list(SIGNALS))
     signals = {n: np.asarray(resp.outputs[i]) for i, n in enumerate(SIGNALS)}
     return Response(kind, amplitude, on_time, t, signals, "linear, pick-off delay exact (delay line)",

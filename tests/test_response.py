@@ -67,6 +67,26 @@ def test_exact_delay_and_pade_agree(model4):
     assert compare(a, b).relative_error["theta"] < 1e-4
 
 
+@pytest.mark.parametrize("kind, on_time", [("disturbance", 1000.0), ("thrust", 600.0)])
+def test_exact_delay_and_pade_agree_on_a_pulse(model4, kind, on_time):
+    """A pulse ends abruptly on both paths (the exact one ramped it over an output step: 21 % off in delta,
+    which the abrupt end excites).  Bound: the Pade [4/4] delay's error is 4e-8 (omega tau)^9, 1e-13 at the
+    four-mode model's top mode, and the exact path's hold is O(1e-9) (docs/numerical-methods.md), so 1e-7."""
+    kw = dict(kind=kind, duration=3000.0, points=301, on_time=on_time)
+    a, b = linear_response(model4, G, W, **kw), linear_response(model4, G, W, delay="exact", **kw)
+    for name in response.SIGNALS:
+        assert np.max(np.abs(a[name] - b[name])) <= 1e-7 * np.max(np.abs(a[name])), name
+
+
+def test_exact_delay_pulse_ends_at_the_nearest_internal_step(model4):
+    """Off the internal steps (0.1 s, one a delay), a pulse ends at the step whose middle it passes, as the
+    nonlinear response's: 604.97 s ends at 605.0 s, 604.93 s at 604.9 s -- the same arrays."""
+    kw = dict(kind="thrust", duration=3000.0, points=301, delay="exact")
+    for off, on in ((604.97, 605.0), (604.93, 604.9)):
+        a, b = linear_response(model4, G, W, on_time=off, **kw), linear_response(model4, G, W, on_time=on, **kw)
+        assert all(np.array_equal(a[n], b[n]) for n in response.SIGNALS)
+
+
 # --- the nonlinear integrator -------------------------------------------------------------------------
 def test_integrator_without_remainder_is_loops_simulate(model4):
     t = np.linspace(0, 200, 201)
