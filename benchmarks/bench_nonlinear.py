@@ -49,8 +49,10 @@ def main():
         resp, seconds = run(model, step)
         times[name] = seconds
         sweeps = resp.method.split(", ")[3]
-        print(f"  {name:16s} h = {resp.step:.4g} s: {seconds:6.2f} s CPU, {sweeps}, error {error(resp, ref):.2e}")
-    print(f"  one step a delay is {times['default step'] / times['one step a delay']:.1f}x faster than the default step")
+        print(f"  {name:16s} h = {resp.step:.4g} s: {seconds:6.2f} s CPU, {sweeps}, "
+              f"error {error(resp, ref):.2e}")
+    ratio = times["default step"] / times["one step a delay"]
+    print(f"  one step a delay is {ratio:.1f}x faster than the default step")
     t = np.linspace(0.0, DURATION, POINTS)
     out = {m: np.asarray(simulate(model, t, DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP, inputs={"theta_c": 1e-3},
                                   steps_per_delay=m).outputs) for m in (32, 8, 1)}
