@@ -102,9 +102,12 @@ def test_integrator_without_remainder_is_loops_simulate(model4):
 
 def test_nonlinear_integrator_converges_at_second_order_up_to_one_step_a_delay():
     """With the delayed rate as the loop's own state (no hold of the delayed rate), the step's only error
-    is the remainder's first-order hold: order 2 from h = delay / 4 to h = delay (measured 1.9-2.0; the
-    hold of the delayed rate instead made it 2e-3 at h = delay), against the same integrator at delay / 16
-    (its own error 1/16 of h = delay / 4's, by the same order)."""
+    is the remainder's first-order hold: order 2 from h = delay / 4 to h = delay (measured 1.9-2.0),
+    against the same integrator at delay / 16 (its own error 1/16 of h = delay / 4's, by the same order).
+    Size, bound: the hold misses at most ``(omega h)^2 / 8`` of a component at ``omega <= omega_max`` (the
+    fastest pole), of the remainder's whole effect on the motion (the nonlinear departure from the
+    matching linear loop); a factor 4 for its components not sinusoidal.  Measured 9e-9 against the
+    bound's 6e-8; holding the delayed rate instead gave 2.1e-5 here."""
     model = rb.BoomModel(rb.nominal(), n_modes=4, basis="cantilever-tip")
     kw = dict(duration=300.0, points=301)
     ref = nonlinear_response(model, G, W, step=G.delay / 16, **kw)
@@ -115,7 +118,9 @@ def test_nonlinear_integrator_converges_at_second_order_up_to_one_step_a_delay()
 
     e1, e2, e4 = error(G.delay), error(G.delay / 2), error(G.delay / 4)
     assert 1.7 < math.log2(e1 / e2) < 2.3 and 1.7 < math.log2(e2 / e4) < 2.3
-    assert e1 < 1e-7  # measured 9e-9; the old hold: 2e-3
+    departure = max(compare(matching_linear(model, G, W, ref), ref).relative_error.values())
+    w_max = max(p.natural_frequency for p in model.poles())
+    assert e1 <= 4 * (w_max * G.delay) ** 2 / 8 * departure
 
 
 def reference_slew(model, g, amp, T, times, *, gimbal_limit=math.inf, wheel_limit=math.inf):
