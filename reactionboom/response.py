@@ -864,10 +864,8 @@ def _integrate(loop: _NonlinearLoop, w_ext: np.ndarray, *, rtol: float, window: 
     while k0 < n_steps:
         moved = np.max(np.abs(z0[:2] - loop.dx_r[:2])) > relinearize
         if moved or slow:
-            old = loop.remainder(z0[None, : loop.nx], du0[None])[0]
             loop.linearize_at(z0[: loop.nx], du0)
             r0, r_slope = np.zeros(loop.nx), r_slope * 0.0
-            _ = old
         K = min(W, n_steps - k0)
         w = w_ext[k0 : k0 + K + 1]
         r = r0 + np.outer(np.arange(K + 1), r_slope)  # first guess: the remainder extrapolated
