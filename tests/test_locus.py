@@ -479,7 +479,8 @@ def _kappa_and_norm(A):
 @pytest.mark.parametrize("parameter", ["D_B", "K_B"])
 def test_root_locus_through_the_secular_equation_agrees_with_dense_eigenvalues(parameter, monkeypatch):
     """The default model's locus in ``D_B`` and ``K_B`` (loops open) takes the secular path, certifies every
-    value, and at every value agrees with the dense path's eigenvalues within the sum of both errors'
+    value but those next to a break point of the locus (counted), and at every value agrees with the dense
+    path's eigenvalues within the sum of both errors'
     first-order bounds: dense ``eig`` ``10 n eps ||A|| kappa_i`` (backward stable), the secular roots the
     same for the one decomposition, its residues' rounding ``LOCUS_COND eps`` relative more
     (``(10 n + LOCUS_COND) eps ||A|| kappa_i``), and the Newton certificate's tolerance times 4
@@ -491,8 +492,21 @@ def test_root_locus_through_the_secular_equation_agrees_with_dense_eigenvalues(p
     family = locus._Family(model, parameter, *check_loops(None, None))
     solver = family.secular()
     assert solver is not None and solver.family.conditioning <= secular.LOCUS_COND
+    fell_back = []
+    dense_poles = secular._dense_poles
+    monkeypatch.setattr(secular, "_dense_poles", lambda f, x, y: fell_back.append(x) or dense_poles(f, x, y))
     rl = root_locus(model, parameter)
-    assert rl.fallbacks == 0
+    # Fallbacks: Newton's method converges to a double root linearly and its corrections carry rounding
+    # ~ eps |q / q'|, growing as the inverse distance of the two roots; at a break point of the locus (two
+    # real poles meeting) they stall at the certificate's tolerance, and the refinement puts values next to
+    # those points.  So a value may fall back only there: between the two values around a change in the
+    # number of real poles; and every fallback is counted.
+    assert rl.fallbacks == len(fell_back) <= 0.01 * len(rl.values)
+    real = np.count_nonzero(rl.loci.imag == 0, axis=1)
+    changes = np.flatnonzero(np.diff(real))
+    around = rl.values[np.maximum(changes - 1, 0)], rl.values[np.minimum(changes + 2, len(real) - 1)]
+    for p in fell_back:
+        assert np.any((around[0] <= p) & (p <= around[1])), p
     n = rl.loci.shape[1]
     tolerance = 4 * np.maximum(secular.CERTIFY_RTOL * np.abs(rl.loci), secular.CERTIFY_FLOOR * solver.family.radius)
     for k in range(0, len(rl.values), 3):
