@@ -98,7 +98,9 @@ def main():
             guess = roots[-1] if k < 2 else roots[-1] + (roots[-1] - roots[-2])
             z, ok = newton_point(guess, lam, ru, values[k], zeros[k], secular.CERTIFY_RTOL, floor, secular.MAX_STEPS)
             trace = fam.trace[0] + values[k] * fam.trace[1]
-            ok = ok and abs(z.sum() - trace) <= 64 * len(z) * np.finfo(float).eps * (np.abs(z).sum() + fam.norm)
+            accepted = np.maximum(secular.CERTIFY_RTOL * np.abs(z), floor).sum()  # the package's trace test
+            ok = ok and abs(z.sum() - trace) <= (secular._TRACE_TOL * len(z) * np.finfo(float).eps
+                                                 * (np.abs(z).sum() + fam.norm) + 4.0 * accepted)
             good += bool(ok)
             roots.append(z if ok else ref[k])  # not certified: the package would reseed (not timed here)
         return roots, good
