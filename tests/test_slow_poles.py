@@ -94,6 +94,12 @@ def case(request):
 def test_slow_poles_match_40_digit_eigenvalues(case):
     _, A, _, values = case
     plain = np.linalg.eigvals(A)  # the reference's independent start
+    # eig's images of the exact zeros (conserved momentum, cyclic states) are not poles: its absolute error
+    # is ~ eps ||A||_1 (1.8e-6 1/s at 40 modes, 3e-7 at 30), so one can land above FLOOR * 1e3 (2.5e-6
+    # 1/s at 40 modes under a 1-ulp change of A) where Newton from it does not converge; the package's
+    # exact zeros (structural: test_the_origin_is_exact_and_labelled) say how many of eig's smallest are
+    images_of_zeros = np.argsort(np.abs(plain))[: int(np.sum(values == 0.0))]
+    plain = np.delete(plain, images_of_zeros)
     slow = [s for s in plain if FLOOR * 1e3 <= abs(s) < SLOW and s.imag >= 0.0]
     assert len(slow) >= 2  # the slow real pole and the first flexible pair (with the orbit: a libration too)
     for s0 in slow:
