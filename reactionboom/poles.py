@@ -262,13 +262,61 @@ def pole_group(mode: PoleLabel, *, theta: complex, phi: complex, filter_loop: st
 
 
 # --- tracking -------------------------------------------------------------------------------------------
-def _assign(reference: np.ndarray, candidates: np.ndarray) -> np.ndarray:
-    """``candidates`` reordered to follow ``reference`` (minimum total distance)."""
+#: Two assignments whose total distances differ by less than this (relative) are a tie.
+_TIE_RTOL = 1e-9
+
+
+def _assign(reference: np.ndarray, candidates: np.ndarray, previous: np.ndarray | None = None) -> np.ndarray:
+    """``candidates`` reordered to follow ``reference`` (minimum total distance).
+
+    Where a conjugate pair meets the real axis the distance cannot choose: a pair ``z, conj(z)`` is
+    exactly as far from two real poles one way round as the other (and two real poles from a pair), so
+    which locus goes which way would be decided by rounding, differently on another machine.  Such ties
+    (swapping the two changes the total distance by less than :data:`_TIE_RTOL`) are broken by one rule:
+    of the two loci, the one that came from further up or, level, further right takes the larger of two
+    real candidates, or the upper of a pair (``previous``: the loci's last values when ``reference`` is a
+    prediction from them; where they came from is then ``2 previous - reference``)."""
     cost = np.abs(reference[:, None] - candidates[None, :])
     rows, cols = linear_sum_assignment(cost)
     out = np.empty_like(candidates)
     out[rows] = candidates[cols]
+    if len(reference) > 1:
+        _break_conjugate_ties(reference, out, reference if previous is None else previous)
     return out
+
+
+def _break_conjugate_ties(reference: np.ndarray, out: np.ndarray, previous: np.ndarray) -> None:
+    """The tie rule of :func:`_assign`, in place on ``out`` (the candidates in reference order)."""
+    def order(i, j, i_first: bool) -> None:  # i_first: locus i should take the larger / upper candidate
+        before = abs(reference[i] - out[i]) + abs(reference[j] - out[j])
+        after = abs(reference[i] - out[j]) + abs(reference[j] - out[i])
+        if abs(after - before) > _TIE_RTOL * max(abs(reference[i]) + abs(reference[j]), 1e-300):
+            return
+        i_has = out[i].real > out[j].real if out[i].imag == 0 else out[i].imag > 0
+        if i_has != i_first:
+            out[i], out[j] = out[j], out[i]
+
+    def ahead(i, j) -> bool:  # whether locus i came from further up, or level and further right, than j
+        a, b = origin[i], origin[j]
+        if abs(a.imag - b.imag) > _TIE_RTOL * (abs(a) + abs(b)):
+            return a.imag > b.imag
+        return a.real > b.real
+
+    # where each locus came from: its last value extrapolated back from the prediction (a double root at
+    # the last value, as at a break point on the grid, keeps the pair it was)
+    origin = reference if previous is reference else 2.0 * previous - reference
+
+    real = out.imag == 0
+    split = np.flatnonzero(real & (reference.imag > 0))  # a reference pair given two real candidates
+    others = np.flatnonzero(real & (reference.imag < 0))
+    for i in split:
+        if len(others):
+            j = others[np.argmin(np.abs(reference[others] - reference[i].conjugate()))]
+            order(i, j, ahead(i, j))
+    for i in np.flatnonzero(out.imag > 0):  # two real references given a conjugate pair
+        j = np.flatnonzero(out == out[i].conjugate())
+        if len(j) == 1 and reference[i].imag == 0 and reference[j[0]].imag == 0:
+            order(i, j[0], ahead(i, j[0]))
 
 
 def _midpoint(a: float, b: float) -> float:
@@ -401,7 +449,7 @@ def track(matrix: Callable[[float], np.ndarray], values, start, *, subset: bool 
             matched, smooth = _subset_step(prev, prev if pred is None else pred, new, rtol, floor)
             room = True
         else:
-            matched = _assign(prev if pred is None else pred, new)
+            matched = _assign(prev if pred is None else pred, new, prev)
             smooth = None
             room = len(out_v) + len(pending) < max_points
         if refine and depth < max_depth and room and not (

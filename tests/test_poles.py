@@ -146,6 +146,28 @@ def test_tracker_follows_an_analytic_family_through_the_double_root():
         assert np.all(ok), (values[i], loci[i])
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_a_pair_meeting_the_real_axis_goes_the_same_way_on_any_machine(seed):
+    """At a break point the distance cannot choose (a pair ``z, conj(z)`` is as far from two real poles one
+    way round as the other), so without a rule the branch each locus takes is decided by rounding: the
+    tie rule of ``poles._assign`` sends the upper half-plane to the right.  ``s^2 + k s + 1`` scaled by
+    ``1 + d`` with ``d`` a few eps (another machine's rounding), tracked both ways through ``k = 2`` and
+    with the pair given in either order: the locus from ``+j`` ends at the larger real root, and coming
+    back, the larger real root goes to the upper half-plane."""
+    d = np.random.default_rng(seed).uniform(-4, 4) * np.finfo(float).eps
+    family = lambda k: (1 + d) * oscillator(k)  # noqa: E731
+    k = np.linspace(0.0, 3.0, 7)
+    for start in ([1j, -1j], [-1j, 1j]):
+        _, loci = track(family, k, start)
+        upper = int(np.argmax(np.imag(start)))
+        assert loci[-1, upper].real == max(loci[-1].real) and loci[-1, upper].real > -1.0
+    r = np.sort(roots(3.0).real)
+    for start in ([r[1], r[0]], [r[0], r[1]]):
+        _, loci = track(family, k[::-1], start)
+        larger = int(np.argmax(start))
+        assert loci[-1, larger].imag > 0 and loci[-1, 1 - larger].imag < 0
+
+
 def test_subset_tracking_follows_one_branch():
     k = np.linspace(0.0, 1.5, 7)
     values, sub = track(oscillator, k, [1j], subset=True)
