@@ -212,8 +212,11 @@ VARIATIONS = {
     "shorter boom (100 ft)": ({"boom": dataclasses.replace(_C.boom, length=100 * 0.3048)}, {}),
     "heavier tip (2x)": ({"tip": TipMass(2 * _C.tip.mass)}, {}),
     # a 12 h orbit doubles the libration frequencies and the wheel loop's gains (4x): the attitude loop
-    # needs a higher bandwidth to stay apart from it (at 2e-4 Hz it is not feasible: next test)
-    "12 h orbit": ({"orbit": Orbit(2 * _C.orbit.rate)}, {"bandwidth_hz": 2.5e-4}),
+    # needs a higher bandwidth to stay apart from it (at 2e-4 Hz it is not feasible: next test; at
+    # 2.5e-4 Hz it was met only with the boom libration on the groups' boundary, |phi| = |theta| to 3
+    # digits, where 1 % of a gain makes it an attitude pole of damping 0.5; at 3e-4 Hz the two are apart,
+    # |phi| / |theta| 1.27 and 0.21)
+    "12 h orbit": ({"orbit": Orbit(2 * _C.orbit.rate)}, {"bandwidth_hz": 3e-4}),
 }
 
 
@@ -229,6 +232,33 @@ def test_both_loops_tuned_for_the_nominal_craft_and_variations(name):
     assert_poles_within(r, min_damping=tuning.DEFAULT_MIN_FLEXIBLE_DAMPING, only="flexible")
     assert_poles_within(r.closed_loop, max_real_part=0.0)
     assert r.requirement("min_gain_margin_gimbal").achieved >= tuning.DEFAULT_MIN_GAIN_MARGIN
+    # ... and not by a pole sitting on the boundary between groups (its mode shape |phi| = |theta|), where
+    # the requirement it must meet changes with the rounding: 0.1 % of any gain, either way, keeps every
+    # pole in its group (the tuners' fits stop within 2e-5 of a crossing and refuse a group jump)
+    groups = [g for _, g in tuning.pole_groups(model, r.gimbal, r.wheel)]
+    for loop, gain in (("gimbal", "K_B"), ("gimbal", "D_B"), ("wheel", "K_W"), ("wheel", "D_W")):
+        for factor in (1 - 1e-3, 1 + 1e-3):
+            law = getattr(r, loop)
+            law = dataclasses.replace(law, **{gain: factor * getattr(law, gain)})
+            pair = (law, r.wheel) if loop == "gimbal" else (r.gimbal, law)
+            assert [g for _, g in tuning.pole_groups(model, *pair)] == groups, (gain, factor)
+
+
+@pytest.mark.parametrize("goal", [0.3, 0.5, 0.7000001])
+def test_a_fit_stops_on_the_feasible_side_of_a_crossing_and_refuses_a_jump(goal):
+    """``tuning.design.least_meeting``: on a smooth rise the least feasible point within ``2 xtol`` of the
+    crossing, on its feasible side whichever side Brent's last iterate fell (that used to send the design
+    to the far end of the bracket half the time: 13 % of K_W on a 2x heavier tip, from a 1e-11 change of
+    the gimbal gains); a jump (a pole changing group) is no crossing: the bracket's end."""
+    from reactionboom.tuning.design import least_meeting
+
+    xtol = 1e-5
+    x = least_meeting(lambda z: z**2, goal**2, 0.0, 1.0, xtol=xtol)
+    assert goal <= x <= goal + 2 * xtol
+    x = least_meeting(lambda z: z**2 - 1e-9 * (z < goal), goal**2, 0.0, 1.0, xtol=xtol)  # short just below
+    assert goal <= x <= goal + 2 * xtol
+    assert least_meeting(lambda z: float(z > goal), 0.5, 0.0, 1.0, xtol=xtol) == 1.0  # a jump
+    assert least_meeting(lambda z: z, 2.0, 0.0, 1.0, xtol=xtol) == 1.0  # no sign change
 
 
 def test_evaluating_a_tuned_pair_reproduces_the_tuners_measurement():

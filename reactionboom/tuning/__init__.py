@@ -57,7 +57,9 @@ Gimbal loop (:func:`tune_gimbal_loop`), the delay and any kept filter given:
    above) -- the least rate gain that does, which leaves the flexible modes the most margin.  The
    rigid damping is not monotonic in ``zeta_d`` (the rigid pair and the filter's pair trade places),
    so ``zeta_d`` runs up a logarithmic grid to the first design that meets it (the best one refined by
-   bounded Brent when none does) and is bisected (:func:`scipy.optimize.brentq`) below it.  The poles
+   bounded Brent when none does) and is bisected (:func:`scipy.optimize.brentq`) below it, to the
+   feasible side of the crossing, and a jump (a pole changing group) is not taken for one
+   (:func:`reactionboom.tuning.design.least_meeting`).  The poles
    are labelled by continuity from the open loop once per corner and followed from design to design.
 3. *Placing the roll-off* (``roll_off="place"``): a second-order (or first-order) Butterworth low-pass
    on the rate path; its corner is chosen between :data:`CORNER_SEPARATION` times the bandwidth and the

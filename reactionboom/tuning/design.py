@@ -7,6 +7,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.optimize
 from scipy.optimize import linear_sum_assignment
 
 from ..errors import ParameterError, check_finite
@@ -186,6 +187,33 @@ class Designer:
 
 
 # --- requirement checks ----------------------------------------------------------------------------
+#: A crossing whose requirement changes across ``4 xtol`` by more than this many times its mean rate over
+#: the bracket is a jump, not a smooth crossing (a pole changing group, not its damping reaching the goal).
+JUMP_FACTOR = 100.0
+
+
+def least_meeting(f, goal: float, lo: float, hi: float, *, xtol: float) -> float:
+    """The least ``x`` in ``(lo, hi]`` at which ``f(x) >= goal`` (``f(lo) < goal <= f(hi)``), to ``xtol``.
+
+    Brent's root of ``f - goal``; when rounding leaves ``f`` just short there, the point ``2 xtol`` above it
+    (the crossing lies within ``xtol`` of the root, brentq's contract).  So the result is within ``2 xtol``
+    of a smooth crossing whichever side the last iterate fell on (it used to fall back to ``hi``, up to
+    20 % away, half the time).  A crossing that is a jump (:data:`JUMP_FACTOR`: a pole leaving the group
+    the requirement is taken over) is not a design: ``hi``, as is a bracket with no sign change."""
+    try:
+        root = scipy.optimize.brentq(lambda x: f(x) - goal, lo, hi, xtol=xtol)
+    except ValueError:
+        return hi
+    below, above = max(root - 2.0 * xtol, lo), min(root + 2.0 * xtol, hi)
+    rate = abs(f(hi) - f(lo)) / (hi - lo)
+    if abs(f(above) - f(below)) > JUMP_FACTOR * rate * (above - below):
+        return hi
+    for x in (root, above):
+        if f(x) >= goal:
+            return x
+    return hi
+
+
 def check_damping(name, value, *, upper=None):
     value = check_finite(name, value, positive=True)
     if upper is not None and value >= upper:

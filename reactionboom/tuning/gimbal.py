@@ -38,6 +38,7 @@ from .design import (
     at_least,
     check_damping,
     check_order,
+    least_meeting,
     make_result,
     margin_requirements,
     pole_text,
@@ -173,11 +174,7 @@ class _GimbalDesign:
         below = [z for z in cache if z < hi and cache[z][0] < goal]
         if below:
             lo = max(below)
-            try:
-                z_root = scipy.optimize.brentq(lambda x: rigid_at(x)[0] - goal, lo, hi, xtol=1e-5 * hi)
-                hi = z_root if rigid_at(z_root)[0] >= goal else hi
-            except ValueError:
-                pass
+            hi = least_meeting(lambda x: rigid_at(x)[0], goal, lo, hi, xtol=1e-5 * hi)
         r, f_d, b, p = rigid_at(hi)
         return _Fit(bool(np.isfinite(b) and abs(b / w_target - 1) < EQUALITY_RTOL / 10), p, f_d, hi, b, r)
 

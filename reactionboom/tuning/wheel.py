@@ -27,7 +27,16 @@ from .defaults import (
     DISTURBANCES,
     EQUALITY_RTOL,
 )
-from .design import Designer, at_least, check_damping, check_order, make_result, margin_requirements, pole_text
+from .design import (
+    Designer,
+    at_least,
+    check_damping,
+    check_order,
+    least_meeting,
+    make_result,
+    margin_requirements,
+    pole_text,
+)
 from .family import min_damping
 from .result import Requirement, TuningError, TuningResult, format_number
 
@@ -99,11 +108,7 @@ class _WheelDesign:
             z_best = max(cache, key=lambda k: cache[k][0])
             return False, z_best, cache[z_best][1], cache[z_best][0]
         if lo is not None:
-            try:
-                root = scipy.optimize.brentq(lambda x: lib(x)[0] - goal, lo, hi, xtol=1e-5 * hi)
-                hi = root if lib(root)[0] >= goal else hi
-            except ValueError:
-                pass
+            hi = least_meeting(lambda x: lib(x)[0], goal, lo, hi, xtol=1e-5 * hi)
         return True, hi, lib(hi)[1], lib(hi)[0]
 
     def speed(self, p) -> float:
