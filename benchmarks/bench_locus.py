@@ -124,12 +124,45 @@ def locus_section(model, label: str, repeats: int = REPEATS) -> None:
     print(f"   ({label})")
 
 
+def construction(model, repeats: int = 20) -> None:
+    """The default closed loop joined by ``loops.connect`` (closed form) and by ``control.interconnect`` (the
+    joined system linearised numerically), same blocks, medians of ``repeats`` interleaved runs."""
+    import warnings
+
+    from reactionboom.loops import (
+        CLOSED_LOOP_INPUTS,
+        CLOSED_LOOP_OUTPUTS,
+        DEFAULT_GIMBAL_LOOP,
+        DEFAULT_WHEEL_LOOP,
+        _blocks,
+        connect,
+    )
+
+    blocks = _blocks(model, DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP)
+    inputs, outputs = list(CLOSED_LOOP_INPUTS), list(CLOSED_LOOP_OUTPUTS)
+    ours, theirs = [], []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        connect(blocks, inputs, outputs, "closed_loop")
+        ours.append(time.perf_counter() - start)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            start = time.perf_counter()
+            control.interconnect(blocks, inplist=inputs, outlist=outputs, inputs=inputs, outputs=outputs,
+                                 check_unused=False)
+            theirs.append(time.perf_counter() - start)
+    a, b = statistics.median(ours), statistics.median(theirs)
+    print(f"closed loop of the default model (default loops, {sum(bl.nstates for bl in blocks)} states): "
+          f"loops.connect {a * 1e3:.2f} ms, control.interconnect {b * 1e3:.2f} ms, ratio {b / a:.1f}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="a 30 x 30 grid and one repeat")
     args = parser.parse_args()
     n, repeats = (30, 1) if args.quick else (N, REPEATS)
     print(f"load average {os.getloadavg()[0]:.2f} (a shared machine)")
+    construction(rb.BoomModel(rb.nominal()))
     print(f"{n} x {n} grid of (K_B, D_B), 0 to 10x the rigid-body design")
     print(f"{'model':<34} {'states':>6} {'ours (s)':>10} {'control (s)':>12} {'ratio':>7} {'max diff':>10}")
     grid(rb.BoomModel(rb.nominal()), "default (16 modes, cantilever-tip)", n)

@@ -52,13 +52,14 @@ rigid-body synthesis of both loops is :mod:`reactionboom.rigid` (:func:`rigid_bo
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
-import warnings
 from dataclasses import dataclass, field
 
 import control
 import numpy as np
 import scipy.linalg
+from control.iosys import common_timebase
 
 from . import units
 from .errors import ParameterError, check_finite
@@ -423,9 +424,26 @@ def _blocks(model, gimbal, wheel, *, break_at=None, exact_delay=False):
     return dynamic + static
 
 
-def _interconnect(blocks, inputs, outputs, name) -> control.StateSpace:
+def connect(blocks, inputs, outputs, name: str) -> control.StateSpace:
+    """Linear blocks joined on signal names, as :func:`control.interconnect` joins them, in closed form.
+
+    Every block input named like a block output is fed by it; an input named in ``inputs`` is an external
+    input (feeding every block input of that name); any other block input is zero.  With the blocks
+    stacked (``x' = A x + B u``, ``y = C x + D u``) and ``u = M y + N r``, the algebraic loop is solved
+    once, ``y = L (C x + D N r)`` with ``L = (I - D M)^-1``, and
+
+        ``A + B M L C``,  ``B (M L D N + N)``,  ``S L C``,  ``S L D N``
+
+    (``S`` selects ``outputs``).  python-control builds the same matrices by linearising the joined
+    system numerically, one state at a time (about 13 ms for the closed loop of the default model, with
+    a finite difference's two roundings per entry); here it is one solve of the size of the static
+    signals (``tests/test_loops.py`` holds the two to that rounding).  States are named
+    ``<block>_<state>``, in block order, as python-control names them.  Continuous or discrete blocks
+    (all with one ``dt``); the loop is affine in the blocks' ``A``, so joining the blocks' ``A - I``
+    gives the loop's ``A - I``.
+    """
     known_in = {s for b in blocks for s in b.input_labels} - {s for b in blocks for s in b.output_labels}
-    known_out = {s for b in blocks for s in b.output_labels}
+    known_out = [s for b in blocks for s in b.output_labels]
     for s in inputs:
         if s not in known_in:
             raise ParameterError(f"unknown closed-loop input {s!r}; accepted: {', '.join(sorted(known_in))}")
@@ -434,18 +452,38 @@ def _interconnect(blocks, inputs, outputs, name) -> control.StateSpace:
             raise ParameterError(f"closed-loop {kind}s must be distinct, got {list(names)}")
     for s in outputs:
         if s not in known_out:
-            raise ParameterError(f"unknown closed-loop output {s!r}; accepted: {', '.join(sorted(known_out))}")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # unused signals (the plant's other inputs) are intended
-        sys = control.interconnect(blocks, inplist=list(inputs), outlist=list(outputs), inputs=list(inputs),
-                                   outputs=list(outputs), check_unused=False, name=name)
-    return sys
+            raise ParameterError(f"unknown closed-loop output {s!r}; accepted: {', '.join(sorted(set(known_out)))}")
+    if len(set(known_out)) != len(known_out):
+        raise ValueError(f"blocks {[b.name for b in blocks]} have outputs of the same name")
+    dt = functools.reduce(common_timebase, [b.dt for b in blocks])  # raises on different sampling times
+    A = scipy.linalg.block_diag(*[b.A for b in blocks])
+    B = scipy.linalg.block_diag(*[b.B for b in blocks])
+    C = scipy.linalg.block_diag(*[b.C for b in blocks])
+    D = scipy.linalg.block_diag(*[b.D for b in blocks])
+    n_y = len(known_out)
+    where = {s: i for i, s in enumerate(known_out)}
+    block_in = [s for b in blocks for s in b.input_labels]
+    M = np.zeros((len(block_in), n_y))
+    N = np.zeros((len(block_in), len(inputs)))
+    external = {s: j for j, s in enumerate(inputs)}
+    for i, s in enumerate(block_in):
+        if s in where:
+            M[i, where[s]] = 1.0
+        elif s in external:
+            N[i, external[s]] = 1.0
+    L = np.linalg.solve(np.eye(n_y) - D @ M, np.hstack([C, D @ N]))  # y = L[:, :n] x + L[:, n:] r
+    n = A.shape[0]
+    LC, LDN = L[:, :n], L[:, n:]
+    S = [where[s] for s in outputs]
+    states = [f"{b.name}_{s}" for b in blocks for s in b.state_labels]
+    return control.ss(A + B @ (M @ LC), B @ (M @ LDN + N), LC[S], LDN[S], dt, inputs=list(inputs),
+                      outputs=list(outputs), states=states, name=name)
 
 
 def closed_loop(model: BoomModel, gimbal: GimbalLoop | None = None, wheel: WheelLoop | None = None, *,
                 inputs=CLOSED_LOOP_INPUTS, outputs=CLOSED_LOOP_OUTPUTS, delay_input: bool = False,
                 name: str = "closed_loop") -> control.StateSpace:
-    """The satellite with its loops closed, joined by :func:`control.interconnect` on signal names.
+    """The satellite with its loops closed, its blocks joined on signal names (:func:`connect`).
 
     Parameters
     ----------
@@ -478,7 +516,7 @@ def closed_loop(model: BoomModel, gimbal: GimbalLoop | None = None, wheel: Wheel
     """
     check_model(model)
     gimbal, wheel = check_loops(gimbal, wheel)
-    return _interconnect(_blocks(model, gimbal, wheel, exact_delay=delay_input), inputs, outputs, name)
+    return connect(_blocks(model, gimbal, wheel, exact_delay=delay_input), inputs, outputs, name)
 
 
 def loop_transfer(model: BoomModel, loop: str = "gimbal", gimbal: GimbalLoop | None = None,
@@ -495,7 +533,7 @@ def loop_transfer(model: BoomModel, loop: str = "gimbal", gimbal: GimbalLoop | N
         raise ParameterError(f"loop must be 'gimbal' or 'wheel', got {loop!r}")
     blocks = _blocks(model, gimbal, wheel, break_at=loop)
     u, y = ("T_B", "L_gimbal") if loop == "gimbal" else ("T_W", "L_wheel")
-    return _interconnect(blocks, [u], [y], f"loop_{loop}")
+    return connect(blocks, [u], [y], f"loop_{loop}")
 
 
 # --- labelled closed-loop poles -------------------------------------------------------------------------

@@ -48,7 +48,6 @@ folds); the margins come from the discrete loop transfer at ``z = e^{j w T}``, `
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass
 
 import control
@@ -64,6 +63,7 @@ from .loops import (
     WheelLoop,
     check_loops,
     check_model,
+    connect,
     pade_delay,
 )
 from .model import INPUTS, OUTPUTS
@@ -299,11 +299,7 @@ class DiscreteController:
                 angle = signal
         blocks.append(_static([[g.K_B, -g.K_B, -g.D_B]], ["theta", "theta_c", rate], outputs[0], "gimbal_gains", dt))
         blocks.append(_static([[w.K_W, -w.K_W * w.D_W]], [angle, "omega_w"], outputs[1], "wheel_gains", dt))
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            return control.interconnect(blocks, inplist=list(self.inputs), outlist=list(outputs),
-                                        inputs=list(self.inputs), outputs=list(outputs), check_unused=False,
-                                        name=name)
+        return connect(blocks, self.inputs, outputs, name)
 
     def state_space(self, *, outputs=CONTROLLER_OUTPUTS, delta: bool = False) -> control.StateSpace:
         """The discrete controller, named (inputs :attr:`inputs`, outputs ``T_B, T_W``; ``dt = T``);
@@ -546,18 +542,11 @@ def n_delay_states(plant: control.StateSpace) -> int:
 
 
 # --- the sampled closed loop -----------------------------------------------------------------------------
-def _connect(blocks, inputs, outputs, name):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return control.interconnect(blocks, inplist=list(inputs), outlist=list(outputs), inputs=list(inputs),
-                                    outputs=list(outputs), check_unused=False, name=name)
-
-
 def sampled_closed_loop(model: BoomModel, controller: DiscreteController, *, delay: str = "exact",
                         inputs=CLOSED_LOOP_INPUTS, outputs=CLOSED_LOOP_OUTPUTS,
                         name: str = "sampled_closed_loop", delta: bool = False) -> control.StateSpace:
     """The sampled-data closed loop: :func:`sampled_plant` and the discrete controller joined on signal
-    names (:func:`control.interconnect`); a discrete-time system with the continuous loop's signals.
+    names (:func:`reactionboom.loops.connect`); a discrete-time system with the continuous loop's signals.
 
     Returns
     -------
@@ -568,7 +557,7 @@ def sampled_closed_loop(model: BoomModel, controller: DiscreteController, *, del
     """
     plant = sampled_plant(model, controller.gimbal, controller.period,
                           computation_delay=controller.computation_delay, delay=delay, delta=delta)
-    return _connect([plant, controller.state_space(delta=delta)], inputs, outputs, name)
+    return connect([plant, controller.state_space(delta=delta)], inputs, outputs, name)
 
 
 def sampled_loop_transfer(model: BoomModel, controller: DiscreteController, loop: str = "gimbal", *,
@@ -585,7 +574,7 @@ def sampled_loop_transfer(model: BoomModel, controller: DiscreteController, loop
     names = ("returned", "T_W") if loop == "gimbal" else ("T_B", "returned")
     ctrl = controller.state_space(outputs=names, delta=delta)
     flip = _static([[-1.0]], ["returned"], f"L_{loop}", "sign", controller.period)
-    return _connect([plant, ctrl, flip], [port], [f"L_{loop}"], f"sampled_loop_{loop}")
+    return connect([plant, ctrl, flip], [port], [f"L_{loop}"], f"sampled_loop_{loop}")
 
 
 @dataclass(frozen=True)

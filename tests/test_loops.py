@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 
 import control
 import numpy as np
 import pytest
+import scipy.linalg
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -22,6 +24,7 @@ from reactionboom.loops import (
     CLOSED_LOOP_OUTPUTS,
     DEFAULT_GIMBAL_LOOP,
     DEFAULT_WHEEL_LOOP,
+    INTERNAL_SIGNALS,
     GimbalLoop,
     Notch,
     RollOff,
@@ -195,6 +198,47 @@ def test_closed_loop_is_the_plant_with_the_control_law(nominal4):
     # theta_c enters as -K_B on T_B
     np.testing.assert_allclose(sys.B[:, 0], -g.K_B * P.B[:, 0], rtol=1e-13, atol=0)
     np.testing.assert_allclose(sys.D[6], [-g.K_B, 0, 0])
+
+
+def _interconnected(blocks, inputs, outputs):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # unused signals (the plant's other inputs) are intended
+        return control.interconnect(blocks, inplist=list(inputs), outlist=list(outputs), inputs=list(inputs),
+                                    outputs=list(outputs), check_unused=False)
+
+
+@pytest.mark.parametrize("break_at", [None, "gimbal", "wheel"])
+@pytest.mark.parametrize("exact_delay", [False, True])
+def test_connect_is_control_interconnect(nominal4, break_at, exact_delay):
+    """``loops.connect`` (closed form) against :func:`control.interconnect` (the joined system linearised
+    numerically) on the default loops' blocks: the same signals, the same state names, the same zero
+    pattern, and every entry within ``16 eps`` of the sum of the magnitudes of the products it is made of
+    (``|A| + |B| |M| |L| |C|``, ``|L| = (I - |D| |M|)^-1``, the chains being at most sensor, delay, filter,
+    gain and plant long: each product and sum rounds once, python-control's finite difference twice more
+    per entry)."""
+    g, w = DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP
+    blocks = loops._blocks(nominal4, g, w, break_at=break_at, exact_delay=exact_delay)
+    if break_at:
+        inputs, outputs = (["T_B"], ["L_gimbal"]) if break_at == "gimbal" else (["T_W"], ["L_wheel"])
+    else:
+        inputs = [*CLOSED_LOOP_INPUTS, *(["eps_dot_delayed"] if exact_delay else [])]
+        outputs = [*CLOSED_LOOP_OUTPUTS, *(s for s in INTERNAL_SIGNALS if not (exact_delay and s == "eps_dot_delayed"))]
+    ours, theirs = loops.connect(blocks, inputs, outputs, "joined"), _interconnected(blocks, inputs, outputs)
+    assert ours.state_labels == theirs.state_labels
+    assert (ours.input_labels, ours.output_labels) == (theirs.input_labels, theirs.output_labels)
+    absolute = [scipy.linalg.block_diag(*[np.abs(getattr(b, m)) for b in blocks]) for m in "ABCD"]
+    produced = [s for b in blocks for s in b.output_labels]
+    consumed = [s for b in blocks for s in b.input_labels]
+    M = np.array([[float(s == t) for t in produced] for s in consumed])
+    N = np.array([[float(s == r) for r in inputs] for s in consumed])
+    A, B, C, D = absolute
+    L = np.linalg.inv(np.eye(len(produced)) - D @ M)  # nilpotent D M (no algebraic loop): entries >= 0
+    pick = [produced.index(s) for s in outputs]
+    scales = {"A": A + B @ M @ L @ C, "B": B @ (M @ L @ D @ N + N), "C": (L @ C)[pick], "D": (L @ D @ N)[pick]}
+    for m, scale in scales.items():
+        a, b = getattr(ours, m), getattr(theirs, m)
+        assert np.array_equal(a == 0, b == 0), m
+        assert np.all(np.abs(a - b) <= 16 * np.finfo(float).eps * scale), m
 
 
 def test_all_gains_zero_gives_the_open_loop_poles(nominal4):
