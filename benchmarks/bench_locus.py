@@ -155,6 +155,33 @@ def construction(model, repeats: int = 20) -> None:
     print(f"closed loop of the default model (default loops, {sum(bl.nstates for bl in blocks)} states): "
           f"loops.connect {a * 1e3:.2f} ms, control.interconnect {b * 1e3:.2f} ms, ratio {b / a:.1f}")
 
+    def interconnected(blocks, inputs, outputs, name):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return control.interconnect(blocks, inplist=list(inputs), outlist=list(outputs), inputs=list(inputs),
+                                        outputs=list(outputs), check_unused=False, name=name)
+
+    from reactionboom import loops
+    from reactionboom.tuning import tune_loops
+
+    four = rb.BoomModel(rb.nominal(), n_modes=4)
+    jobs = {"root_locus(default model, 'D_B')": lambda: root_locus(model, "D_B"),
+            "tune_loops(4 modes)": lambda: tune_loops(four)}
+    for what, job in jobs.items():
+        times = {"connect": [], "interconnect": []}
+        for _ in range(3):
+            for joiner in times:
+                saved = loops.connect
+                loops.connect = connect if joiner == "connect" else interconnected
+                try:
+                    start = time.perf_counter()
+                    job()
+                    times[joiner].append(time.perf_counter() - start)
+                finally:
+                    loops.connect = saved
+        a, b = statistics.median(times["connect"]), statistics.median(times["interconnect"])
+        print(f"   {what}: {a:.3f} s, with control.interconnect {b:.3f} s, ratio {b / a:.2f}")
+
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
