@@ -118,7 +118,15 @@ def test_the_slow_real_pole_of_the_gimbal_loop(case):
     slow = real[np.argmin(np.abs(real))]
     ref, _ = reference_eigenvalue(A, nearest(np.linalg.eigvals(A), -3.3e-5))
     assert abs(slow - ref) <= RTOL * abs(ref)
-    assert abs(slow + 3.31254e-5) <= 2e-6 * 3.31254e-5  # the physical value, to its quoted 6 digits
+    # the physical value, to its quoted 6 digits (1.5e-6) and to what the double matrix's own rounding
+    # leaves of it: 4 eps of every entry (its assembly's few roundings) move the pole by up to
+    # 4 eps |y|^T |A| |x| / |y^H x| (first order, entrywise): 1.3e-5 relative at 30 modes, 2.7e-5 at 40
+    # (a 2-ulp change of A moved it 2.4e-6 at 40 modes)
+    w, left, right = scipy.linalg.eig(A, left=True, right=True)
+    k = int(np.argmin(np.abs(w - ref)))
+    y, x = left[:, k], right[:, k]
+    entrywise = (np.abs(y) @ np.abs(A) @ np.abs(x)) / abs(np.vdot(y, x)) / abs(ref)
+    assert abs(slow + 3.31254e-5) <= (1.5e-6 + 4 * np.finfo(float).eps * entrywise) * 3.31254e-5
 
 
 def test_every_pole_within_the_bound(case):
