@@ -77,6 +77,23 @@ def reference_eigenvalue(A, s0, *, dps=40, steps=60):
     return complex(sm), float(bound)
 
 
+#: The gimbal loop's slow real pole with the orbit off (1/s): the finite-element referee's, 6 digits.
+PHYSICAL_SLOW_POLE = -3.31254e-5
+
+
+def physical_tolerance(A, s) -> float:
+    """How far the slow pole of the double matrix ``A`` (near ``s``) may be from :data:`PHYSICAL_SLOW_POLE`:
+    its quoted 6 digits (1.5e-6 relative) and what the matrix's own rounding leaves of it: 4 eps of every
+    entry (its assembly's few roundings) move the pole by up to ``4 eps |y|^T |A| |x| / |y^H x|`` (first
+    order, entrywise; 1.3e-5 relative at 30 modes, 2.7e-5 at 40: a 2-ulp change of ``A`` moved it 2.4e-6
+    at 40 modes and 3.3e-6 at 30)."""
+    w, left, right = scipy.linalg.eig(A, left=True, right=True)
+    k = int(np.argmin(np.abs(w - s)))
+    y, x = left[:, k], right[:, k]
+    entrywise = (np.abs(y) @ np.abs(A) @ np.abs(x)) / abs(np.vdot(y, x)) / abs(PHYSICAL_SLOW_POLE)
+    return (1.5e-6 + 4 * np.finfo(float).eps * entrywise) * abs(PHYSICAL_SLOW_POLE)
+
+
 def nearest(values, s):
     values = np.asarray(values)
     return values[np.argmin(np.abs(values - s))]
@@ -118,15 +135,7 @@ def test_the_slow_real_pole_of_the_gimbal_loop(case):
     slow = real[np.argmin(np.abs(real))]
     ref, _ = reference_eigenvalue(A, nearest(np.linalg.eigvals(A), -3.3e-5))
     assert abs(slow - ref) <= RTOL * abs(ref)
-    # the physical value, to its quoted 6 digits (1.5e-6) and to what the double matrix's own rounding
-    # leaves of it: 4 eps of every entry (its assembly's few roundings) move the pole by up to
-    # 4 eps |y|^T |A| |x| / |y^H x| (first order, entrywise): 1.3e-5 relative at 30 modes, 2.7e-5 at 40
-    # (a 2-ulp change of A moved it 2.4e-6 at 40 modes)
-    w, left, right = scipy.linalg.eig(A, left=True, right=True)
-    k = int(np.argmin(np.abs(w - ref)))
-    y, x = left[:, k], right[:, k]
-    entrywise = (np.abs(y) @ np.abs(A) @ np.abs(x)) / abs(np.vdot(y, x)) / abs(ref)
-    assert abs(slow + 3.31254e-5) <= (1.5e-6 + 4 * np.finfo(float).eps * entrywise) * 3.31254e-5
+    assert abs(slow - PHYSICAL_SLOW_POLE) <= physical_tolerance(A, ref)
 
 
 def test_every_pole_within_the_bound(case):
@@ -170,7 +179,8 @@ def test_closed_loop_poles_report_the_origin_exactly():
     assert sorted(p.label for p in at_origin) == ["rigid", "rigid", "wheel"]
     assert all(p.value.real <= STABILITY_TOLERANCE * abs(p.value) for p in poles)  # eigvals: +7e-7 here
     slow = min((p for p in poles if p.value != 0.0), key=lambda p: abs(p.value))
-    assert slow.label == "rigid" and abs(slow.value + 3.31254e-5) <= 2e-6 * 3.31254e-5
+    A = closed_loop(model, GIMBAL_100).A
+    assert slow.label == "rigid" and abs(slow.value - PHYSICAL_SLOW_POLE) <= physical_tolerance(A, slow.value)
 
 
 @pytest.mark.parametrize("n_modes", [16, 60])
