@@ -10,6 +10,10 @@ every object compare exactly; a float compares to ``|a - b| <= RTOL * max(|a|, |
   bisected to 1e-5 relative).  Another CPU's BLAS rounds differently, which may send such a search
   down another path to a different point inside its tolerance; everything downstream of a tuned gain
   is a smooth function of it.  Untuned outputs are far more accurate than this.
+* A complex number given as ``real`` and ``imag`` arrays (the loci of a root locus) compares as one:
+  ``|a - b| <= RTOL * max(|a|, |b|) + ATOL``.  A pole's error is bounded relative to its size, not its
+  parts': next to a break point the imaginary part of a pair is 3e-3 of its size and sqrt-sensitive
+  (a 2-eps change of the matrix moved one by 2.3e-4 of itself, 8e-7 of the pole).
 * ``ATOL = 1e-10`` (SI units): values that are exactly zero in exact arithmetic (the rigid-body and
   wheel-angle poles, the final value of a signal with no steady state) come out of LAPACK at about
   ``eps * ||A|| <= 2.2e-16 * 1e4``; 1e-10 is fifty times that.
@@ -98,6 +102,14 @@ def run(argv) -> tuple[int, object]:
     return status, json.loads(out.getvalue().replace(json.dumps(str(ROOT))[1:-1], "<repo>"))
 
 
+def _complex_arrays(x) -> bool:
+    return isinstance(x.get("real"), list) and isinstance(x.get("imag"), list) and len(x["real"]) == len(x["imag"])
+
+
+def _complex(x) -> list[complex]:
+    return [complex(r, i) for r, i in zip(x["real"], x["imag"], strict=True)]
+
+
 def compare(a, b, path="$"):
     """Raise AssertionError naming the first place where ``a`` and ``b`` differ beyond the rule above."""
     if isinstance(a, bool) or isinstance(b, bool) or a is None or b is None or isinstance(a, str):
@@ -107,6 +119,14 @@ def compare(a, b, path="$"):
             assert a == b, f"{path}: {a} != {b}"
         else:
             assert math.isclose(a, b, rel_tol=RTOL, abs_tol=ATOL), f"{path}: {a!r} != {b!r}"
+    elif isinstance(a, dict) and _complex_arrays(a) and _complex_arrays(b):
+        assert list(a) == list(b), f"{path}: keys {list(a)} != {list(b)}"
+        assert len(a["real"]) == len(b["real"]), f"{path}: lengths differ"
+        for i, (x, y) in enumerate(zip(_complex(a), _complex(b), strict=True)):
+            assert abs(x - y) <= RTOL * max(abs(x), abs(y)) + ATOL, f"{path}[{i}]: {x!r} != {y!r}"
+        for k in a:
+            if k not in ("real", "imag"):
+                compare(a[k], b[k], f"{path}.{k}")
     elif isinstance(a, dict):
         assert isinstance(b, dict), f"{path}: {b!r} is not an object"
         assert list(a) == list(b), f"{path}: keys {list(a)} != {list(b)}"
