@@ -10,7 +10,7 @@ every object compare exactly; a float compares to ``|a - b| <= RTOL * max(|a|, |
   bisected to 1e-5 relative).  Another CPU's BLAS rounds differently, which may send such a search
   down another path to a different point inside its tolerance; everything downstream of a tuned gain
   is a smooth function of it.  Untuned outputs are far more accurate than this.
-* A complex number given as ``real`` and ``imag`` arrays (the loci of a root locus) compares as one:
+* A complex number given as ``real`` and ``imag`` (a pole; the loci of a root locus) compares as one:
   ``|a - b| <= RTOL * max(|a|, |b|) + ATOL``.  A pole's error is bounded relative to its size, not its
   parts': next to a break point the imaginary part of a pair is 3e-3 of its size and sqrt-sensitive
   (a 2-eps change of the matrix moved one by 2.3e-4 of itself, 8e-7 of the pole).
@@ -103,11 +103,16 @@ def run(argv) -> tuple[int, object]:
 
 
 def _complex_arrays(x) -> bool:
-    return isinstance(x.get("real"), list) and isinstance(x.get("imag"), list) and len(x["real"]) == len(x["imag"])
+    """Whether ``x`` gives complex numbers as ``real`` and ``imag`` (two numbers, or two lists of them)."""
+    r, i = x.get("real"), x.get("imag")
+    if isinstance(r, list) and isinstance(i, list):
+        return len(r) == len(i) and all(isinstance(v, int | float) and not isinstance(v, bool) for v in r + i)
+    return all(isinstance(v, int | float) and not isinstance(v, bool) for v in (r, i))
 
 
 def _complex(x) -> list[complex]:
-    return [complex(r, i) for r, i in zip(x["real"], x["imag"], strict=True)]
+    r, i = x["real"], x["imag"]
+    return [complex(a, b) for a, b in zip(r, i, strict=True)] if isinstance(r, list) else [complex(r, i)]
 
 
 def compare(a, b, path="$"):
@@ -121,7 +126,7 @@ def compare(a, b, path="$"):
             assert math.isclose(a, b, rel_tol=RTOL, abs_tol=ATOL), f"{path}: {a!r} != {b!r}"
     elif isinstance(a, dict) and _complex_arrays(a) and _complex_arrays(b):
         assert list(a) == list(b), f"{path}: keys {list(a)} != {list(b)}"
-        assert len(a["real"]) == len(b["real"]), f"{path}: lengths differ"
+        assert len(_complex(a)) == len(_complex(b)), f"{path}: lengths differ"
         for i, (x, y) in enumerate(zip(_complex(a), _complex(b), strict=True)):
             assert abs(x - y) <= RTOL * max(abs(x), abs(y)) + ATOL, f"{path}[{i}]: {x!r} != {y!r}"
         for k in a:
