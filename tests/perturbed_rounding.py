@@ -16,9 +16,9 @@ Run (the CI's third step)::
 
 (the Dask workers are fresh processes that do not load the plugin, so their results differ from the
 perturbed ones by design).  A 1-ulp change of the closed-loop matrices (``connect`` replacing
-:func:`control.interconnect`) and then this plugin found seven places that depended on rounding: a Brent
+:func:`control.interconnect`) and then this plugin found eight places that depended on rounding: a Brent
 fit of the tuners that jumped to its bracket's end, ties of root loci at break points, the secular
-equation's trace test, and four test tolerances set from one machine's rounding (docs/verification.md,
+equation's trace test, and five test tolerances set from one machine's rounding (docs/verification.md,
 'Another machine's rounding').
 """
 
