@@ -32,8 +32,8 @@ Certification.  A point's roots are accepted when every Newton correction has fa
 :data:`CERTIFY_RTOL` of its root (floored at :data:`CERTIFY_FLOOR` times the spectral radius) within
 :data:`MAX_STEPS` steps, every root is :data:`SEPARATION` times its last correction away from its
 neighbours (two approximations converged to one root fail this), and the roots sum to the trace of
-the matrix (to :data:`_TRACE_TOL` ``n eps`` of their size, plus four times the sum of the roots'
-certificate tolerances: a root lost or found twice fails this); then
+the matrix (:func:`trace_tolerance`: ``n eps`` of their size, plus four times the sum of the roots'
+certificate tolerances; a root lost or found twice fails this); then
 the ``r`` distinct roots of the degree-``r`` polynomial ``q`` are all of them.  A root whose correction
 stops contracting is given up early (:data:`_STALL_AFTER`: a real start next to a complex pair).  A
 point that fails is retried from the dense eigenvalues of its reduced matrix as starting values (the
@@ -89,11 +89,7 @@ _SLOW_MAX = 16
 #: 1e293) stays in Schur form, solved by back substitution.
 _DIAGONAL_COND = 1e3
 #: The roots' sum must match the trace to this many ``n eps`` of the roots' and the matrix's size, plus four
-#: times the sum of their certificate tolerances (each root is accepted at ``max(CERTIFY_RTOL |s|,
-#: CERTIFY_FLOOR rho)``; the computed secular function is itself only that accurate at the Pade delay's fast
-#: pairs, whose mirrored member is 7e-12 relative off its own root: the sum of the default grid's roots came
-#: 3e-10 from the trace where ``64 n eps`` of their size is 2e-10).  A lost root below that sum (5e-10 1/s
-#: at 16 modes) is below the poles' floor of 1e-9 1/s.
+#: times the sum of their certificate tolerances (:func:`trace_tolerance`).
 _TRACE_TOL = 64.0
 #: Up to this many states the first row is seeded by one batched dense eigenvalue call (cheaper than
 #: tracking it point by point, where the per-call overhead dominates); above, point by point.
@@ -317,6 +313,22 @@ class RankOneFamily:
         return 1.0 / (trace + df / (1.0 - f))
 
 
+def trace_tolerance(z: np.ndarray, norm: float, floor: float) -> np.ndarray:
+    """How far the sum of the roots ``z`` (one point per row) may be from the trace: ``_TRACE_TOL n eps``
+    of the roots' and the matrix's size (``norm``), plus four times the sum of their certificate
+    tolerances ``max(CERTIFY_RTOL |s|, floor)``.  Each root is accepted at its tolerance, and the
+    computed secular function is itself only about that accurate at the Pade delay's fast pairs (their
+    mirrored member 7e-12 relative off its own root): the default grid's roots summed to 3e-10 from the
+    trace where ``64 n eps`` of their size is 2e-10.  A root lost altogether would pass only if smaller
+    than this (1.5e-9 1/s on the default grid, next to the poles' floor of 1e-9 1/s); two approximations
+    of one root are caught by the separation test."""
+    z = np.atleast_2d(z)
+    n = z.shape[1]
+    size = np.abs(z).sum(axis=1) + norm
+    accepted = np.maximum(CERTIFY_RTOL * np.abs(z), floor).sum(axis=1)
+    return _TRACE_TOL * n * _EPS * size + 4.0 * accepted
+
+
 def _mirrored(z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """For the points (rows of ``z``) whose roots are exactly closed under conjugation: the flat
     indices of their lower-half-plane roots paired with their conjugates in the upper half, and of
@@ -376,8 +388,7 @@ def _newton_one(family: RankOneFamily, z: np.ndarray, x: float, zeros: int) -> n
         if np.any(z[upper].imag <= 0) or not _separated(z[None], step[None])[0]:
             return None
         trace = family.trace[0] + x * family.trace[1]
-        accepted = np.maximum(CERTIFY_RTOL * np.abs(z), floor).sum()
-        if abs(z.sum() - trace) > _TRACE_TOL * n * _EPS * (np.abs(z).sum() + family.norm) + 4.0 * accepted:
+        if abs(z.sum() - trace) > trace_tolerance(z, family.norm, floor)[0]:
             return None
     return z
 
@@ -480,9 +491,7 @@ def _newton(family: RankOneFamily, z: np.ndarray, x: np.ndarray, y: np.ndarray, 
         ok[crossed] = False
         ok &= _separated(z, step)
         trace = family.trace[0] + x * family.trace[1] + y * family.trace[2]
-        size = np.abs(z).sum(axis=1) + family.norm
-        accepted = np.maximum(CERTIFY_RTOL * np.abs(z), floor).sum(axis=1)
-        ok &= np.abs(z.sum(axis=1) - trace) <= _TRACE_TOL * n * _EPS * size + 4.0 * accepted
+        ok &= np.abs(z.sum(axis=1) - trace) <= trace_tolerance(z, family.norm, floor)
     return z, ok
 
 
