@@ -44,7 +44,7 @@ def perturbed(A: np.ndarray, seed: int) -> np.ndarray:
 def pytest_configure(config):
     import control
 
-    from reactionboom import loops
+    from reactionboom import loops, sampled
 
     seed = int(os.environ.get("REACTIONBOOM_PERTURB_SEED", "1"))
     joined = loops.connect
@@ -54,7 +54,7 @@ def pytest_configure(config):
         return control.ss(perturbed(out.A, seed), out.B, out.C, out.D, out.dt, inputs=out.input_labels,
                           outputs=out.output_labels, states=out.state_labels, name=name)
 
-    loops.connect = connect
+    loops.connect = sampled.connect = connect  # sampled imports the name: patched there too
 
 
 def pytest_report_header(config):
