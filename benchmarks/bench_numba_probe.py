@@ -61,7 +61,11 @@ def newton_point(z, lam, ru, x, zeros, rtol, floor, max_steps):
                 T += w
             if zeros:
                 T -= zeros / s
-            step = 1.0 / (T + x * G / (1.0 - x * F))
+            d = 1.0 - x * F
+            if d == 0:  # exactly at a root (numba raises where numpy gives inf): no step
+                step = 0j
+            else:
+                step = 1.0 / (T + x * G / d)
             s -= step
             if abs(step) <= max(rtol * abs(s), floor):
                 done = True
@@ -98,9 +102,7 @@ def main():
             guess = roots[-1] if k < 2 else roots[-1] + (roots[-1] - roots[-2])
             z, ok = newton_point(guess, lam, ru, values[k], zeros[k], secular.CERTIFY_RTOL, floor, secular.MAX_STEPS)
             trace = fam.trace[0] + values[k] * fam.trace[1]
-            accepted = np.maximum(secular.CERTIFY_RTOL * np.abs(z), floor).sum()  # the package's trace test
-            ok = ok and abs(z.sum() - trace) <= (secular._TRACE_TOL * len(z) * np.finfo(float).eps
-                                                 * (np.abs(z).sum() + fam.norm) + 4.0 * accepted)
+            ok = ok and abs(z.sum() - trace) <= secular.trace_tolerance(z, fam.norm, floor)[0]  # the package's
             good += bool(ok)
             roots.append(z if ok else ref[k])  # not certified: the package would reseed (not timed here)
         return roots, good
