@@ -408,16 +408,25 @@ def test_worst_case_option_errors(capsys):
         assert words in err and len(err.strip().splitlines()) == 1
 
 
-def test_the_command_line_names_worst_case_in_the_librarys_errors(tmp_path, capsys):
+def test_the_command_line_names_worst_case_in_the_librarys_errors(tmp_path, capsys, monkeypatch):
+    # an objective that is no requirement is refused before the study runs (a study may take hours), with the
+    # library's message (reactionboom.robust.worst.check_objective, which worst_of_study uses too)
+    import reactionboom.robust
     from reactionboom.cli import main
 
+    def no_study(*args, **kwargs):
+        raise AssertionError("the study ran before the --worst-case objective was checked")
+
+    monkeypatch.setattr(reactionboom.robust, "run_study", no_study)
     path = tmp_path / "u.toml"
     path.write_text('[uncertainty]\n"damping.ratio" = [0.001, 0.004]\n', encoding="utf-8")
-    argv = ["robust", "--uncertainty", str(path), "--samples", "1", "--modes", "1", "--no-margins"]
-    assert main([*argv, "--worst-case", "nonsense"]) == 2
-    err = capsys.readouterr().err
-    assert err.startswith("reactionboom: error: --worst-case: unknown objective 'nonsense'; objectives: gain_margin")
-    assert len(err.strip().splitlines()) == 1
+    argv = ["robust", "--uncertainty", str(path), "--samples", "1000", "--modes", "1", "--no-margins"]
+    for name, words in (("nonsense", "unknown objective 'nonsense'; objectives: gain_margin"),
+                        ("bandwidth_hz", "objective 'bandwidth_hz': the bandwidth is an equality of the tuner")):
+        assert main([*argv, "--worst-case", name]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(f"reactionboom: error: --worst-case: {words}")
+        assert len(err.strip().splitlines()) == 1
 
 
 def test_a_target_out_of_reach_stops_with_a_reason():

@@ -153,6 +153,28 @@ def _worst_case(args, study, design, uncertainty):
         raise OptionError(f"--worst-case: {exc}") from None
 
 
+def _check_objective(args, design, uncertainty, n_modes, basis) -> None:
+    """A requirement named by ``--worst-case``, refused before the study (which may take hours) when the nominal
+    design's measurement has no such requirement; AUTO and the named objectives need no measurement."""
+    name = args.worst_case
+    if name is None or name == AUTO or name in OBJECTIVES:
+        return
+    from ..robust.evaluate import evaluate_sample
+    from ..robust.worst import check_objective
+
+    names = ()
+    if name != "bandwidth_hz":
+        nominal = evaluate_sample(design, uncertainty.nominal(design), uncertainty, margins=False, n_modes=n_modes,
+                                  basis=basis)
+        if nominal.error:
+            return  # run_study refuses the nominal design, with its reason
+        names = [r.name for r in nominal.details]
+    try:
+        check_objective(name, names)
+    except ParameterError as exc:
+        raise OptionError(f"--worst-case: {exc}") from None
+
+
 def run(args) -> int:
     _check_args(args)
     check_model_args(args)  # before the imports
@@ -163,6 +185,7 @@ def run(args) -> int:
     uncertainty = load_uncertainty(args.uncertainty if args.uncertainty is not None else d, design=d)
     n_modes, basis = model_options(args)
     _check_resume(args, uncertainty)  # before computing: the nominal measurement comes first in run_study
+    _check_objective(args, d, uncertainty, n_modes, basis)
     timeout = CONNECT_TIMEOUT if args.scheduler_timeout is None else args.scheduler_timeout
     client = None if args.scheduler is None else connect(args.scheduler, timeout=timeout)  # before computing
     try:

@@ -53,8 +53,9 @@ from ..tuning.result import TuningResult, format_number, json_float
 from .evaluate import loop_responses  # re-exported: its documented home
 from .study import slack
 
-__all__ = ["AUTO", "OBJECTIVES", "WORST_STARTS", "WorstCase", "box_points", "evaluator", "loop_responses",
-           "objective_value", "rebuild", "unit_box", "worst_case", "worst_objective", "worst_of_study"]
+__all__ = ["AUTO", "OBJECTIVES", "WORST_STARTS", "WorstCase", "box_points", "check_objective", "evaluator",
+           "loop_responses", "objective_value", "rebuild", "unit_box", "worst_case", "worst_objective",
+           "worst_of_study"]
 
 #: Named objectives: ``name: (requirement name or prefix, what it is, sense)``; ``sense`` is ``"min"``
 #: (the worst is the least value) or ``"max"``.  ``real_part`` is read from the closed-loop poles.
@@ -409,6 +410,24 @@ def worst_objective(study, *, objective: str = AUTO) -> str:
     return min(candidates, key=key).name
 
 
+def check_objective(objective: str, names) -> None:
+    """Refuse an objective of :func:`worst_of_study` that is neither :data:`AUTO`, nor one of :data:`OBJECTIVES`,
+    nor one of the requirement ``names`` of the study (``bandwidth_hz`` excepted: an equality of the tuner).
+
+    Raises
+    ------
+    ParameterError
+        Naming the objective and the accepted values.
+    """
+    names = list(names)
+    if objective == "bandwidth_hz":
+        raise ParameterError("objective 'bandwidth_hz': the bandwidth is an equality of the tuner; it has no worst "
+                             "direction")
+    if objective != AUTO and objective not in OBJECTIVES and objective not in names:
+        raise ParameterError(f"unknown objective {objective!r}; objectives: {', '.join(OBJECTIVES)}, or a "
+                             f"requirement: {', '.join(n for n in names if n != 'bandwidth_hz')}")
+
+
 def worst_of_study(study, design: Design, uncertainty, *, objective: str = AUTO, max_evaluations: int | None = None,
                    n_start: int = WORST_STARTS) -> WorstCase:
     """:func:`worst_case` of a study's design, started from the study's worst samples.
@@ -450,12 +469,7 @@ def worst_of_study(study, design: Design, uncertainty, *, objective: str = AUTO,
         raise ParameterError(f"n_start must be a positive integer (start points), got {n_start!r}")
     objective = worst_objective(study, objective=objective)
     names = [s.name for s in study.summaries]
-    if objective not in OBJECTIVES and objective not in names:
-        raise ParameterError(f"unknown objective {objective!r}; objectives: {', '.join(OBJECTIVES)}, or a "
-                             f"requirement: {', '.join(n for n in names if n != 'bandwidth_hz')}")
-    if objective == "bandwidth_hz":
-        raise ParameterError("objective 'bandwidth_hz': the bandwidth is an equality of the tuner; it has no worst "
-                             "direction")
+    check_objective(objective, names)
     # the requirement whose worst samples start the search: the objective's own, or the one it reads
     prefix = OBJECTIVES[objective][0] if objective in OBJECTIVES else objective
     ranked = [n for n in names if n == prefix or (prefix and n.startswith(prefix + "_"))]
