@@ -313,9 +313,9 @@ def _break_conjugate_ties(reference: np.ndarray, out: np.ndarray, previous: np.n
         if len(others):
             j = others[np.argmin(np.abs(reference[others] - reference[i].conjugate()))]
             order(i, j, ahead(i, j))
-    for i in np.flatnonzero(out.imag > 0):  # two real references given a conjugate pair
+    for i in np.flatnonzero((out.imag > 0) & (reference.imag == 0)):  # two real references given a conjugate pair
         j = np.flatnonzero(out == out[i].conjugate())
-        if len(j) == 1 and reference[i].imag == 0 and reference[j[0]].imag == 0:
+        if len(j) == 1 and reference[j[0]].imag == 0:
             order(i, j[0], ahead(i, j[0]))
 
 
