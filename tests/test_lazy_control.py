@@ -36,7 +36,9 @@ BAD_INPUT = [
     ["modes", "--modes", "0"], ["modes", "--basis", "nope"], ["modes", "--orbit-rate", "x"],
     ["modes", "--damping", "-1"], ["poles", "--modes", "0"], ["poles", "--closed-loop", "--modes", "0"],
     ["bode", "--modes", "0"], ["bode", "--fmin", "2", "--fmax", "1"], ["rlocus", "--modes", "0"],
-    ["rlocus", "--range", "2:1"], ["margins", "--modes", "0"], ["margins", "--fmin", "1"], ["nyquist", "--modes", "0"],
+    ["rlocus", "--range", "2:1"], ["rlocus", "--param", "nope"],
+    ["rlocus", "--loop", "wheel", "--param", "K_B"], ["margins", "--modes", "0"], ["margins", "--fmin", "1"],
+    ["nyquist", "--modes", "0"],
     ["tune", "--modes", "0"], ["tune", "--write-config", "x.txt"], ["step", "--modes", "0"], ["step", "--points", "1"],
     ["robust", "--samples", "0"], ["robust", "--samples", "1", "--basis", "x"], ["convergence", "--max-modes", "0"],
     ["convergence", "--basis", "nope"], ["sample-rate", "--modes", "0"], ["sample-rate", "--points", "1"],
@@ -46,6 +48,18 @@ BAD_INPUT = [
     ["spin", "--body", "1,2,3", "--torque", "1", "--duration", "1", "--points", "1"],
 ]
 HEAVY = ("control", "scipy.optimize")
+
+
+def test_the_command_lines_parameter_names_are_the_root_locus_own():
+    # cli/_loops names them so that a wrong --param is refused before the imports; they must not drift
+    from reactionboom.cli._loops import LOOP_PARAMETERS, PARAMETERS, PLANT_PARAMETERS
+    from reactionboom.law import LOOP_GAINS
+    from reactionboom.locus import PARAMETERS as LOCUS_PARAMETERS
+    from reactionboom.locus import PLANT_PARAMETERS as LOCUS_PLANT
+
+    assert PARAMETERS == tuple(LOCUS_PARAMETERS) and PLANT_PARAMETERS == tuple(LOCUS_PLANT)
+    loop_of = {name: loop for loop, names in LOOP_PARAMETERS.items() for name in names}
+    assert loop_of == {**LOOP_GAINS, "delay": "gimbal"}
 
 
 def _run_in_fresh_interpreter(argv, tmp_path):

@@ -30,6 +30,11 @@ from ._design import (
 
 #: Parameters each ``--loop`` may run over (besides the plant's).
 LOOP_PARAMETERS = {"gimbal": ("K_B", "D_B", "delay"), "wheel": ("K_W", "D_W")}
+#: The root locus's parameters (:data:`reactionboom.locus.PARAMETERS`, :data:`~reactionboom.locus.PLANT_PARAMETERS`),
+#: named here so that a wrong ``--param`` is refused before python-control is imported (tests/test_cli_loops.py
+#: checks they agree).
+PLANT_PARAMETERS = ("tip_mass", "boom_length", "vehicle_inertia")
+PARAMETERS = ("K_B", "D_B", "K_W", "D_W", "delay", *PLANT_PARAMETERS)
 DEFAULT_PARAMETER = {"gimbal": "D_B", "wheel": "K_W"}
 #: ``margins --check`` floors: gain margin (factor, 6 dB), phase margin (deg), disk margin alpha.
 DEFAULT_FLOORS = {"gain": 2.0, "phase": 30.0, "disk": 0.5}
@@ -246,8 +251,6 @@ def run_margins(args) -> int:
 
 
 def _parameter(args) -> str:
-    from ..locus import PARAMETERS, PLANT_PARAMETERS
-
     name = args.param or DEFAULT_PARAMETER[args.loop]
     if name not in PARAMETERS:
         raise OptionError(f"--param: unknown parameter {name!r}; accepted: {', '.join(PARAMETERS)}")
@@ -261,10 +264,10 @@ def run(args) -> int:
     check_outputs(("-o", args.output, "figure"))
     max_hz = None if args.max_frequency is None else frequency_hz("--max-frequency", args.max_frequency, None)
     span = parse_range(args.range) if args.range else None
-    check_model_args(args)  # before the imports (the --param names are the root locus's own)
+    check_model_args(args)  # before the imports
+    name = _parameter(args)
     from ..locus import root_locus
 
-    name = _parameter(args)
     gimbal, wheel = loops_from_args(args)
     model = build_model(args)
     with progress_bar(args) as progress:
