@@ -420,7 +420,7 @@ def _symmetrized(z: np.ndarray, *, pairs: bool = False):
     one nearest its conjugate (minimum total distance), a value paired with itself made real, a pair
     replaced by their mean and its conjugate; a point whose pairing is not mutual is left as it is.
     Newton's steps then keep the symmetry: real roots exactly real, pairs exactly conjugate.  With
-    ``pairs``, also :func:`_mirrored` of the result when no point needed it (else ``None``)."""
+    ``pairs``, also :func:`_mirrored` of the result (the same sets of indices; their order may differ)."""
     found = _mirrored(z)
     P, n = z.shape
     symmetric = np.zeros(P, bool)
@@ -428,13 +428,19 @@ def _symmetrized(z: np.ndarray, *, pairs: bool = False):
     if symmetric.all():
         return (z, found) if pairs else z
     z = z.copy()
-    for p in np.flatnonzero(~symmetric):
+    asymmetric = np.flatnonzero(~symmetric)
+    for p in asymmetric:
         w = z[p]
         _, partner = linear_sum_assignment(np.abs(w[:, None] - w.conj()[None, :]))
         if not np.array_equal(partner[partner], np.arange(n)):
             continue
         z[p] = 0.5 * (w + w[partner].conj())  # exactly conjugate for a pair (IEEE sums commute), real alone
-    return (z, None) if pairs else z
+    if not pairs:
+        return z
+    # the points are independent in _mirrored and those that were not symmetric have no entries in ``found``:
+    # add theirs, computed on the repaired values, in the whole array's flat indices
+    more = _mirrored(z[asymmetric])
+    return z, tuple(np.concatenate([f, asymmetric[m // n] * n + m % n]) for f, m in zip(found, more, strict=True))
 
 
 def _newton(family: RankOneFamily, z: np.ndarray, x: np.ndarray, y: np.ndarray, zeros=0, pairs=None
@@ -682,7 +688,7 @@ def grid_poles(family: RankOneFamily, x: np.ndarray, y: np.ndarray) -> GridPoles
 def _extrapolated(xs: np.ndarray, rows: np.ndarray, xi: float) -> np.ndarray:
     """The roots at ``xi`` predicted from ``rows`` (the last rows, at ``xs``): Lagrange extrapolation through
     them (distinct ``xs`` only)."""
-    keep = np.r_[True, np.diff(xs[::-1]) != 0][::-1] if len(xs) > 1 else np.ones(1, bool)
+    keep = [k for k in range(len(xs)) if k == len(xs) - 1 or xs[k] != xs[k + 1]]  # the last of equal ones
     xs, rows = xs[keep], rows[keep]
     out = np.zeros_like(rows[-1])
     for a in range(len(xs)):
