@@ -62,7 +62,9 @@ remainder stays second order.  Cost: about 3 us per step and sweep plus the batc
 (5 us per point); a 30 deg slew of the four-mode pinned-free-with-tip model over 2000 s takes about
 0.6 s.  In the cantilever bases the same slew needs some ten times the sweeps: a torque step at the
 joint whips the boom's root, which those shapes (zero slope at the root) carry as large, nearly
-cancelling ``beta`` and ``W`` motions, and the remainder's sensitivity grows with them.
+cancelling ``beta`` and ``W`` motions, and the remainder's sensitivity grows with them; the answer
+of those bases departs from the physics in large motions, more with more modes (docs/model.md, "Large
+motions in the cantilever bases": use a pin-free basis).
 
 Linear against nonlinear (``tests/test_response.py``, notebook 05; four modes, the loops of
 :func:`reactionboom.tuning.tune_loops`, :func:`matching_linear` with the same delay line):
@@ -91,6 +93,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .beam import modal_basis
 from .delayline import delayed_state_holds, hold_matrices, simulate
 from .errors import ParameterError, ReactionBoomError, check_finite
 from .limits import SATURATIONS, LimitReport, Limits, limit_hit
@@ -892,8 +895,12 @@ def _integrate(loop: _NonlinearLoop, w_ext: np.ndarray, *, rtol: float, window: 
             if W > 2:
                 W //= 2
                 continue
+            hint = "try a smaller step"
+            if modal_basis(loop.dyn.basis).boundary_condition.startswith("clamped"):  # zero root slope
+                hint += (f", or a pin-free basis: in the {loop.dyn.basis} basis a large motion's equations depart from "
+                         "the physics (docs/model.md, 'Large motions in the cantilever bases')")
             raise ConvergenceError(f"the nonlinear integrator did not converge at t = {k0 * loop.h:.6g} s "
-                                   f"(window {W} steps); try a smaller step")
+                                   f"(window {W} steps); {hint}")
         scale = np.maximum(scale, np.max(np.abs(y), axis=0))
         y_out[k0 : k0 + K + 1] = y
         rates[k0 : k0 + K + 1] = rate

@@ -215,6 +215,38 @@ def test_large_slew_departs_through_the_gimbal_offset_geometry(pinned4):
     assert compare(matching_linear(centred, G, W, nl0), nl0).attitude_error < 1e-4
 
 
+def _slew_departure(basis, n_modes):
+    """A 30 deg slew's attitude departure from the same model's linear response over 100 s (of the slew)."""
+    model = rb.BoomModel(rb.nominal(), n_modes=n_modes, basis=basis)
+    nl = nonlinear_response(model, G, W, amplitude=math.radians(30), duration=100, points=201)
+    return compare(matching_linear(model, G, W, nl), nl).attitude_error
+
+
+def test_a_slews_departure_from_linear_is_converged_in_the_pin_free_tip_modes():
+    """An answer that changes with the modal basis beyond its truncation error is a wrong term (docs/model.md,
+    'Large motions in the cantilever bases'): in the pin-free-tip basis the slew's departure is the same with 4
+    and 8 modes (measured 2.734e-6, 2.723e-6 and 2.718e-6 of the slew with 4, 8 and 16 modes); 5 % allowed."""
+    four, eight = _slew_departure("pin-free-tip", 4), _slew_departure("pin-free-tip", 8)
+    assert 1e-6 < four < 1e-5  # the geometric departure exists: the comparison is not of two zeros
+    assert abs(eight - four) <= 0.05 * four
+
+
+@pytest.mark.xfail(strict=True, reason="the cantilever bases' nonlinear equations depart from the physics in large "
+                   "motions (docs/model.md, 'Large motions in the cantilever bases'); fixed, this passes: then "
+                   "update the docs and remove the mark")
+def test_a_slews_departure_is_the_same_in_the_cantilever_tip_basis():
+    # measured: 9.3e-6 (2 modes) and 2.4e-5 (4 modes) against the pin-free-tip 2.7e-6, growing with the modes
+    reference = _slew_departure("pin-free-tip", 4)
+    for n in (2, 4):
+        assert abs(_slew_departure("cantilever-tip", n) - reference) <= 0.05 * reference
+
+
+def test_a_cantilever_slew_that_does_not_converge_says_to_take_a_pin_free_basis():
+    # the default model (16 cantilever-tip modes): the relaxation stalls within the first second of a 30 deg slew
+    with pytest.raises(response.ConvergenceError, match="or a pin-free basis: in the cantilever-tip basis"):
+        nonlinear_response(rb.BoomModel(rb.nominal()), G, W, amplitude=math.radians(30), duration=5, points=11)
+
+
 def test_rate_quantum_removes_the_rate_damping_of_small_motions(pinned4):
     """A quantum larger than twice the gimbal rate reads zero: the attitude loop keeps K_B alone and
     rings (undamped by the rate term); a tiny quantum changes nothing."""
