@@ -215,13 +215,15 @@ class _ForeshorteningMoments(NamedTuple):
 
     ``C0 = int F dm``, ``C1 = int l F dm``; ``T[b, j n + a] = int f_j F_ab dm``; ``Q`` on the packed
     pairs ``a <= b`` (rows) and ``j <= k`` (columns) of ``pairs``: ``sum_ab W_a W_b int F_ja F_kb dm`` is
-    ``((W_a W_b)[pairs] @ Q)[unpack]``.
+    ``((W_a W_b)[pairs] @ Q)[unpack]``; ``R`` on the same pairs: ``int (V^T F V) F_jk dm`` is
+    ``((V_a V_b)[pairs] @ R)[unpack]``.
     """
 
     C0: np.ndarray
     C1: np.ndarray
     T: np.ndarray
     Q: np.ndarray
+    R: np.ndarray
     pairs: tuple[np.ndarray, np.ndarray]
     unpack: np.ndarray
     m_B: float
@@ -413,8 +415,9 @@ class BoomDynamics:
         offset gimbal (``g1 != 0``) the ``beta``-gradient, the velocity terms and ``T_a`` are what
         keep the linearisation conservative and independent of the basis.  The velocity forces of
         the rest of :meth:`foreshortening_inertia` (its ``O(W^2)`` ``beta``-``W`` and ``W``-``W``
-        entries) are not included, so the nonlinear equations with foreshortening conserve the
-        Jacobi integral only to that order.
+        entries, the ``O(W^4)`` part of ``beta``-``beta``) are added by
+        :meth:`_foreshortening_velocity_forces`, so the equations are Lagrange's for the kinetic energy
+        ``nu^T inertia_matrix nu / 2``: they conserve the Jacobi integral (tests/test_model.py).
         """
         md, n, k = self.modes, self.n_modes, self.kappa
         W = q[..., 2:]
@@ -437,6 +440,48 @@ class BoomDynamics:
             (Ob**2)[..., None] * 0.5 * A_W - (Om * Ob * k * geo.h_w)[..., None] * G1W
             + (k * Om * geo.h_w * bd)[..., None] * G1W
         )
+        return out + self._foreshortening_velocity_forces(W, Wd, Ob) if self.foreshortening else out
+
+    def _foreshortening_velocity_forces(self, W, Wd, Ob) -> np.ndarray:
+        """The velocity forces of the rest of :meth:`foreshortening_inertia`, shape (..., N + 3).
+
+        That rest is ``T_r = Omega_b b(W) . W_dot + W_dot^T C(W) W_dot / 2 + Omega_b^2 (U_2 - U_0^2 / M_s) / 2``:
+        its ``beta``-``W`` entries ``b = int w F W dm - int u f dm + (U_0 P - (P . W) F_0 W) / M_s`` (also in
+        the ``theta`` row), its ``W``-``W`` entries ``C = int (F W)(F W)^T dm - F_0 W (F_0 W)^T / M_s`` and the
+        fourth-order part of its ``beta``-``beta`` entry (``U_0 = int u dm``, ``U_2 = int u^2 dm``,
+        ``F_0 = int F dm``; :meth:`foreshortening_inertia`).  None depends on ``theta`` or ``beta``, so the
+        forces are ``dT_r/dq - d/dt dT_r/dnu`` without the ``nu_dot`` terms (those are in
+        :meth:`inertia_matrix`):
+
+        * ``theta``, ``beta``: ``-W_dot^T (db/dW) W_dot - Omega_b d(U_2 - U_0^2/M_s)/dW . W_dot``, where
+          ``W_dot^T (db/dW) W_dot = int w (W_dot^T F W_dot) dm - (P . W)(W_dot^T F_0 W_dot) / M_s``;
+        * ``W``: ``Omega_b (db/dW^T - db/dW) W_dot - int (W_dot^T F W_dot) F W dm
+          + (W_dot^T F_0 W_dot) F_0 W / M_s + Omega_b^2 / 2 d(U_2 - U_0^2/M_s)/dW``.
+
+        They are of second order in ``W`` (times the rates squared) and vanish about a straight boom; left
+        out, the equations of motion were not those of a Lagrangian and the cantilever bases, which carry a
+        slew's root whip as large ``W``, gave a large motion a basis-dependent answer (docs/model.md, "Large
+        motions in the cantilever bases").  ``W``, ``W_dot``, ``Omega_b`` may be complex (complex step).
+        """
+        fm, n, Ms = self._foreshortening_moments, self.n_modes, self.M_s
+        iu = fm.pairs
+        Fw, C0Wd = _real_matmul(W, fm.C0), _real_matmul(Wd, fm.C0)
+        TW = _real_matmul(W, fm.T).reshape(*W.shape[:-1], n, n)  # int f_j (F W)_a dm at [j, a]
+        TWd = _real_matmul(Wd, fm.T).reshape(*Wd.shape[:-1], n, n)
+        FF = _real_matmul(W[..., iu[0]] * W[..., iu[1]], fm.Q)[..., fm.unpack]  # int (F W)(F W)^T dm
+        VF = _real_matmul(Wd[..., iu[0]] * Wd[..., iu[1]], fm.R)[..., fm.unpack]  # int (W_dot^T F W_dot) F dm
+        WdC0Wd = np.sum(Wd * C0Wd, axis=-1)
+        U0 = 0.5 * np.sum(W * Fw, axis=-1)
+        grad4 = (FF @ W[..., :, None])[..., 0] - (2 * U0 / Ms)[..., None] * Fw  # d(U_2 - U_0^2 / M_s) / dW
+        sF = np.sum(W * (TWd @ Wd[..., :, None])[..., 0], axis=-1)  # int w (W_dot^T F W_dot) dm
+        skew = 2 * ((TW @ Wd[..., :, None])[..., 0] - (Wd[..., None, :] @ TW)[..., 0, :]) + (2 / Ms) * (
+            Fw * (Wd @ fm.P)[..., None] - fm.P * np.sum(Fw * Wd, axis=-1)[..., None])
+        rigid = sF - (W @ fm.P) * WdC0Wd / Ms + Ob * np.sum(grad4 * Wd, axis=-1)
+        flexible = (Ob[..., None] * skew - (VF @ W[..., :, None])[..., 0] + (WdC0Wd / Ms)[..., None] * Fw
+                    + (0.5 * Ob**2)[..., None] * grad4)
+        out = np.zeros((*flexible.shape[:-1], n + 3), dtype=flexible.dtype)
+        out[..., 0] = out[..., 1] = -rigid
+        out[..., 2 : n + 2] = flexible
         return out
 
     def _second_moment(self, q):
@@ -722,18 +767,19 @@ class BoomDynamics:
         dm, ls = np.r_[m * weights, MT], np.r_[points, L]
         f, F = np.vstack([f, np.ones(n)]), np.concatenate([F, F_cum[-1:]])
         V = F.reshape(len(dm), n * n)
-        Q = ((V * dm[:, None]).T @ V).reshape(n, n, n, n)  # int F_ja F_kb dm at [j, a, k, b]
+        Q4 = ((V * dm[:, None]).T @ V).reshape(n, n, n, n)  # int F_ja F_kb dm at [j, a, k, b]
         # W W^T and F F^T are symmetric: on packed pairs a <= b (weight 2 off the diagonal), j <= k
         pairs = np.triu_indices(n)
         j, k = pairs
         a, b = j[:, None], k[:, None]
-        Q = (Q[j, a, k, b] + Q[j, b, k, a]) * np.where(a == b, 0.5, 1.0)  # [(a, b), (j, k)]
+        Q = (Q4[j, a, k, b] + Q4[j, b, k, a]) * np.where(a == b, 0.5, 1.0)  # [(a, b), (j, k)]
+        R = Q4[a, b, j, k] * np.where(a == b, 1.0, 2.0)  # [(a, b), (j, k)]: int F_ab F_jk dm
         unpack = np.zeros((n, n), dtype=int)
         unpack[pairs] = unpack[pairs[::-1]] = np.arange(len(j))
         return _ForeshorteningMoments(
             C0=np.einsum("p,pab->ab", dm, F), C1=np.einsum("p,p,pab->ab", dm, ls, F),
             T=np.einsum("p,pj,pab->bja", dm, f, F).reshape(n, n * n),
-            Q=Q, pairs=pairs, unpack=unpack, m_B=dm.sum(), S1=dm @ ls, P=dm @ f,
+            Q=Q, R=R, pairs=pairs, unpack=unpack, m_B=dm.sum(), S1=dm @ ls, P=dm @ f,
         )
 
     def inertia_matrix(self, q) -> np.ndarray:

@@ -50,10 +50,10 @@ iterate).  The stiff flexible modes cost nothing (their propagation is exact), s
 is set by the delay (``h = delay / m``) and by the remainder's hold at the fastest retained mode
 (``h omega_max <= 0.5`` by default).  Errors: the hold is second order in ``h`` on smooth signals and
 first order at each quantizer switch.  Default 16-mode model, the default attitude step over 2000 s,
-against the same at ``h = delay / 16``: 7e-8 of the peaks at the default step (0.0125 s; 2.2e-5 when
+against the same at ``h = delay / 16``: 6e-9 of the peaks at the default step (0.0125 s; 2.2e-5 when
 the delayed rate was held first-order: its kink at the torque step entered the rate filter's integral
-as a one-off ``O(h^2)`` error), 2.1e-6 at ``h = delay = 0.1 s`` in 1.6 s of computing (the default step:
-9.8 s); with ``r = 0`` and ``q = 0`` the integrator *is*
+as a one-off ``O(h^2)`` error), 2.0e-7 at ``h = delay = 0.1 s`` in 1.4 s of computing (the default step:
+12.5 s); with ``r = 0`` and ``q = 0`` the integrator *is*
 :func:`simulate` (tested to round-off), and against ``scipy.integrate.solve_ivp`` (DOP853,
 ``rtol = 1e-11``) on the nonlinear equations it agrees to 1e-7 of the motion (tested).  The window
 adapts (halved when the relaxation converges slowly, doubled when fast) and the plant is re-linearised
@@ -62,9 +62,9 @@ remainder stays second order.  Cost: about 3 us per step and sweep plus the batc
 (5 us per point); a 30 deg slew of the four-mode pinned-free-with-tip model over 2000 s takes about
 0.6 s.  In the cantilever bases the same slew needs some ten times the sweeps: a torque step at the
 joint whips the boom's root, which those shapes (zero slope at the root) carry as large, nearly
-cancelling ``beta`` and ``W`` motions, and the remainder's sensitivity grows with them; the answer
-of those bases departs from the physics in large motions, more with more modes (docs/model.md, "Large
-motions in the cantilever bases": use a pin-free basis).
+cancelling ``beta`` and ``W`` motions, and the remainder's sensitivity grows with them: the default
+16-mode model's 30 deg slew needs half its default step (docs/model.md, "Large motions in the cantilever
+bases").
 
 Linear against nonlinear (``tests/test_response.py``, notebook 05; four modes, the loops of
 :func:`reactionboom.tuning.tune_loops`, :func:`matching_linear` with the same delay line):
@@ -897,8 +897,9 @@ def _integrate(loop: _NonlinearLoop, w_ext: np.ndarray, *, rtol: float, window: 
                 continue
             hint = "try a smaller step"
             if modal_basis(loop.dyn.basis).boundary_condition.startswith("clamped"):  # zero root slope
-                hint += (f", or a pin-free basis: in the {loop.dyn.basis} basis a large motion's equations depart from "
-                         "the physics (docs/model.md, 'Large motions in the cantilever bases')")
+                hint += (f" (in the {loop.dyn.basis} basis a large motion's root whip can need half the default "
+                         "step; a pin-free basis converges at its own: docs/model.md, 'Large motions in the "
+                         "cantilever bases')")
             raise ConvergenceError(f"the nonlinear integrator did not converge at t = {k0 * loop.h:.6g} s "
                                    f"(window {W} steps); {hint}")
         scale = np.maximum(scale, np.max(np.abs(y), axis=0))

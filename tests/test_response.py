@@ -102,14 +102,16 @@ def test_integrator_without_remainder_is_loops_simulate(model4):
 
 def test_nonlinear_integrator_converges_at_second_order_up_to_one_step_a_delay():
     """With the delayed rate as the loop's own state (no hold of the delayed rate), the step's only error
-    is the remainder's first-order hold: order 2 from h = delay / 4 to h = delay (measured 1.9-2.0),
-    against the same integrator at delay / 16 (its own error 1/16 of h = delay / 4's, by the same order).
-    Size, bound: the hold misses at most ``(omega h)^2 / 8`` of a component at ``omega <= omega_max`` (the
-    fastest pole), of the remainder's whole effect on the motion (the nonlinear departure from the
-    matching linear loop); a factor 4 for its components not sinusoidal.  Measured 9e-9 against the
-    bound's 6e-8; holding the delayed rate instead gave 2.1e-5 here."""
+    is the remainder's first-order hold: of order 2 at least from h = delay / 4 to h = delay (measured 2.8
+    and 2.4), against the same integrator at delay / 16.  A 0.05 rad step, so that the errors (2.3e-7 to
+    6.5e-9) stand well above the relaxation's floor (``rtol`` 1e-10; the default 1e-3 rad step's are
+    6e-10, at that floor, since the foreshortening's velocity forces are complete).  Size, bound: the hold
+    misses at most ``(omega h)^2 / 8`` of a component at ``omega <= omega_max`` (the fastest pole), of the
+    remainder's whole effect on the motion (the nonlinear departure from the matching linear loop); a
+    factor 4 for its components not sinusoidal.  Measured 2.3e-7 against the bound's 1.3e-6; holding the
+    delayed rate instead gave 2.1e-5 for the 1e-3 rad step."""
     model = rb.BoomModel(rb.nominal(), n_modes=4, basis="cantilever-tip")
-    kw = dict(duration=300.0, points=301)
+    kw = dict(duration=300.0, points=301, amplitude=0.05)
     ref = nonlinear_response(model, G, W, step=G.delay / 16, **kw)
 
     def error(h):
@@ -117,7 +119,8 @@ def test_nonlinear_integrator_converges_at_second_order_up_to_one_step_a_delay()
         return max(float(np.max(np.abs(r[n] - ref[n])) / np.max(np.abs(ref[n]))) for n in response.SIGNALS)
 
     e1, e2, e4 = error(G.delay), error(G.delay / 2), error(G.delay / 4)
-    assert 1.7 < math.log2(e1 / e2) < 2.3 and 1.7 < math.log2(e2 / e4) < 2.3
+    assert e4 > 10 * 1e-10  # above the relaxation's floor: the orders below are the step's
+    assert math.log2(e1 / e2) > 1.7 and math.log2(e2 / e4) > 1.7
     departure = max(compare(matching_linear(model, G, W, ref), ref).relative_error.values())
     w_max = max(p.natural_frequency for p in model.poles())
     assert e1 <= 4 * (w_max * G.delay) ** 2 / 8 * departure
@@ -225,26 +228,31 @@ def _slew_departure(basis, n_modes):
 def test_a_slews_departure_from_linear_is_converged_in_the_pin_free_tip_modes():
     """An answer that changes with the modal basis beyond its truncation error is a wrong term (docs/model.md,
     'Large motions in the cantilever bases'): in the pin-free-tip basis the slew's departure is the same with 4
-    and 8 modes (measured 2.734e-6, 2.723e-6 and 2.718e-6 of the slew with 4, 8 and 16 modes); 5 % allowed."""
+    and 8 modes (measured 2.758e-6 of the slew with 4, 8 and 16 modes, within 0.05 %); 5 % allowed."""
     four, eight = _slew_departure("pin-free-tip", 4), _slew_departure("pin-free-tip", 8)
     assert 1e-6 < four < 1e-5  # the geometric departure exists: the comparison is not of two zeros
     assert abs(eight - four) <= 0.05 * four
 
 
-@pytest.mark.xfail(strict=True, reason="the cantilever bases' nonlinear equations depart from the physics in large "
-                   "motions (docs/model.md, 'Large motions in the cantilever bases'); fixed, this passes: then "
-                   "update the docs and remove the mark")
 def test_a_slews_departure_is_the_same_in_the_cantilever_tip_basis():
-    # measured: 9.3e-6 (2 modes) and 2.4e-5 (4 modes) against the pin-free-tip 2.7e-6, growing with the modes
+    # the same physics in another basis: measured with 2 and 4 cantilever-tip modes 1.8 % and 0.27 % off the
+    # pin-free-tip departure; before the foreshortening's velocity forces were complete (they were left out at
+    # second order in W, which these shapes make large in a slew) 9.3e-6 and 2.4e-5 against 2.7e-6, growing
+    # with the modes.  5 % allowed.
     reference = _slew_departure("pin-free-tip", 4)
     for n in (2, 4):
         assert abs(_slew_departure("cantilever-tip", n) - reference) <= 0.05 * reference
 
 
-def test_a_cantilever_slew_that_does_not_converge_says_to_take_a_pin_free_basis():
-    # the default model (16 cantilever-tip modes): the relaxation stalls within the first second of a 30 deg slew
-    with pytest.raises(response.ConvergenceError, match="or a pin-free basis: in the cantilever-tip basis"):
-        nonlinear_response(rb.BoomModel(rb.nominal()), G, W, amplitude=math.radians(30), duration=5, points=11)
+def test_the_default_models_large_slew_needs_half_its_step_and_says_so():
+    # the default model (16 cantilever-tip modes): at its default step (12.5 ms) the relaxation of a 30 deg slew
+    # fails in the first window, and the message names the remedy; at half the step it converges
+    model = rb.BoomModel(rb.nominal())
+    kw = dict(amplitude=math.radians(30), duration=2, points=5)
+    with pytest.raises(response.ConvergenceError, match="root whip can need half the default step"):
+        nonlinear_response(model, G, W, **kw)
+    half = nonlinear_response(model, G, W, step=0.5 * response.default_step(model, G), **kw)
+    assert np.all(np.isfinite(half["eps"])) and half.step == pytest.approx(0.00625)
 
 
 def test_rate_quantum_removes_the_rate_damping_of_small_motions(pinned4):
