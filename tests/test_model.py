@@ -356,6 +356,46 @@ def _integrals(dyn, x):
     return p @ qd - (T - V), p[0]
 
 
+def _five_point(f, x, e, h):
+    """Derivative of ``f`` at ``x`` along ``e``: the five-point rule, exact for polynomials of degree 4."""
+    return (-f(x + 2 * h * e) + 8 * f(x + h * e) - 8 * f(x - h * e) + f(x - 2 * h * e)) / (12 * h)
+
+
+@pytest.mark.parametrize("basis", ["cantilever-tip", "pin-free-tip"])
+def test_foreshortening_velocity_forces_are_lagranges_of_their_kinetic_energy(basis):
+    # Lagrange (Goldstein, ch. 1): the forces of T_r = Omega_b b(W) . W_dot + W_dot^T C(W) W_dot / 2
+    # + Omega_b^2 (U_2 - U_0^2 / M_s) / 2 (the rest of foreshortening_inertia) are dT_r/dq - d/dt dT_r/dnu without
+    # the nu_dot terms, here by nested five-point differences of T_r built from foreshortening_inertia itself.
+    # T_r is of degree 4 in W and 2 in nu, so the rule is exact; what is left is rounding, about eps / h^2 =
+    # 2e-12 of T_r's scale at h = 1e-2 (measured 1.5e-14 of the forces); bound 1e-10.
+    dyn = BoomDynamics(NOMINAL, n_modes=5, basis=basis)
+    n, nq, fm = dyn.n_modes, dyn.n_q, dyn._foreshortening_moments
+
+    def T_r(q, nu):
+        F = dyn.foreshortening_inertia(q)
+        W, Wd, Ob = q[2:], nu[2 : n + 2], nu[0] + nu[1]
+        U0 = 0.5 * W @ fm.C0 @ W
+        FF = ((W[fm.pairs[0]] * W[fm.pairs[1]]) @ fm.Q)[fm.unpack]
+        return (Ob * F[1, 2 : n + 2] @ Wd + 0.5 * Wd @ F[2 : n + 2, 2 : n + 2] @ Wd
+                + 0.5 * Ob**2 * (0.25 * W @ FF @ W - U0**2 / dyn.M_s))
+
+    rng = np.random.default_rng(0)
+    q = np.r_[0.3, -0.2, 0.05 * rng.standard_normal(n)]
+    nu = np.r_[0.7, -0.4, 0.3 * rng.standard_normal(n), 0.1]
+    q_dot = nu[:nq] - np.eye(nq)[0] * dyn.omega0
+    h, Eq, En = 1e-2, np.eye(nq), np.eye(n + 3)
+
+    def dT_dnu(qq):
+        return np.array([_five_point(lambda v: T_r(qq, v), nu, En[k], h) for k in range(n + 3)])
+
+    Q_ref = -sum(_five_point(dT_dnu, q, Eq[j], h) * q_dot[j] for j in range(nq))
+    Q_ref[:nq] += [_five_point(lambda x: T_r(x, nu), q, Eq[k], h) for k in range(nq)]
+    Q = dyn._foreshortening_velocity_forces(q[2:], nu[2 : n + 2], np.array(nu[0] + nu[1]))
+    assert np.max(np.abs(Q - Q_ref)) <= 1e-10 * np.max(np.abs(Q_ref))
+    # the theta and beta rows, 5.7e-4 of the largest here, to their own size too: the bound over that ratio
+    assert np.all(np.abs(Q[:2] - Q_ref[:2]) <= 2e-7 * np.abs(Q_ref[:2]))
+
+
 @pytest.mark.parametrize("orbit", [0.0, 5e-3])
 @pytest.mark.parametrize(("basis", "foreshortening"), [("pin-free", False), ("pin-free", True),
                                                        ("cantilever-tip", True)])
