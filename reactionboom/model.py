@@ -465,10 +465,9 @@ class BoomDynamics:
         """
         fm, n, Ms = self._foreshortening_moments, self.n_modes, self.M_s
         iu = fm.pairs
-        Fw, C0Wd = _real_matmul(W, fm.C0), _real_matmul(Wd, fm.C0)
-        TW = _real_matmul(W, fm.T).reshape(*W.shape[:-1], n, n)  # int f_j (F W)_a dm at [j, a]
+        Fw, TW, FF = self._foreshortening_products(W)
+        C0Wd = _real_matmul(Wd, fm.C0)
         TWd = _real_matmul(Wd, fm.T).reshape(*Wd.shape[:-1], n, n)
-        FF = _real_matmul(W[..., iu[0]] * W[..., iu[1]], fm.Q)[..., fm.unpack]  # int (F W)(F W)^T dm
         VF = _real_matmul(Wd[..., iu[0]] * Wd[..., iu[1]], fm.R)[..., fm.unpack]  # int (W_dot^T F W_dot) F dm
         WdC0Wd = np.sum(Wd * C0Wd, axis=-1)
         U0 = 0.5 * np.sum(W * Fw, axis=-1)
@@ -729,16 +728,12 @@ class BoomDynamics:
             return out
         fm, Ms = self._foreshortening_moments, self.M_s
         W = q[..., 2:]
-        batch = W.shape[:-1]
         geo = self._geometry(q)
-        Fw = _real_matmul(W, fm.C0)  # int_0^l f' w' dm
+        Fw, TW, FF = self._foreshortening_products(W)
         U0 = 0.5 * np.sum(Fw * W, axis=-1)  # int u dm
         U1 = 0.5 * np.sum(_real_matmul(W, fm.C1) * W, axis=-1)  # int l u dm
-        TW = _real_matmul(W, fm.T).reshape(*batch, n, n)  # sum_b T_jab W_b
         Uf = (TW @ W[..., :, None])[..., 0]  # 2 int u f_j dm
         Wfw = (W[..., None, :] @ TW)[..., 0, :]  # int w (F W)_j dm
-        iu = fm.pairs
-        FF = _real_matmul(W[..., iu[0]] * W[..., iu[1]], fm.Q)[..., fm.unpack]  # int (F W)(F W)^T dm
         U2 = 0.25 * np.sum((FF @ W[..., :, None])[..., 0] * W, axis=-1)  # int u^2 dm
         free = 1.0 - fm.m_B / Ms  # kappa, by the same rule
         bb = U2 - 2 * U1 + (2 * fm.S1 * U0 - U0**2) / Ms
@@ -750,6 +745,22 @@ class BoomDynamics:
         out[..., 1, 2 : n + 2] = out[..., 2 : n + 2, 1] = bW
         out[..., 0, 2 : n + 2] = out[..., 2 : n + 2, 0] = bW - (free * geo.h_l)[..., None] * Fw
         out[..., 2 : n + 2, 2 : n + 2] = FF - Fw[..., :, None] * Fw[..., None, :] / Ms
+        return out
+
+    def _foreshortening_products(self, W):
+        """``(F_0 W, TW, FF)`` of :meth:`foreshortening_inertia` and :meth:`_foreshortening_velocity_forces`:
+        ``int_0^l f' w' dm``, ``int f_j (F W)_a dm`` at ``[j, a]`` and ``int (F W)(F W)^T dm``, batched.  The
+        equations of motion ask for both at the same configurations (the mass matrix, then the forces), so
+        the last ones are kept: the same products, computed once (a third of the two's cost)."""
+        key = (W.shape, W.dtype.str, W.tobytes())
+        memo = self.__dict__.get("_products_memo")
+        if memo is not None and memo[0] == key:
+            return memo[1]
+        fm, n = self._foreshortening_moments, self.n_modes
+        iu = fm.pairs
+        out = (_real_matmul(W, fm.C0), _real_matmul(W, fm.T).reshape(*W.shape[:-1], n, n),
+               _real_matmul(W[..., iu[0]] * W[..., iu[1]], fm.Q)[..., fm.unpack])
+        self.__dict__["_products_memo"] = (key, out)
         return out
 
     @functools.cached_property

@@ -52,8 +52,8 @@ is set by the delay (``h = delay / m``) and by the remainder's hold at the faste
 first order at each quantizer switch.  Default 16-mode model, the default attitude step over 2000 s,
 against the same at ``h = delay / 16``: 6e-9 of the peaks at the default step (0.0125 s; 2.2e-5 when
 the delayed rate was held first-order: its kink at the torque step entered the rate filter's integral
-as a one-off ``O(h^2)`` error), 2.0e-7 at ``h = delay = 0.1 s`` in 1.4 s of computing (the default step:
-12.5 s); with ``r = 0`` and ``q = 0`` the integrator *is*
+as a one-off ``O(h^2)`` error), 2.0e-7 at ``h = delay = 0.1 s`` in 1.3 s of computing (the default step:
+11.2 s); with ``r = 0`` and ``q = 0`` the integrator *is*
 :func:`simulate` (tested to round-off), and against ``scipy.integrate.solve_ivp`` (DOP853,
 ``rtol = 1e-11``) on the nonlinear equations it agrees to 1e-7 of the motion (tested).  The window
 adapts (halved when the relaxation converges slowly, doubled when fast) and the plant is re-linearised
