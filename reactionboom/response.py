@@ -60,11 +60,10 @@ adapts (halved when the relaxation converges slowly, doubled when fast) and the 
 at a window's start once an angle has moved 1e-3 rad from the last linearisation point, so the
 remainder stays second order.  Cost: about 3 us per step and sweep plus the batched equations
 (5 us per point); a 30 deg slew of the four-mode pinned-free-with-tip model over 2000 s takes about
-0.6 s.  In the cantilever bases the same slew needs some ten times the sweeps: a torque step at the
-joint whips the boom's root, which those shapes (zero slope at the root) carry as large, nearly
-cancelling ``beta`` and ``W`` motions, and the remainder's sensitivity grows with them: the default
-16-mode model's 30 deg slew needs half its default step (docs/model.md, "Large motions in the cantilever
-bases").
+1.4 s, and as many sweeps with four cantilever-tip modes.  A torque step at the joint whips the boom's
+root, which the cantilever shapes (zero slope at the root) carry as large, nearly cancelling ``beta``
+and ``W`` motions, and the remainder's sensitivity grows with them: the default 16-mode model's 30 deg
+slew needs half its default step (docs/model.md, "Large motions in the cantilever bases").
 
 Linear against nonlinear (``tests/test_response.py``, notebook 05; four modes, the loops of
 :func:`reactionboom.tuning.tune_loops`, :func:`matching_linear` with the same delay line):

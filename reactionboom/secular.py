@@ -294,7 +294,7 @@ class RankOneFamily:
         """Newton corrections ``q(z) / q'(z)`` for roots ``z`` at gains ``x, y`` (1-D, one each), of
         ``q(s) / s^zeros`` with ``zeros`` roots at the origin deflated (a number, or one per root)."""
         W = np.subtract(z[:, None], self.lam[None, :])
-        np.reciprocal(W, out=W)  # in place: 5x faster than into a fresh array at 2,000 roots (measured)
+        np.reciprocal(W, out=W)  # in place: one temporary fewer
         F = W @ self._residues_and_ones
         np.multiply(W, W, out=W)
         G = W @ self._residues  # -f' = k^T (s I - A_0)^-2 b

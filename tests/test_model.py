@@ -366,8 +366,9 @@ def test_foreshortening_velocity_forces_are_lagranges_of_their_kinetic_energy(ba
     # Lagrange (Goldstein, ch. 1): the forces of T_r = Omega_b b(W) . W_dot + W_dot^T C(W) W_dot / 2
     # + Omega_b^2 (U_2 - U_0^2 / M_s) / 2 (the rest of foreshortening_inertia) are dT_r/dq - d/dt dT_r/dnu without
     # the nu_dot terms, here by nested five-point differences of T_r built from foreshortening_inertia itself.
-    # T_r is of degree 4 in W and 2 in nu, so the rule is exact; what is left is rounding, about eps / h^2 =
-    # 2e-12 of T_r's scale at h = 1e-2 (measured 1.5e-14 of the forces); bound 1e-10.
+    # T_r is of degree 4 in W and 2 in nu, so the rule is exact; what is left is rounding: the nested rules'
+    # weights (1.5 a level) on values each within eps |T_r|, over h^2 -- 2.25 eps |T_r| / h^2 in every entry,
+    # 1e2 of it allowed (measured 1.5e-14 of the largest force, 1e-11 of the theta and beta rows).
     dyn = BoomDynamics(NOMINAL, n_modes=5, basis=basis)
     n, nq, fm = dyn.n_modes, dyn.n_q, dyn._foreshortening_moments
 
@@ -391,9 +392,9 @@ def test_foreshortening_velocity_forces_are_lagranges_of_their_kinetic_energy(ba
     Q_ref = -sum(_five_point(dT_dnu, q, Eq[j], h) * q_dot[j] for j in range(nq))
     Q_ref[:nq] += [_five_point(lambda x: T_r(x, nu), q, Eq[k], h) for k in range(nq)]
     Q = dyn._foreshortening_velocity_forces(q[2:], nu[2 : n + 2], np.array(nu[0] + nu[1]))
-    assert np.max(np.abs(Q - Q_ref)) <= 1e-10 * np.max(np.abs(Q_ref))
-    # the theta and beta rows, 5.7e-4 of the largest here, to their own size too: the bound over that ratio
-    assert np.all(np.abs(Q[:2] - Q_ref[:2]) <= 2e-7 * np.abs(Q_ref[:2]))
+    assert np.max(np.abs(Q - Q_ref)) <= 1e-10 * np.max(np.abs(Q_ref))  # looser: the bound below is ~5e-12 of it
+    # every entry, the theta and beta rows (5.7e-4 of the largest here) included, to the rounding bound
+    assert np.all(np.abs(Q - Q_ref) <= 1e2 * 2.25 * np.finfo(float).eps * abs(T_r(q, nu)) / h**2)
 
 
 @pytest.mark.parametrize("orbit", [0.0, 5e-3])

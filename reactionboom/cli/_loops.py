@@ -31,8 +31,8 @@ from ._design import (
 #: Parameters each ``--loop`` may run over (besides the plant's).
 LOOP_PARAMETERS = {"gimbal": ("K_B", "D_B", "delay"), "wheel": ("K_W", "D_W")}
 #: The root locus's parameters (:data:`reactionboom.locus.PARAMETERS`, :data:`~reactionboom.locus.PLANT_PARAMETERS`),
-#: named here so that a wrong ``--param`` is refused before python-control is imported (tests/test_cli_loops.py
-#: checks they agree).
+#: named here so that a wrong ``--param`` is refused before python-control is imported
+#: (tests/test_lazy_control.py checks they agree).
 PLANT_PARAMETERS = ("tip_mass", "boom_length", "vehicle_inertia")
 PARAMETERS = ("K_B", "D_B", "K_W", "D_W", "delay", *PLANT_PARAMETERS)
 DEFAULT_PARAMETER = {"gimbal": "D_B", "wheel": "K_W"}
