@@ -210,20 +210,31 @@ def _real_matmul(x, a):
     return x @ a
 
 
+def _pair_products(x, pairs):
+    """``x_a x_b`` on the packed pairs ``a <= b`` (``pairs``), shape (..., n (n + 1) / 2); ``np.take`` gathers
+    them several times faster than fancy indexing."""
+    return np.take(x, pairs[0], axis=-1) * np.take(x, pairs[1], axis=-1)
+
+
+def _unpacked(y, unpack):
+    """The symmetric (..., n, n) whose packed pairs are ``y`` (..., n (n + 1) / 2): ``y[..., unpack]``."""
+    return np.take(y, unpack.ravel(), axis=-1).reshape(*y.shape[:-1], *unpack.shape)
+
+
 class _ForeshorteningMoments(NamedTuple):
     """Moments of ``F(l) = int_0^l f' f'^T`` over boom and tip, and the rule's own ``m_B, S_1, P``.
 
     ``C0 = int F dm``, ``C1 = int l F dm``; ``T[b, j n + a] = int f_j F_ab dm``; ``Q`` on the packed
     pairs ``a <= b`` (rows) and ``j <= k`` (columns) of ``pairs``: ``sum_ab W_a W_b int F_ja F_kb dm`` is
-    ``((W_a W_b)[pairs] @ Q)[unpack]``; ``R`` on the same pairs: ``int (V^T F V) F_jk dm`` is
-    ``((V_a V_b)[pairs] @ R)[unpack]``.
+    ``((W_a W_b)[pairs] @ Q)[unpack]``; ``R = (R_u, R_v)`` on the same pairs: ``int (V^T F V) F_jk dm`` is
+    ``((V_a V_b)[pairs] @ R_u @ R_v)[unpack]`` (a factorisation to round-off: ``_foreshortening_moments``).
     """
 
     C0: np.ndarray
     C1: np.ndarray
     T: np.ndarray
     Q: np.ndarray
-    R: np.ndarray
+    R: tuple[np.ndarray, np.ndarray]
     pairs: tuple[np.ndarray, np.ndarray]
     unpack: np.ndarray
     m_B: float
@@ -464,14 +475,14 @@ class BoomDynamics:
         motions in the cantilever bases").  ``W``, ``W_dot``, ``Omega_b`` may be complex (complex step).
         """
         fm, n, Ms = self._foreshortening_moments, self.n_modes, self.M_s
-        iu = fm.pairs
-        Fw, TW, FF = self._foreshortening_products(W)
+        Fw, TW, _, FFW = self._foreshortening_products(W)
         C0Wd = _real_matmul(Wd, fm.C0)
         TWd = _real_matmul(Wd, fm.T).reshape(*Wd.shape[:-1], n, n)
-        VF = _real_matmul(Wd[..., iu[0]] * Wd[..., iu[1]], fm.R)[..., fm.unpack]  # int (W_dot^T F W_dot) F dm
+        VF = _unpacked(_real_matmul(_real_matmul(_pair_products(Wd, fm.pairs), fm.R[0]), fm.R[1]), fm.unpack)
+        # ... int (W_dot^T F W_dot) F dm
         WdC0Wd = np.sum(Wd * C0Wd, axis=-1)
         U0 = 0.5 * np.sum(W * Fw, axis=-1)
-        grad4 = (FF @ W[..., :, None])[..., 0] - (2 * U0 / Ms)[..., None] * Fw  # d(U_2 - U_0^2 / M_s) / dW
+        grad4 = FFW - (2 * U0 / Ms)[..., None] * Fw  # d(U_2 - U_0^2 / M_s) / dW
         sF = np.sum(W * (TWd @ Wd[..., :, None])[..., 0], axis=-1)  # int w (W_dot^T F W_dot) dm
         skew = 2 * ((TW @ Wd[..., :, None])[..., 0] - (Wd[..., None, :] @ TW)[..., 0, :]) + (2 / Ms) * (
             Fw * (Wd @ fm.P)[..., None] - fm.P * np.sum(Fw * Wd, axis=-1)[..., None])
@@ -539,17 +550,12 @@ class BoomDynamics:
         )
         grad[..., 1] = gg(dS_beta, vert)
         MW = W @ md.mass
-        # d S / d W_k: (..., N, 2, 2); S_1 and S_2 depend on W through the foreshortening
-        gw_r = (_sym(g, e_w) - _sym(e_w, r_m) / self.M_s)[..., None, :, :]
-        gl_r = (_sym(g, e_l) - _sym(e_l, r_m) / self.M_s)[..., None, :, :]
-        dS_W = (
-            md.P[:, None, None] * gw_r
-            - mo.G1W[..., :, None, None] * gl_r
-            - 2 * mo.G2W[..., :, None, None] * _outer(e_l, e_l)[..., None, :, :]
-            + md.R[:, None, None] * _sym(e_l, e_w)[..., None, :, :]
-            + 2 * MW[..., :, None, None] * _outer(e_w, e_w)[..., None, :, :]
-        )
-        grad[..., 2 : n + 2] += gg(dS_W, vert[..., None, :])
+        # d S / d W_k = P_k gw_r - G1W_k gl_r - 2 G2W_k e_l e_l^T + R_k sym(e_l, e_w) + 2 MW_k e_w e_w^T (S_1 and
+        # S_2 depend on W through the foreshortening); gg is linear, so it is taken of the five 2 x 2 matrices
+        gw_r = gg(_sym(g, e_w) - _sym(e_w, r_m) / self.M_s, vert)[..., None]
+        gl_r = gg(_sym(g, e_l) - _sym(e_l, r_m) / self.M_s, vert)[..., None]
+        ll, lw, ww = (gg(S_k, vert)[..., None] for S_k in (_outer(e_l, e_l), _sym(e_l, e_w), _outer(e_w, e_w)))
+        grad[..., 2 : n + 2] += (md.P * gw_r - mo.G1W * gl_r - 2 * mo.G2W * ll + md.R * lw + 2 * MW * ww)
         return grad
 
     def generalized_forces(self, q, u) -> np.ndarray:
@@ -724,43 +730,55 @@ class BoomDynamics:
         q = np.asarray(q)
         n = self.n_modes
         out = np.zeros((*q.shape[:-1], n + 3, n + 3), dtype=np.result_type(q, float))
-        if not self.foreshortening:
-            return out
-        fm, Ms = self._foreshortening_moments, self.M_s
+        return self._add_foreshortening_inertia(q, out) if self.foreshortening else out
+
+    def _add_foreshortening_inertia(self, q, out) -> np.ndarray:
+        """``out += foreshortening_inertia(q)``, in place (each entry's sum rounded as in ``out + F``), and
+        ``out``: :meth:`inertia_matrix` adds it to the mass matrix without forming it on its own (one
+        ``(..., N + 3, N + 3)`` array less a call)."""
+        n, fm, Ms = self.n_modes, self._foreshortening_moments, self.M_s
         W = q[..., 2:]
         geo = self._geometry(q)
-        Fw, TW, FF = self._foreshortening_products(W)
+        Fw, TW, FF, FFW = self._foreshortening_products(W)
         U0 = 0.5 * np.sum(Fw * W, axis=-1)  # int u dm
         U1 = 0.5 * np.sum(_real_matmul(W, fm.C1) * W, axis=-1)  # int l u dm
         Uf = (TW @ W[..., :, None])[..., 0]  # 2 int u f_j dm
         Wfw = (W[..., None, :] @ TW)[..., 0, :]  # int w (F W)_j dm
-        U2 = 0.25 * np.sum((FF @ W[..., :, None])[..., 0] * W, axis=-1)  # int u^2 dm
+        U2 = 0.25 * np.sum(FFW * W, axis=-1)  # int u^2 dm
         free = 1.0 - fm.m_B / Ms  # kappa, by the same rule
         bb = U2 - 2 * U1 + (2 * fm.S1 * U0 - U0**2) / Ms
         cw = free * geo.h_w * U0
-        out[..., 0, 0] = bb - 2 * cw
-        out[..., 0, 1] = out[..., 1, 0] = bb - cw
-        out[..., 1, 1] = bb
+        out[..., 0, 0] += bb - 2 * cw
+        bc = bb - cw
+        out[..., 0, 1] += bc
+        out[..., 1, 0] += bc
+        out[..., 1, 1] += bb
         bW = Wfw - 0.5 * Uf + (U0[..., None] * fm.P - (W @ fm.P)[..., None] * Fw) / Ms
-        out[..., 1, 2 : n + 2] = out[..., 2 : n + 2, 1] = bW
-        out[..., 0, 2 : n + 2] = out[..., 2 : n + 2, 0] = bW - (free * geo.h_l)[..., None] * Fw
-        out[..., 2 : n + 2, 2 : n + 2] = FF - Fw[..., :, None] * Fw[..., None, :] / Ms
+        out[..., 1, 2 : n + 2] += bW
+        out[..., 2 : n + 2, 1] += bW
+        bW -= (free * geo.h_l)[..., None] * Fw
+        out[..., 0, 2 : n + 2] += bW
+        out[..., 2 : n + 2, 0] += bW
+        WW = np.multiply(Fw[..., :, None], Fw[..., None, :])  # FF - Fw Fw^T / M_s, without temporaries
+        WW /= Ms
+        np.subtract(FF, WW, out=WW)
+        out[..., 2 : n + 2, 2 : n + 2] += WW
         return out
 
     def _foreshortening_products(self, W):
-        """``(F_0 W, TW, FF)`` of :meth:`foreshortening_inertia` and :meth:`_foreshortening_velocity_forces`:
-        ``int_0^l f' w' dm``, ``int f_j (F W)_a dm`` at ``[j, a]`` and ``int (F W)(F W)^T dm``, batched.  The
-        equations of motion ask for both at the same configurations (the mass matrix, then the forces), so
-        the last ones are kept: the same products, computed once (the default model's nonlinear response at
-        one step a delay: 1.43 s to 1.27 s per 2000 s)."""
+        """``(F_0 W, TW, FF, FF W)`` of :meth:`foreshortening_inertia` and :meth:`_foreshortening_velocity_forces`:
+        ``int_0^l f' w' dm``, ``int f_j (F W)_a dm`` at ``[j, a]``, ``int (F W)(F W)^T dm`` and that times ``W``,
+        batched.  The equations of motion ask for both at the same configurations (the mass matrix, then the
+        forces), so the last ones are kept: the same products, computed once (the default model's nonlinear
+        response at one step a delay: 1.43 s to 1.27 s per 2000 s)."""
         key = (W.shape, W.dtype.str, W.tobytes())
         memo = self.__dict__.get("_products_memo")
         if memo is not None and memo[0] == key:
             return memo[1]
         fm, n = self._foreshortening_moments, self.n_modes
-        iu = fm.pairs
-        out = (_real_matmul(W, fm.C0), _real_matmul(W, fm.T).reshape(*W.shape[:-1], n, n),
-               _real_matmul(W[..., iu[0]] * W[..., iu[1]], fm.Q)[..., fm.unpack])
+        FF = _unpacked(_real_matmul(_pair_products(W, fm.pairs), fm.Q), fm.unpack)
+        out = (_real_matmul(W, fm.C0), _real_matmul(W, fm.T).reshape(*W.shape[:-1], n, n), FF,
+               (FF @ W[..., :, None])[..., 0])
         self.__dict__["_products_memo"] = (key, out)
         return out
 
@@ -785,7 +803,12 @@ class BoomDynamics:
         j, k = pairs
         a, b = j[:, None], k[:, None]
         Q = (Q4[j, a, k, b] + Q4[j, b, k, a]) * np.where(a == b, 0.5, 1.0)  # [(a, b), (j, k)]
-        R = Q4[a, b, j, k] * np.where(a == b, 1.0, 2.0)  # [(a, b), (j, k)]: int F_ab F_jk dm
+        # R = diag(w) S, S[(a, b), (j, k)] = int F_ab F_jk dm: a Gram matrix of the smooth F(l), numerically of low
+        # rank (32 of 136 for 16 cantilever-tip modes); kept as its eigenvalues above eps of the largest, whose
+        # discarded rest moves x @ R by less than its own rounding (136 eps ||x|| ||R||): half the products
+        lam, U = np.linalg.eigh(Q4[a, b, j, k])
+        keep = lam > np.finfo(float).eps * lam[-1]
+        R = (np.where(j == k, 1.0, 2.0)[:, None] * U[:, keep] * lam[keep], U[:, keep].T)
         unpack = np.zeros((n, n), dtype=int)
         unpack[pairs] = unpack[pairs[::-1]] = np.arange(len(j))
         return _ForeshorteningMoments(
@@ -798,7 +821,8 @@ class BoomDynamics:
         """The mass matrix of the equations of motion, ``mass_matrix(q) + foreshortening_inertia(q)``:
         the Gram matrix of the foreshortened boom's velocity fields (positive definite), shape
         ``(..., N + 3, N + 3)`` for configurations ``q`` of shape ``(..., N + 2)`` (real or complex)."""
-        return self.mass_matrix(q) + self.foreshortening_inertia(q)
+        M = self.mass_matrix(q)
+        return self._add_foreshortening_inertia(np.asarray(q), M) if self.foreshortening else M
 
     @functools.cached_property
     def _quadrature(self):

@@ -406,8 +406,9 @@ def test_nonlinear_model_conserves_energy_and_momentum(orbit, basis, foreshorten
     # vehicle tumbles through turns over 20 first-mode periods.  With the foreshortening the kinetic energy
     # is nu^T inertia_matrix nu / 2: conserved only since its velocity forces are complete (before: a drift
     # of 7.4e-6 and 1.7e-4 in the pin-free basis, and the cantilever-tip one, whose W is large here, blew up).
-    # Measured 1e-16 to 5e-15 pin-free, 7e-13 and 2.5e-11 cantilever-tip (its mass matrix's condition, ~1e9);
-    # bound 1e-10, ten times the integrator's rtol.
+    # Measured 1e-16 to 7e-15 pin-free, 2.1e-12 and 4.8e-11 cantilever-tip (its mass matrix's condition, ~1e9;
+    # 7e-13 and 2.5e-11 before a rounding-level change of the forces, and the same at rtol 1e-12 and 1e-13: a
+    # rounding floor of its equations, not the integrator's error); bound 1e-10, ten times the integrator's rtol.
     config = scaled(NOMINAL, orbit=orbit, damping=0.0)
     dyn = BoomDynamics(config, n_modes=2, basis=basis, foreshortening=foreshortening)
     nq = dyn.n_q
