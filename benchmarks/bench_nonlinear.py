@@ -2,17 +2,19 @@
 
 ``reactionboom step --nonlinear --duration 2000`` in Python: the default 16-mode model and loops, the
 default 1e-3 rad attitude step, 4001 samples.  Printed, in one process: CPU time (``time.process_time``:
-the machine may be shared) and relaxation sweeps at the default step (``h omega_max <= 0.5``, 12.5 ms)
-and at one step per pick-off delay (0.1 s), the error of each (the largest difference of any signal
-against the same integrator at ``delay / 16``, relative to the signal's peak; the integrator converges
-at order 2, tests/test_response.py), and the ratio of the two times.  Also the linear loop with the
-exact delay (``simulate``) at one and eight steps per delay against the converged response.
+the machine may be shared; the least of a few runs) and relaxation sweeps at the default step
+(``h omega_max <= 0.5``, 12.5 ms) and at one step per pick-off delay (0.1 s), the error of each (the largest
+difference of any signal against the same integrator at ``delay / 16``, relative to the signal's peak; the
+integrator converges at order 2, tests/test_response.py), and the ratio of the two times; one step a delay
+at ``rtol = 1e-9`` (the relaxation's tolerance; the error is the step's); each time against the previous
+integrator's (below).  Also the linear loop with the exact delay (``simulate``) at one and eight steps per
+delay against the converged response.
 
 The previous integrator (the delayed rate held first-order between samples, before the delayed state)
 took 10.3-10.7 s at the default step with an error of 2.2e-5, and was 2.0e-3 off at 0.1 s
 (docs/performance.md, section 4).
 
-Run: ``OPENBLAS_NUM_THREADS=1 python benchmarks/bench_nonlinear.py`` (about 1.5 minutes).
+Run: ``OPENBLAS_NUM_THREADS=1 python benchmarks/bench_nonlinear.py`` (about 2 minutes).
 """
 
 import time
@@ -25,17 +27,22 @@ from reactionboom.loops import DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP
 from reactionboom.response import SIGNALS, default_step, nonlinear_response
 
 DURATION, POINTS = 2000.0, 4001
+REPEAT = {"default step": 2, "one step a delay": 5}  # CPU time: the least of these runs
 
 
 def error(resp, ref) -> float:
     return max(float(np.max(np.abs(resp[n] - ref[n])) / max(np.max(np.abs(ref[n])), 1e-300)) for n in SIGNALS)
 
 
-def run(model, step):
-    start = time.process_time()
-    resp = nonlinear_response(model, DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP, duration=DURATION, points=POINTS,
-                              step=step)
-    return resp, time.process_time() - start
+def run(model, step, repeat=1, rtol=1e-10):
+    """The response and its CPU time, the least of ``repeat`` runs (the machine's noise is one-sided)."""
+    seconds = []
+    for _ in range(repeat):
+        start = time.process_time()
+        resp = nonlinear_response(model, DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP, duration=DURATION, points=POINTS,
+                                  step=step, rtol=rtol)
+        seconds.append(time.process_time() - start)
+    return resp, min(seconds)
 
 
 def main():
@@ -46,13 +53,18 @@ def main():
     print(f"nonlinear response, {model.n_modes} {model.basis} modes, {DURATION:g} s, default loops and attitude step")
     times = {}
     for name, step in (("default step", default_step(model, DEFAULT_GIMBAL_LOOP)), ("one step a delay", tau)):
-        resp, seconds = run(model, step)
+        resp, seconds = run(model, step, repeat=REPEAT[name])
         times[name] = seconds
         sweeps = resp.method.split(", ")[3]
         print(f"  {name:16s} h = {resp.step:.4g} s: {seconds:6.2f} s CPU, {sweeps}, "
               f"error {error(resp, ref):.2e}")
     ratio = times["default step"] / times["one step a delay"]
     print(f"  one step a delay is {ratio:.1f}x faster than the default step")
+    resp, seconds = run(model, tau, repeat=REPEAT["one step a delay"], rtol=1e-9)
+    print(f"  one step a delay, rtol 1e-9: {seconds:6.2f} s CPU, {resp.method.split(', ')[3]}, "
+          f"error {error(resp, ref):.2e}")
+    for name, now in (*times.items(), ("one step a delay, rtol 1e-9", seconds)):
+        print(f"  {name}: {10.3 / now:.1f}-{10.7 / now:.1f}x faster than the previous integrator (10.3-10.7 s)")
     t = np.linspace(0.0, DURATION, POINTS)
     out = {m: np.asarray(simulate(model, t, DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP, inputs={"theta_c": 1e-3},
                                   steps_per_delay=m).outputs) for m in (32, 8, 1)}

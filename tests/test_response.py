@@ -244,15 +244,26 @@ def test_a_slews_departure_is_the_same_in_the_cantilever_tip_basis():
         assert abs(_slew_departure("cantilever-tip", n) - reference) <= 0.05 * reference
 
 
-def test_the_default_models_large_slew_needs_half_its_step_and_says_so():
-    # the default model (16 cantilever-tip modes): at its default step (12.5 ms) the relaxation of a 30 deg slew
-    # fails in the first window, and the message names the remedy; at half the step it converges
+def test_the_default_models_large_slew_runs_at_its_default_step_at_the_round_off_floor():
+    # The default model (16 cantilever-tip modes, mass matrix condition ~1e9): a 30 deg slew's sweeps contract
+    # (by ~1e3 a sweep) to 1e-10..2e-9 of the outputs and stall there, above rtol = 1e-10; they failed before
+    # ROUND_OFF_LIMIT (at 12.5 ms, and at 6.25 ms once rounding changed).  Accepted at that floor, the departure
+    # from the linear loop is the basis-independent one: within 5 % of 4 pin-free-tip modes' (measured 0.15 %),
+    # as the other bases in the two tests above -- a wrong acceptance would show as a departure of its own.
     model = rb.BoomModel(rb.nominal())
-    kw = dict(amplitude=math.radians(30), duration=2, points=5)
-    with pytest.raises(response.ConvergenceError, match="root whip can need half the default step"):
-        nonlinear_response(model, G, W, **kw)
-    half = nonlinear_response(model, G, W, step=0.5 * response.default_step(model, G), **kw)
-    assert np.all(np.isfinite(half["eps"])) and half.step == pytest.approx(0.00625)
+    nl = nonlinear_response(model, G, W, amplitude=math.radians(30), duration=100, points=201)
+    assert nl.step == response.default_step(model, G) and "windows at the round-off floor" in nl.method
+    reference = _slew_departure("pin-free-tip", 4)
+    assert abs(compare(matching_linear(model, G, W, nl), nl).attitude_error - reference) <= 0.05 * reference
+
+
+def test_a_relaxation_that_does_not_converge_is_refused():
+    # a reversed attitude gain tumbles the craft; the sweeps stop converging (the windows halve down to 2 steps)
+    # and the integrator says where, instead of returning a response
+    model = rb.BoomModel(rb.nominal(), n_modes=2, basis="pin-free-tip")
+    with pytest.raises(response.ConvergenceError, match=r"did not converge at t = [0-9.]+ s \(window 2 steps\)"):
+        nonlinear_response(model, dataclasses.replace(G, K_B=-100 * G.K_B), W, amplitude=math.radians(30),
+                           duration=2000, points=11)
 
 
 def test_rate_quantum_removes_the_rate_damping_of_small_motions(pinned4):
