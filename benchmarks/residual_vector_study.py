@@ -9,8 +9,8 @@ the tilted Hill-frame referee (``reactionboom.fem.tilted``, 80 elements: its mes
 on these poles), orbit on, ``g1 = 3 ft``, no structural damping, both loops closed (no delay or filters):
 
 * the package's two 16-mode models (``cantilever-tip``, the default; ``pin-free-tip``);
-* two Ritz reductions of the referee itself: its first 18 gimbal-free modes (2 librations, 16
-  flexible; the exact counterpart of the artefact-free basis) and the same plus one residual-flexibility
+* Ritz reductions of the referee itself: its first 18 gimbal-free modes (2 librations, 16 flexible; the
+  exact counterpart of the artefact-free basis), and its first 18, 22 and 26 plus one residual-flexibility
   vector (the static response to the gimbal torque less its part in those modes: "modal truncation
   augmentation").  These show what a residual vector would buy before it is built into the model.
 
@@ -37,6 +37,7 @@ ELEMENTS = 80
 BAND = 2 * math.pi * 3.3  # rad/s
 SLOW = 0.05  # 1/s
 MATCH = 1e-3
+EXACT = (18, 22, 26)  # gimbal-free modes kept exactly (2 librations and 16, 20, 24 flexible) beside a residual
 
 
 def satellite():
@@ -79,10 +80,12 @@ def main():
     e_theta = np.eye(M.shape[0])[0]
     I_w = config.wheel.inertia
     _, Phi = linalg.eigh(K, M)  # M-orthonormal gimbal-free modes (Coriolis left out)
-    modes = Phi[:, :18]  # 2 librations + 16 flexible
-    residual = linalg.solve(K, e_eps)
-    residual -= modes @ (modes.T @ (M @ residual))
-    ritz = {"referee: 18 free modes": modes, "referee: 18 free modes + residual": np.c_[modes, residual]}
+    ritz = {"referee: 18 free modes": Phi[:, :18]}  # 2 librations + 16 flexible
+    for k in EXACT:  # k gimbal-free modes and the residual-flexibility vector of the rest
+        modes = Phi[:, :k]
+        residual = linalg.solve(K, e_eps)
+        residual -= modes @ (modes.T @ (M @ residual))
+        ritz[f"referee: {k} free modes + residual"] = np.c_[modes, residual]
 
     free0, locked0 = free_and_locked(M, K, e_eps)
     print(f"open loop, orbit on, g1 = 3 ft; referee {ELEMENTS} elements")
@@ -92,8 +95,8 @@ def main():
         f_err = np.abs(free[2:18] - free0[2:18]) / free0[2:18]
         l_err = np.abs(locked[1:17] - locked0[1:17]) / locked0[1:17]
         print(f"  {name:34s} resonances 1-16 within {f_err.max():.0e}; antiresonances 1-16 {l_err.min():.0e} to "
-              f"{l_err.max():.0e}; top resonance {free[-1] / (2 * math.pi):.2f} Hz (referee's 17th "
-              f"{free0[18] / (2 * math.pi):.2f})")
+              f"{l_err.max():.0e}; top resonance {free[-1] / (2 * math.pi):.2f} Hz (the referee's next "
+              f"{free0[len(free) - 1] / (2 * math.pi):.2f})")
     for which in ("default", "design"):
         gimbal, wheel = loops(which)
         ref = second_order_closed_loop_poles(M, G, K, e_theta, e_eps, I_w, gimbal, wheel)
