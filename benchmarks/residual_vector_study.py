@@ -12,13 +12,19 @@ on these poles), orbit on, ``g1 = 3 ft``, no structural damping, both loops clos
 * Ritz reductions of the referee itself: its first 18 gimbal-free modes (2 librations, 16 flexible; the
   exact counterpart of the artefact-free basis), and its first 18, 22 and 26 plus one residual-flexibility
   vector (the static response to the gimbal torque less its part in those modes: "modal truncation
-  augmentation").  These show what a residual vector would buy before it is built into the model.
+  augmentation").  These show what a residual vector would buy before it is built into the model;
+* the package's own model with such a basis, built here (not registered in the package): the first
+  ``k`` pinned-free-with-tip shapes and one residual shape, the boom part of the static response to the
+  gimbal torque less its part in the first ``k + 2`` gimbal-free modes, computed in 48 clamped-free-with-tip
+  shapes (whose free root curvature carries a root moment's static deflection; the pinned-free shapes
+  converge to it only like ``1 / n``).  For it also the unfiltered delay limit (``max_rate_gain``, nominal
+  satellite) at 0.1 s and 0.5 s, against 30 pin-free-tip modes, and the default integrator step.
 
 Printed per model: the worst relative error of the closed-loop slow poles (below 0.05 1/s) and of the
 closed-loop flexible poles below 3.3 Hz, the poles of the model with no referee pole within 1e-3, and
 for the Ritz reductions the open-loop resonances and antiresonances against the referee.
 
-Run: ``OPENBLAS_NUM_THREADS=1 python benchmarks/residual_vector_study.py`` (about 10 s).
+Run: ``OPENBLAS_NUM_THREADS=1 python benchmarks/residual_vector_study.py`` (about 40 s).
 """
 
 import dataclasses
@@ -28,9 +34,13 @@ import numpy as np
 from scipy import linalg
 
 import reactionboom as rb
+from reactionboom import beam
 from reactionboom.fem import tilted
 from reactionboom.fem.tilted import second_order_closed_loop_poles
+from reactionboom.locus import max_rate_gain
 from reactionboom.loops import DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP, GimbalLoop, WheelLoop, closed_loop
+from reactionboom.model import BoomDynamics
+from reactionboom.response import default_step
 
 FT = 0.3048
 ELEMENTS = 80
@@ -38,6 +48,61 @@ BAND = 2 * math.pi * 3.3  # rad/s
 SLOW = 0.05  # 1/s
 MATCH = 1e-3
 EXACT = (18, 22, 26)  # gimbal-free modes kept exactly (2 librations and 16, 20, 24 flexible) beside a residual
+
+
+CARRIER = 48  # clamped-free-with-tip shapes in which the residual shape is computed
+MIXED = (17, 21, 25)  # shapes of the package-built mixed basis: 16, 20, 24 pinned-free-with-tip and the residual
+
+
+class ResidualModes:
+    """The ``beam.ModeSet`` interface for ``k`` pinned-free-with-tip shapes and one combination ``c`` of
+    clamped-free-with-tip shapes (integrals by Gauss quadrature of the shapes, fine enough for the carrier's
+    top shape)."""
+
+    def __init__(self, exact, carrier, c):
+        self.exact, self.carrier, self.c = exact, carrier, c
+        self.bc, self.mass_ratio = exact.bc, exact.mass_ratio
+        self.lambdas = np.r_[exact.lambdas, carrier.lambdas[-1]]
+        self._nodes, self._weights = beam._gauss_legendre(math.ceil(self.lambdas[-1] / 4.0) + 8)
+
+    @property
+    def n(self):
+        return self.exact.n + 1
+
+    def shapes(self, xi, derivative=0):
+        return np.vstack([self.exact.shapes(xi, derivative), self.c @ self.carrier.shapes(xi, derivative)])
+
+    def _gram(self, derivative, power=0):
+        f = self.shapes(self._nodes, derivative)
+        g = (f * (self._weights * self._nodes**power)) @ f.T
+        return 0.5 * (g + g.T)
+
+    integral = property(lambda self: self.shapes(self._nodes) @ self._weights)
+    moment = property(lambda self: self.shapes(self._nodes) @ (self._weights * self._nodes))
+    mass = property(lambda self: self._gram(0))
+    stiffness = property(lambda self: self._gram(2))
+    slope_product = property(lambda self: np.stack([self._gram(1, p) for p in range(3)]))
+    root_slope = property(lambda self: self.shapes([0.0], 1)[:, 0])
+
+
+def residual_basis(config, name):
+    """A ``beam.ModalBasis`` of :class:`ResidualModes` for ``config``, registered under ``name``: ``n`` shapes
+    are ``n - 1`` exact gimbal-free modes and the residual flexibility of the rest."""
+    lm = BoomDynamics(config, n_modes=CARRIER, basis="cantilever-tip").linear_mechanics
+    nq = CARRIER + 2  # theta, beta, W (the wheel's cyclic angle left out)
+    w2, Phi = linalg.eigh(lm.K[:nq, :nq], lm.M[:nq, :nq])
+
+    class Basis(beam.ModalBasis):
+        def mode_set(self, n, mu):
+            high = Phi[:, n + 1 :]  # above the 2 rigid or libration modes and the n - 1 exact ones
+            r = high @ ((high.T @ lm.B[:nq, 0]) / w2[n + 1 :])  # the static response's residual, spectrally
+            c = r[2:] / np.sum(r[2:])  # its boom part, 1 at the tip
+            return ResidualModes(beam.mode_set("pinned-free", n - 1, mu), beam.mode_set("clamped-free", CARRIER, mu),
+                                 c)
+
+    if name not in beam.BASES:
+        beam.register_basis(Basis(name, "pinned-free", tip_mass=True))
+    return name
 
 
 def satellite():
@@ -103,14 +168,26 @@ def main():
         band = ref[(ref.imag >= 0) & (np.abs(ref) < BAND)]
         print(f"closed loop, {which} gains (K_B {gimbal.K_B:.4g}, D_B {gimbal.D_B:.4g}); {len(band)} referee poles "
               f"below 3.3 Hz")
-        for basis in ("cantilever-tip", "pin-free-tip"):
-            sys = closed_loop(rb.BoomModel(config, n_modes=16, basis=basis), gimbal, wheel)
-            report(f"model: 16 {basis}", np.linalg.eigvals(sys.A), ref, band)
+        mixed = residual_basis(config, "study: tilted pin-free-tip + residual")
+        for basis, n in (("cantilever-tip", 16), ("pin-free-tip", 16), *((mixed, n) for n in MIXED)):
+            sys = closed_loop(rb.BoomModel(config, n_modes=n, basis=basis), gimbal, wheel)
+            report(f"model: {n} {basis.replace('study: tilted ', '')}", np.linalg.eigvals(sys.A), ref, band)
         for name, V in ritz.items():
             V = linalg.qr(V, mode="economic")[0]
             poles = second_order_closed_loop_poles(V.T @ M @ V, V.T @ G @ V, V.T @ K @ V, V.T @ e_theta,
                                                    V.T @ e_eps, I_w, gimbal, wheel)
             report(name, poles, ref, band)
+    nominal = rb.nominal()
+    mixed = residual_basis(nominal, "study: pin-free-tip + residual")
+    print("unfiltered delay limit (max_rate_gain, N m s), nominal satellite; default integrator step")
+    for basis, n in (("cantilever-tip", 16), ("pin-free-tip", 16), ("pin-free-tip", 30), *((mixed, n) for n in MIXED)):
+        model = rb.BoomModel(nominal, n_modes=n, basis=basis)
+        limits = []
+        for tau in (0.1, 0.5):
+            lim = max_rate_gain(model, tau)
+            limits.append(f"{tau:g} s: {lim.value:.4g} ({lim.mode}{', truncated' if lim.truncation_limited else ''})")
+        step = default_step(model, DEFAULT_GIMBAL_LOOP)
+        print(f"  {n:2d} {basis.replace('study: ', ''):28s} {', '.join(limits)}; step {step * 1e3:.2f} ms")
 
 
 if __name__ == "__main__":
