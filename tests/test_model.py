@@ -406,9 +406,11 @@ def test_nonlinear_model_conserves_energy_and_momentum(orbit, basis, foreshorten
     # vehicle tumbles through turns over 20 first-mode periods.  With the foreshortening the kinetic energy
     # is nu^T inertia_matrix nu / 2: conserved only since its velocity forces are complete (before: a drift
     # of 7.4e-6 and 1.7e-4 in the pin-free basis, and the cantilever-tip one, whose W is large here, blew up).
-    # Measured 1e-16 to 7e-15 pin-free, 2.1e-12 and 4.8e-11 cantilever-tip (its mass matrix's condition, ~1e9;
-    # 7e-13 and 2.5e-11 before a rounding-level change of the forces, and the same at rtol 1e-12 and 1e-13: a
-    # rounding floor of its equations, not the integrator's error); bound 1e-10, ten times the integrator's rtol.
+    # Bound: ten times the integrator's rtol, or the accelerations' own rounding, eps cond(M) (the solve of
+    # M nu_dot = f is backward stable), whichever is larger: 1.4e-10 pin-free, 2.9e-9 cantilever-tip (cond 1.3e7;
+    # its drift is that floor, not the integrator's: the same at rtol 1e-12 and 1e-13, and it moved from 2.5e-11
+    # to 4.8e-11 with a rounding-level change of the forces).  Measured 1e-16 to 7e-15 pin-free, 2.1e-12 and
+    # 4.8e-11 cantilever-tip; the missing forces gave 7.4e-6 and more.
     config = scaled(NOMINAL, orbit=orbit, damping=0.0)
     dyn = BoomDynamics(config, n_modes=2, basis=basis, foreshortening=foreshortening)
     nq = dyn.n_q
@@ -421,9 +423,10 @@ def test_nonlinear_model_conserves_energy_and_momentum(orbit, basis, foreshorten
     sol = solve_ivp(lambda t, x: dyn.rhs(x, np.zeros(4)), (0, t_end), x0, method="DOP853", rtol=1e-11, atol=1e-13)
     assert sol.success and abs(sol.y[0, -1] - x0[0]) > math.pi  # large motion indeed
     h1, p1 = _integrals(dyn, sol.y[:, -1])
-    assert abs(h1 - h0) <= 1e-10 * abs(h0)
+    bound = max(1e-10, np.finfo(float).eps * np.linalg.cond(dyn.inertia_matrix(x0[:nq])))
+    assert abs(h1 - h0) <= bound * abs(h0)
     if orbit == 0.0:
-        assert abs(p1 - p0) <= 1e-10 * abs(p0)
+        assert abs(p1 - p0) <= bound * abs(p0)
 
 
 # --- frequencies against the referee and the classical boom ------------------------------------
