@@ -90,6 +90,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import itertools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -865,6 +866,29 @@ def _excitation(kind: str, amplitude: float, on_time, h: float, n_steps: int) ->
 ROUND_OFF_LIMIT = 1e3
 
 
+def relaxation_verdict(changes, rtol: float) -> str:
+    """What a window's sweeps say so far: ``changes`` are the largest relative changes of the outputs between
+    successive sweeps (the last one newest).
+
+    ``"converged"``: the last change is at most ``rtol``; ``"floor"``: the sweeps contracted (some change 100
+    times smaller than the one before it) and then stalled (the last within 1/2 to 4 times the one before), at
+    most :data:`ROUND_OFF_LIMIT` ``rtol``: the round-off floor; ``"diverging"``: the last change grew, after at
+    least three; else ``"continue"``.
+    """
+    err = changes[-1]
+    if err <= rtol:
+        return "converged"
+    if len(changes) < 2:
+        return "continue"
+    prev = changes[-2]
+    contracted = any(b <= 1e-2 * a for a, b in itertools.pairwise(changes[:-1]))
+    if contracted and 0.5 * prev <= err <= 4 * prev and err <= ROUND_OFF_LIMIT * rtol:
+        return "floor"
+    if err > prev and len(changes) > 2:
+        return "diverging"
+    return "continue"
+
+
 def _integrate(loop: _NonlinearLoop, w_ext: np.ndarray, *, rtol: float, window: int, max_sweeps: int = 10,
                max_window: int = 4096, relinearize: float = 1e-3, progress: Progress | None = None):
     """Outputs at every integrator point, shape (n_steps + 1, len(SIGNALS)), and the number of sweeps.
@@ -889,25 +913,21 @@ def _integrate(loop: _NonlinearLoop, w_ext: np.ndarray, *, rtol: float, window: 
         K = min(W, n_steps - k0)
         w = w_ext[k0 : k0 + K + 1]
         r = r0 + np.outer(np.arange(K + 1), r_slope)  # first guess: the remainder extrapolated
-        y_prev, err_prev, converged, contracted = None, math.inf, False, False
-        for sweep in range(1, max_sweeps + 1):
+        y_prev, changes, converged = None, [], False
+        for _ in range(max_sweeps):
             z, y, rate, wv = loop.sweep(z0, w, r, k0, rates, v0)
             total += 1
             if not np.all(np.isfinite(y)):
                 break
             size = np.maximum(scale, np.max(np.abs(y), axis=0))
             if y_prev is not None:
-                err = float(np.max(np.max(np.abs(y - y_prev), axis=0) / size))
-                if err <= rtol:
-                    converged = True
+                changes.append(float(np.max(np.max(np.abs(y - y_prev), axis=0) / size)))
+                verdict = relaxation_verdict(changes, rtol)
+                if verdict == "floor":
+                    floor, at_floor = max(floor, changes[-1]), at_floor + 1
+                if verdict != "continue":
+                    converged = verdict != "diverging"
                     break
-                if contracted and 0.5 * err_prev <= err <= 4 * err_prev and err <= ROUND_OFF_LIMIT * rtol:
-                    converged, floor, at_floor = True, max(floor, err), at_floor + 1  # stalled: the round-off floor
-                    break
-                if err > err_prev and sweep > 3:  # diverging
-                    break
-                contracted = contracted or err <= 1e-2 * err_prev
-                err_prev = err
             y_prev = y
             with np.errstate(all="ignore"):
                 r = loop.remainder(z[:, : loop.nx], loop.plant_inputs(z, wv))
@@ -929,8 +949,8 @@ def _integrate(loop: _NonlinearLoop, w_ext: np.ndarray, *, rtol: float, window: 
         r0, r_slope = r[-1], r[-1] - r[-2]
         k0 += K
         notify(progress, k0, n_steps, "nonlinear response")
-        slow = sweep > 3
-        if sweep <= 3:
+        slow = len(changes) > 2  # more than three sweeps
+        if not slow:
             W = min(2 * W, max_window)
     return y_out, total, (floor, at_floor)
 

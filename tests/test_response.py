@@ -250,11 +250,27 @@ def test_the_default_models_large_slew_runs_at_its_default_step_at_the_round_off
     # ROUND_OFF_LIMIT (at 12.5 ms, and at 6.25 ms once rounding changed).  Accepted at that floor, the departure
     # from the linear loop is the basis-independent one: within 5 % of 4 pin-free-tip modes' (measured 0.15 %),
     # as the other bases in the two tests above -- a wrong acceptance would show as a departure of its own.
+    # (Whether a window stalls above rtol at all is rounding: the rule itself is tested below.)
     model = rb.BoomModel(rb.nominal())
     nl = nonlinear_response(model, G, W, amplitude=math.radians(30), duration=100, points=201)
-    assert nl.step == response.default_step(model, G) and "windows at the round-off floor" in nl.method
+    assert nl.step == response.default_step(model, G)
     reference = _slew_departure("pin-free-tip", 4)
     assert abs(compare(matching_linear(model, G, W, nl), nl).attitude_error - reference) <= 0.05 * reference
+
+
+@pytest.mark.parametrize(("changes", "verdict"), [
+    ([3e-2, 3e-6], "continue"),
+    ([3e-2, 3e-6, 8e-11], "converged"),  # at most rtol
+    ([3e-2, 3e-6, 1.8e-9, 1.1e-9], "floor"),  # contracted 1e4, then within 1/2..4 of the last: measured
+    ([7.5e-5, 1.7e-10, 1.6e-10], "floor"),  # (the default model's 30 deg slew, 2 and 160 steps)
+    ([3e-2, 3e-6, 1e-6], "continue"),  # shrinking by 3: still converging
+    ([1e-4, 6e-5, 4e-5, 3e-5], "continue"),  # slow (0.6 a sweep), never contracted: not a floor
+    ([1e-4, 6e-5, 4e-5, 5e-5], "diverging"),  # ... and growing
+    ([3e-2, 3e-6, 2e-7, 1.9e-7], "continue"),  # a stall above 1e3 rtol is not taken for rounding
+    ([3e-2, 3e-6, 2e-7, 2.1e-7], "diverging"),  # ... and growing
+])
+def test_the_relaxation_accepts_a_stall_only_after_a_contraction_and_below_its_limit(changes, verdict):
+    assert response.relaxation_verdict(changes, 1e-10) == verdict
 
 
 def test_a_relaxation_that_does_not_converge_is_refused():
