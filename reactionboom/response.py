@@ -666,10 +666,11 @@ class _NonlinearLoop:
         K, m, n = len(w_ext) - 1, self.m, self.n
         F = F + self._delayed_forcing(w_ext, r, k0)[0]
         Z = np.empty((K + 1 + 2 * m, n))  # local steps -2m .. K, zero before the start
-        Z[: 2 * m], Z[2 * m] = self.tail_z, z0
-        flat, lags, span = Z.reshape(-1), self.lags, (2 * m + 1) * n
-        for k in range(K):
-            Z[2 * m + k + 1] = lags @ flat[k * n : k * n + span] + F[k]
+        Z[: 2 * m], Z[2 * m], Z[2 * m + 1 :] = self.tail_z, z0, F
+        flat, lags, span, dot = Z.reshape(-1), self.lags, (2 * m + 1) * n, np.dot
+        for k in range(K):  # Z[2m + k + 1] = F[k] + lags @ (the last 2m + 1 states), in place
+            row = Z[2 * m + k + 1]
+            row += dot(lags, flat[k * n : k * n + span])
         z = Z[2 * m :]
         rate = z @ self.rate_row
         w = np.column_stack([w_ext, Z[m : m + K + 1] @ self.rate_row])  # the reading: the rate one delay back
