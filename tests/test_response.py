@@ -244,7 +244,7 @@ def test_a_slews_departure_is_the_same_in_the_cantilever_tip_basis():
         assert abs(_slew_departure("cantilever-tip", n) - reference) <= 0.05 * reference
 
 
-def test_the_default_models_large_slew_runs_at_its_default_step_at_the_round_off_floor():
+def test_the_default_models_large_slew_runs_at_its_default_step():
     # The default model (16 cantilever-tip modes, mass matrix condition ~1e9): a 30 deg slew's sweeps contract
     # (by ~1e3 a sweep) to 1e-10..2e-9 of the outputs and stall there, above rtol = 1e-10; they failed before
     # ROUND_OFF_LIMIT (at 12.5 ms, and at 6.25 ms once rounding changed).  Accepted at that floor, the departure
@@ -261,8 +261,10 @@ def test_the_default_models_large_slew_runs_at_its_default_step_at_the_round_off
 @pytest.mark.parametrize(("changes", "verdict"), [
     ([3e-2, 3e-6], "continue"),
     ([3e-2, 3e-6, 8e-11], "converged"),  # at most rtol
-    ([3e-2, 3e-6, 1.8e-9, 1.1e-9], "floor"),  # contracted 1e4, then within 1/2..4 of the last: measured
-    ([7.5e-5, 1.7e-10, 1.6e-10], "floor"),  # (the default model's 30 deg slew, 2 and 160 steps)
+    # measured in the default model's 30 deg slew (windows of 160, 2 and 2 steps): contracted, then stalled
+    ([7.3e-3, 3.5e-6, 1.8e-9, 1.1e-9], "floor"),
+    ([7.5e-5, 1.7e-10, 1.6e-10], "floor"),
+    ([3.9e-3, 1.6e-7, 4.0e-10, 1.1e-10, 1.5e-10], "floor"),
     ([3e-2, 3e-6, 1e-6], "continue"),  # shrinking by 3: still converging
     ([1e-4, 6e-5, 4e-5, 3e-5], "continue"),  # slow (0.6 a sweep), never contracted: not a floor
     ([1e-4, 6e-5, 4e-5, 5e-5], "diverging"),  # ... and growing
