@@ -4,11 +4,11 @@
 default 1e-3 rad attitude step, 4001 samples.  Printed, in one process: CPU time (``time.process_time``:
 the machine may be shared; the least of a few runs) and relaxation sweeps at the default step
 (``h omega_max <= 0.5``, 12.5 ms) and at one step per pick-off delay (0.1 s), the error of each (the largest
-difference of any signal against the same integrator at ``delay / 16``, relative to the signal's peak; the
-integrator converges at order 2, tests/test_response.py), and the ratio of the two times; one step a delay
-at ``rtol = 1e-9`` (the relaxation's tolerance; the error is the step's); each time against the previous
-integrator's (below).  Also the linear loop with the exact delay (``simulate``) at one and eight steps per
-delay against the converged response.
+difference of any signal against the same integrator at ``delay / 16`` and ``rtol = 1e-10``, relative to the
+signal's peak; the integrator converges at order 2, tests/test_response.py), and the ratio of the two
+times; one step a delay at ``rtol = 1e-10`` (the default until 2026-12-18; the error is the step's); each
+time against the previous integrator's (below).  Also the linear loop with the exact delay (``simulate``)
+at one and eight steps per delay against the converged response.
 
 The previous integrator (the delayed rate held first-order between samples, before the delayed state)
 took 10.3-10.7 s at the default step with an error of 2.2e-5, and was 2.0e-3 off at 0.1 s
@@ -34,13 +34,14 @@ def error(resp, ref) -> float:
     return max(float(np.max(np.abs(resp[n] - ref[n])) / max(np.max(np.abs(ref[n])), 1e-300)) for n in SIGNALS)
 
 
-def run(model, step, repeat=1, rtol=1e-10):
+def run(model, step, repeat=1, rtol=None):
     """The response and its CPU time, the least of ``repeat`` runs (the machine's noise is one-sided)."""
     seconds = []
     for _ in range(repeat):
         start = time.process_time()
+        kw = {} if rtol is None else {"rtol": rtol}  # None: the default
         resp = nonlinear_response(model, DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP, duration=DURATION, points=POINTS,
-                                  step=step, rtol=rtol)
+                                  step=step, **kw)
         seconds.append(time.process_time() - start)
     return resp, min(seconds)
 
@@ -49,7 +50,7 @@ def main():
     model = rb.BoomModel(rb.nominal())
     model.linearize()  # assembled before the clock starts
     tau = DEFAULT_GIMBAL_LOOP.delay
-    ref, _ = run(model, tau / 16)
+    ref, _ = run(model, tau / 16, rtol=1e-10)
     print(f"nonlinear response, {model.n_modes} {model.basis} modes, {DURATION:g} s, default loops and attitude step")
     times = {}
     for name, step in (("default step", default_step(model, DEFAULT_GIMBAL_LOOP)), ("one step a delay", tau)):
@@ -60,10 +61,10 @@ def main():
               f"error {error(resp, ref):.2e}")
     ratio = times["default step"] / times["one step a delay"]
     print(f"  one step a delay is {ratio:.1f}x faster than the default step")
-    resp, seconds = run(model, tau, repeat=REPEAT["one step a delay"], rtol=1e-9)
-    print(f"  one step a delay, rtol 1e-9: {seconds:6.2f} s CPU, {resp.method.split(', ')[3]}, "
-          f"error {error(resp, ref):.2e}")
-    for name, now in (*times.items(), ("one step a delay, rtol 1e-9", seconds)):
+    resp, seconds = run(model, tau, repeat=REPEAT["one step a delay"], rtol=1e-10)
+    print(f"  one step a delay, rtol 1e-10 (the default until 2026-12-18): {seconds:6.2f} s CPU, "
+          f"{resp.method.split(', ')[3]}, error {error(resp, ref):.2e}")
+    for name, now in (*times.items(), ("one step a delay, rtol 1e-10", seconds)):
         print(f"  {name}: {10.3 / now:.1f}-{10.7 / now:.1f}x faster than the previous integrator (10.3-10.7 s)")
     t = np.linspace(0.0, DURATION, POINTS)
     out = {m: np.asarray(simulate(model, t, DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP, inputs={"theta_c": 1e-3},

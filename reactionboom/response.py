@@ -774,7 +774,7 @@ def default_step(model: BoomModel, gimbal: GimbalLoop) -> float:
 def nonlinear_response(model: BoomModel, gimbal: GimbalLoop | None = None, wheel: WheelLoop | None = None, *,
                        kind: str = "attitude", amplitude: float | None = None, duration: float | None = None,
                        points: int = DEFAULT_POINTS, on_time: float | None = None, quantum: float = 0.0,
-                       step: float | None = None, rtol: float = 1e-10, window: int = 256,
+                       step: float | None = None, rtol: float = 1e-9, window: int = 256,
                        limits: Limits | None = None, progress: Progress | None = None) -> Response:
     """Nonlinear closed-loop response: the full equations of motion, the exact pick-off delay and the
     rate quantum (method and accuracy in the module docstring).
@@ -796,7 +796,11 @@ def nonlinear_response(model: BoomModel, gimbal: GimbalLoop | None = None, wheel
     rtol : float
         Convergence of the waveform relaxation: every output changes by less than ``rtol`` of its size
         in the last sweep of a window, or the sweeps have stalled at the equations' round-off floor above
-        it (up to :data:`ROUND_OFF_LIMIT` ``rtol``; ``method`` then gives the floor).
+        it (up to :data:`ROUND_OFF_LIMIT` ``rtol``; ``method`` then gives the floor).  The accepted sweep's
+        own error is about the contraction (1e-3 to 1e-6 a sweep) times that change, far below the step's
+        (8e-9 of the default model's response at the default step, 2e-7 at one step a delay, the same at
+        1e-10); 1e-9 sits above most of the default model's round-off floor (1e-10 to 2e-9), where 1e-10
+        made the sweep count a matter of rounding (261 or 148 at the default step).
     window : int
         Initial window of the relaxation (steps); halved when a window converges slowly, doubled when
         fast.

@@ -104,7 +104,7 @@ def test_nonlinear_integrator_converges_at_second_order_up_to_one_step_a_delay()
     """With the delayed rate as the loop's own state (no hold of the delayed rate), the step's only error
     is the remainder's first-order hold: of order 2 at least from h = delay / 4 to h = delay (measured 2.8
     and 2.4), against the same integrator at delay / 16.  A 0.05 rad step, so that the errors (2.3e-7 to
-    6.5e-9) stand well above the relaxation's floor (``rtol`` 1e-10; the default 1e-3 rad step's are
+    6.5e-9) stand well above the relaxation's floor (``rtol`` 1e-10 here; the default 1e-3 rad step's are
     6e-10, at that floor, since the foreshortening's velocity forces are complete).  Size, bound: the hold
     misses at most ``(omega h)^2 / 8`` of a component at ``omega <= omega_max`` (the fastest pole), of the
     remainder's whole effect on the motion (the nonlinear departure from the matching linear loop); a
@@ -112,6 +112,7 @@ def test_nonlinear_integrator_converges_at_second_order_up_to_one_step_a_delay()
     delayed rate instead gave 2.1e-5 for the 1e-3 rad step."""
     model = rb.BoomModel(rb.nominal(), n_modes=4, basis="cantilever-tip")
     kw = dict(duration=300.0, points=301, amplitude=0.05)
+    kw["rtol"] = 1e-10  # tighter than the default, so that the errors below are the step's
     ref = nonlinear_response(model, G, W, step=G.delay / 16, **kw)
 
     def error(h):
@@ -246,7 +247,7 @@ def test_a_slews_departure_is_the_same_in_the_cantilever_tip_basis():
 
 def test_the_default_models_large_slew_runs_at_its_default_step():
     # The default model (16 cantilever-tip modes, mass matrix condition ~1e9): a 30 deg slew's sweeps contract
-    # (by ~1e3 a sweep) to 1e-10..2e-9 of the outputs and stall there, above rtol = 1e-10; they failed before
+    # (by ~1e3 a sweep) to 1e-10..2e-9 of the outputs and stall there, above rtol (1e-10 then); they failed before
     # ROUND_OFF_LIMIT (at 12.5 ms, and at 6.25 ms once rounding changed).  Accepted at that floor, the departure
     # from the linear loop is the basis-independent one: within 5 % of 4 pin-free-tip modes' (measured 0.15 %),
     # as the other bases in the two tests above -- a wrong acceptance would show as a departure of its own.
