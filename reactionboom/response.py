@@ -50,24 +50,24 @@ iterate).  The stiff flexible modes cost nothing (their propagation is exact), s
 is set by the delay (``h = delay / m``) and by the remainder's hold at the fastest retained mode
 (``h omega_max <= 0.5`` by default).  Errors: the hold is second order in ``h`` on smooth signals and
 first order at each quantizer switch.  Default 16-mode model, the default attitude step over 2000 s,
-against the same at ``h = delay / 16``: 6e-9 of the peaks at the default step (0.0125 s; 2.2e-5 when
+against the same at ``h = delay / 16``: 8e-9 of the peaks at the default step (0.0125 s; 2.2e-5 when
 the delayed rate was held first-order: its kink at the torque step entered the rate filter's integral
-as a one-off ``O(h^2)`` error), 2.0e-7 at ``h = delay = 0.1 s`` in 1.3 s of computing (the default step:
-11.2 s); with ``r = 0`` and ``q = 0`` the integrator *is*
+as a one-off ``O(h^2)`` error), 2.0e-7 at ``h = delay = 0.1 s`` in 0.9 s of computing (the default step:
+8.9 s; docs/performance.md, section 4); with ``r = 0`` and ``q = 0`` the integrator *is*
 :func:`simulate` (tested to round-off), and against ``scipy.integrate.solve_ivp`` (DOP853,
 ``rtol = 1e-11``) on the nonlinear equations it agrees to 1e-7 of the motion (tested).  The window
 adapts (halved when the relaxation converges slowly, doubled when fast) and the plant is re-linearised
 at a window's start once an angle has moved 1e-3 rad from the last linearisation point, so the
-remainder stays second order.  Cost: about 3 us per step and sweep plus the batched equations
-(5 us per point); a 30 deg slew of the four-mode pinned-free-with-tip model over 2000 s takes about
-1.4 s, and as many sweeps with four cantilever-tip modes.  A torque step at the joint whips the boom's
-root, which the cantilever shapes (zero slope at the root) carry as large, nearly cancelling ``beta``
-and ``W`` motions; the mass matrix's condition (about 1e9 in the default model) then puts the equations'
-round-off floor at 1e-10 to 2e-9 of the outputs, which a 30 deg slew's sweeps reach above ``rtol``.  A
-window whose sweeps contracted and then stall is accepted at that floor (:data:`ROUND_OFF_LIMIT`; the
-response's ``method`` counts such windows): the default model's 30 deg slew runs at its default step, 1.4 s
-for 100 s, its departure from the linear loop within 0.2 % of the pin-free-tip model's (docs/model.md,
-"Large motions in the cantilever bases").
+remainder stays second order.  Cost: about 3 us per step and sweep plus the batched equations (5 us per
+point with four modes, 16 us with 16); a 30 deg slew of the four-mode pinned-free-with-tip model over
+2000 s takes about 1.4 s, and as many sweeps with four cantilever-tip modes.  A torque step at the joint
+whips the boom's root, which the cantilever shapes (zero slope at the root) carry as large, nearly
+cancelling ``beta`` and ``W`` motions; the mass matrix's condition (about 1e9 in the default model) then
+puts the equations' round-off floor at 1e-10 to 2e-9 of the outputs, which a 30 deg slew's sweeps reach,
+partly above ``rtol``.  A window whose sweeps contracted and then stall is accepted at that floor
+(:data:`ROUND_OFF_LIMIT`; the response's ``method`` counts such windows): the default model's 30 deg
+slew runs at its default step, 1.4 s for 100 s, its departure from the linear loop within 0.2 % of the
+pin-free-tip model's (docs/model.md, "Large motions in the cantilever bases").
 
 Linear against nonlinear (``tests/test_response.py``, notebook 05; four modes, the loops of
 :func:`reactionboom.tuning.tune_loops`, :func:`matching_linear` with the same delay line):
