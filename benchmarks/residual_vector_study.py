@@ -34,12 +34,10 @@ import numpy as np
 from scipy import linalg
 
 import reactionboom as rb
-from reactionboom import beam
 from reactionboom.fem import tilted
 from reactionboom.fem.tilted import second_order_closed_loop_poles
 from reactionboom.locus import max_rate_gain
 from reactionboom.loops import DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP, GimbalLoop, WheelLoop, closed_loop
-from reactionboom.model import BoomDynamics
 from reactionboom.response import default_step
 
 FT = 0.3048
@@ -50,59 +48,8 @@ MATCH = 1e-3
 EXACT = (18, 22, 26)  # gimbal-free modes kept exactly (2 librations and 16, 20, 24 flexible) beside a residual
 
 
-CARRIER = 48  # clamped-free-with-tip shapes in which the residual shape is computed
-MIXED = (17, 21, 25)  # shapes of the package-built mixed basis: 16, 20, 24 pinned-free-with-tip and the residual
-
-
-class ResidualModes:
-    """The ``beam.ModeSet`` interface for ``k`` pinned-free-with-tip shapes and one combination ``c`` of
-    clamped-free-with-tip shapes (integrals by Gauss quadrature of the shapes, fine enough for the carrier's
-    top shape)."""
-
-    def __init__(self, exact, carrier, c):
-        self.exact, self.carrier, self.c = exact, carrier, c
-        self.bc, self.mass_ratio = exact.bc, exact.mass_ratio
-        self.lambdas = np.r_[exact.lambdas, carrier.lambdas[-1]]
-        self._nodes, self._weights = beam._gauss_legendre(math.ceil(self.lambdas[-1] / 4.0) + 8)
-
-    @property
-    def n(self):
-        return self.exact.n + 1
-
-    def shapes(self, xi, derivative=0):
-        return np.vstack([self.exact.shapes(xi, derivative), self.c @ self.carrier.shapes(xi, derivative)])
-
-    def _gram(self, derivative, power=0):
-        f = self.shapes(self._nodes, derivative)
-        g = (f * (self._weights * self._nodes**power)) @ f.T
-        return 0.5 * (g + g.T)
-
-    integral = property(lambda self: self.shapes(self._nodes) @ self._weights)
-    moment = property(lambda self: self.shapes(self._nodes) @ (self._weights * self._nodes))
-    mass = property(lambda self: self._gram(0))
-    stiffness = property(lambda self: self._gram(2))
-    slope_product = property(lambda self: np.stack([self._gram(1, p) for p in range(3)]))
-    root_slope = property(lambda self: self.shapes([0.0], 1)[:, 0])
-
-
-def residual_basis(config, name):
-    """A ``beam.ModalBasis`` of :class:`ResidualModes` for ``config``, registered under ``name``: ``n`` shapes
-    are ``n - 1`` exact gimbal-free modes and the residual flexibility of the rest."""
-    lm = BoomDynamics(config, n_modes=CARRIER, basis="cantilever-tip").linear_mechanics
-    nq = CARRIER + 2  # theta, beta, W (the wheel's cyclic angle left out)
-    w2, Phi = linalg.eigh(lm.K[:nq, :nq], lm.M[:nq, :nq])
-
-    class Basis(beam.ModalBasis):
-        def mode_set(self, n, mu):
-            high = Phi[:, n + 1 :]  # above the 2 rigid or libration modes and the n - 1 exact ones
-            r = high @ ((high.T @ lm.B[:nq, 0]) / w2[n + 1 :])  # the static response's residual, spectrally
-            c = r[2:] / np.sum(r[2:])  # its boom part, 1 at the tip
-            return ResidualModes(beam.mode_set("pinned-free", n - 1, mu), beam.mode_set("clamped-free", CARRIER, mu),
-                                 c)
-
-    if name not in beam.BASES:
-        beam.register_basis(Basis(name, "pinned-free", tip_mass=True))
-    return name
+MIXED = (16, 17, 21, 25)  # shapes of the residual basis: 15, 16, 20, 24 pinned-free-with-tip and the residual
+RESIDUAL = "pin-free-tip-residual"
 
 
 def satellite():
@@ -168,26 +115,25 @@ def main():
         band = ref[(ref.imag >= 0) & (np.abs(ref) < BAND)]
         print(f"closed loop, {which} gains (K_B {gimbal.K_B:.4g}, D_B {gimbal.D_B:.4g}); {len(band)} referee poles "
               f"below 3.3 Hz")
-        mixed = residual_basis(config, "study: tilted pin-free-tip + residual")
-        for basis, n in (("cantilever-tip", 16), ("pin-free-tip", 16), *((mixed, n) for n in MIXED)):
+        for basis, n in (("cantilever-tip", 16), ("pin-free-tip", 16), *((RESIDUAL, n) for n in MIXED)):
             sys = closed_loop(rb.BoomModel(config, n_modes=n, basis=basis), gimbal, wheel)
-            report(f"model: {n} {basis.replace('study: tilted ', '')}", np.linalg.eigvals(sys.A), ref, band)
+            report(f"model: {n} {basis}", np.linalg.eigvals(sys.A), ref, band)
         for name, V in ritz.items():
             V = linalg.qr(V, mode="economic")[0]
             poles = second_order_closed_loop_poles(V.T @ M @ V, V.T @ G @ V, V.T @ K @ V, V.T @ e_theta,
                                                    V.T @ e_eps, I_w, gimbal, wheel)
             report(name, poles, ref, band)
     nominal = rb.nominal()
-    mixed = residual_basis(nominal, "study: pin-free-tip + residual")
     print("unfiltered delay limit (max_rate_gain, N m s), nominal satellite; default integrator step")
-    for basis, n in (("cantilever-tip", 16), ("pin-free-tip", 16), ("pin-free-tip", 30), *((mixed, n) for n in MIXED)):
+    bases = (("cantilever-tip", 16), ("pin-free-tip", 16), ("pin-free-tip", 30), *((RESIDUAL, n) for n in MIXED))
+    for basis, n in bases:
         model = rb.BoomModel(nominal, n_modes=n, basis=basis)
         limits = []
         for tau in (0.1, 0.5):
             lim = max_rate_gain(model, tau)
             limits.append(f"{tau:g} s: {lim.value:.4g} ({lim.mode}{', truncated' if lim.truncation_limited else ''})")
         step = default_step(model, DEFAULT_GIMBAL_LOOP)
-        print(f"  {n:2d} {basis.replace('study: ', ''):28s} {', '.join(limits)}; step {step * 1e3:.2f} ms")
+        print(f"  {n:2d} {basis:28s} {', '.join(limits)}; step {step * 1e3:.2f} ms")
 
 
 if __name__ == "__main__":

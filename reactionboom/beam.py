@@ -288,20 +288,30 @@ class ModalBasis:
     tip_mass : bool
         Whether the shapes are those of the boom with its tip mass or of the uniform boom (the tip
         mass then enters through the model's mass matrix only).
+    residual : bool
+        Whether the last of the ``n`` shapes is the residual flexibility of the modes left out
+        (:func:`residual_mode_set`; ``"pinned-free"`` only): ``n - 1`` exact modes and one static
+        correction.
     """
 
     name: str
     boundary_condition: str
     tip_mass: bool
+    residual: bool = False
 
     def __post_init__(self):
         boundary_condition(self.boundary_condition)
-        if not isinstance(self.tip_mass, bool):
-            raise ParameterError(f"tip_mass must be True or False, got {self.tip_mass!r}")
+        for flag in ("tip_mass", "residual"):
+            if not isinstance(getattr(self, flag), bool):
+                raise ParameterError(f"{flag} must be True or False, got {getattr(self, flag)!r}")
+        if self.residual and self.boundary_condition != "pinned-free":
+            raise ParameterError(f"a residual shape is defined for the pinned-free root only, got "
+                                 f"boundary_condition={self.boundary_condition!r}")
 
     def mode_set(self, n: int, tip_mass_ratio: float) -> ModeSet:
         """The first ``n`` modes of this basis for a boom of tip-mass ratio ``M_T / (m L)``."""
-        return mode_set(self.boundary_condition, n, tip_mass_ratio if self.tip_mass else 0.0)
+        mu = tip_mass_ratio if self.tip_mass else 0.0
+        return residual_mode_set(n, mu) if self.residual else mode_set(self.boundary_condition, n, mu)
 
 
 #: The registry of modal bases, ``name -> ModalBasis``, in registration order (iterating gives the
@@ -324,6 +334,7 @@ register_basis(ModalBasis("pin-free", "pinned-free", tip_mass=False))  # the pap
 register_basis(ModalBasis("cantilever", "clamped-free", tip_mass=False))
 register_basis(ModalBasis("pin-free-tip", "pinned-free", tip_mass=True))
 register_basis(ModalBasis("cantilever-tip", "clamped-free", tip_mass=True))
+register_basis(ModalBasis("pin-free-tip-residual", "pinned-free", tip_mass=True, residual=True))
 
 
 def modal_basis(basis) -> ModalBasis:
@@ -392,6 +403,15 @@ def _gauss_legendre(panels: int) -> tuple[np.ndarray, np.ndarray]:
     return nodes, weights
 
 
+def _points(xi, derivative) -> np.ndarray:
+    if derivative not in (0, 1, 2, 3):
+        raise ParameterError(f"derivative must be 0, 1, 2 or 3, got {derivative!r}")
+    xi = np.atleast_1d(np.asarray(xi, dtype=float))
+    if np.any(~np.isfinite(xi)) or np.any(xi < 0) or np.any(xi > 1):
+        raise ParameterError("xi must lie in [0, 1] (x / L)")
+    return xi
+
+
 @dataclass(frozen=True, eq=False)
 class ModeSet:
     """The first ``n`` flexible modes of a uniform boom with a tip-mass ratio, tip-normalised.
@@ -431,11 +451,7 @@ class ModeSet:
         derivative : {0, 1, 2, 3}
             Order k: shape, slope, curvature, third derivative (with respect to ``xi``).
         """
-        if derivative not in (0, 1, 2, 3):
-            raise ParameterError(f"derivative must be 0, 1, 2 or 3, got {derivative!r}")
-        xi = np.atleast_1d(np.asarray(xi, dtype=float))
-        if np.any(~np.isfinite(xi)) or np.any(xi < 0) or np.any(xi > 1):
-            raise ParameterError("xi must lie in [0, 1] (x / L)")
+        xi = _points(xi, derivative)
         basis = _basis(self._shift, self._delta, xi, derivative)
         return np.einsum("nk,nkq->nq", self._coef, basis) * (self.lambdas**derivative)[:, None]
 
@@ -510,6 +526,98 @@ def mode_set(bc: str, n: int, mass_ratio: float = 0.0) -> ModeSet:
     [1.875104, 4.694091, 7.854757]
     """
     return _mode_set(boundary_condition(bc).name, _check_n(n), check_finite("mass_ratio", mass_ratio, nonnegative=True))
+
+
+@dataclass(frozen=True, eq=False)
+class ResidualModeSet(ModeSet):
+    """``n - 1`` pinned-free modes and one residual shape, tip-normalised: build with
+    :func:`residual_mode_set`.
+
+    The same interface as :class:`ModeSet`.  ``lambdas[:-1]`` are the exact modes' frequency
+    parameters; ``lambdas[-1]`` is the residual shape's Rayleigh quotient,
+    ``(int R''^2 / (int R^2 + mu R(1)^2))^(1/4)``: the frequency parameter of its own resonance in the
+    boom alone (pinned, without the vehicle), above the first pinned-free mode left out.
+    """
+
+    exact: ModeSet | None = None
+    _polynomial: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    _projection: np.ndarray = field(default_factory=lambda: np.zeros(1))
+
+    def shapes(self, xi, derivative: int = 0) -> np.ndarray:
+        xi = _points(xi, derivative)
+        exact = self.exact.shapes(xi, derivative) if self.exact is not None else np.empty((0, len(xi)))
+        rigid = (xi, np.ones_like(xi), np.zeros_like(xi), np.zeros_like(xi))[derivative]
+        static = np.polyval(np.polyder(self._polynomial, derivative) if derivative else self._polynomial, xi)
+        return np.vstack([exact, static - self._projection[0] * rigid - self._projection[1:] @ exact])
+
+
+def root_moment_deflection(mu: float) -> np.ndarray:
+    """The pinned-free boom's elastic deflection under a root moment, with inertia relief.
+
+    Coefficients of ``xi^5, ..., xi^0`` (for :func:`numpy.polyval`) of ``G(xi)``, nondimensional
+    (``EI = m = L = 1``), for the rigid angular acceleration ``alpha = 1`` that the root moment
+    ``1/3 + mu`` gives the boom about its pin.  The inertia loads, ``-alpha xi`` per length and
+    ``-mu alpha`` at the tip, give the bending moment (the moment of the loads outboard of ``xi``)
+    ``G''(xi) = -alpha (1/3 - xi/2 + xi^3/6 + mu (1 - xi))``: ``G''(1) = 0``, ``-G''(0)`` is the applied
+    moment, and ``G'''(1) = mu alpha`` is the tip mass's inertia force.  Integrated with
+    ``G(0) = G'(0) = 0``.  Its part orthogonal to the rigid rotation is the sum over every flexible
+    mode of its static response to the moment, which the pinned-free modes approach only like
+    ``1 / n`` (each has ``F''(0) = 0``).
+    """
+    return -np.array([1.0 / 120.0, 0.0, -1.0 / 12.0 - mu / 6.0, 1.0 / 6.0 + mu / 2.0, 0.0, 0.0])
+
+
+@functools.lru_cache(maxsize=64)
+def _residual_mode_set(n: int, mu: float) -> ResidualModeSet:
+    exact = _mode_set("pinned-free", n - 1, mu) if n > 1 else None
+    top = exact.lambdas[-1] if exact is not None else 1.0
+    nodes, weights = _gauss_legendre(math.ceil(top / 4.0) + 4)  # as ModeSet's rule: exact for the polynomial
+    points = np.r_[nodes, 1.0]
+    exact_shapes = exact.shapes(points) if exact is not None else np.empty((0, len(points)))
+    basis = np.vstack([points, exact_shapes])  # the rigid rotation xi, then the exact modes
+    static = root_moment_deflection(mu)
+    g = np.polyval(static, points)
+    w = np.r_[weights, mu]  # the mass inner product: int f g dxi + mu f(1) g(1)
+    # The residual R: G less its mass projection on the rigid rotation and the exact modes.  Those
+    # are mass- and stiffness-orthogonal to each other, so R is orthogonal to them in both, and its
+    # Rayleigh quotient is its own resonance in the boom alone.
+    p = np.linalg.solve((basis * w) @ basis.T, (basis * w) @ g)
+    r = g[:-1] - p @ basis[:, :-1]
+    curvature = np.polyval(np.polyder(static, 2), nodes) - (p[1:] @ exact.shapes(nodes, 2) if exact is not None else 0)
+    lam_r = ((curvature**2 @ weights) / (r**2 @ weights + mu * (g[-1] - p @ basis[:, -1]) ** 2)) ** 0.25
+    # R is nearly zero at the tip (the modes kept carry the tip's static deflection), so the stored
+    # shape is R with the rigid rotation that makes its root slope zero added (G'(0) = 0): C = G -
+    # sum p_i F_i - q xi, q = -sum p_i F_i'(0), which is still orthogonal to the exact modes, and its
+    # tip value is of the order of its largest term, so normalising it to C(1) = 1 costs no digits.
+    q = -(p[1:] @ exact.shapes([0.0], 1)[:, 0]) if exact is not None else 0.0
+    projection = np.r_[q, p[1:]]
+    tip = g[-1] - projection @ basis[:, -1]
+    lambdas = np.r_[exact.lambdas if exact is not None else [], lam_r]
+    modes = ResidualModeSet(bc="pinned-free", mass_ratio=mu, lambdas=lambdas, _shift=np.zeros(0),
+                            _delta=np.zeros(0), _coef=np.zeros((0, 4)), exact=exact,
+                            _polynomial=static / tip, _projection=projection / tip)
+    for a in (modes.lambdas, modes._polynomial, modes._projection):
+        a.setflags(write=False)
+    return modes
+
+
+def residual_mode_set(n: int, mass_ratio: float = 0.0) -> ResidualModeSet:
+    """The first ``n - 1`` pinned-free modes and the residual flexibility of the rest (cached).
+
+    The last shape is the static response of the pinned-free boom to a root moment (the gimbal
+    torque) with inertia relief (:func:`root_moment_deflection`), less its mass projection on the
+    rigid rotation and on the ``n - 1`` modes kept: the deflection of every mode left out, in one
+    shape (modal truncation augmentation).  With it the kept modes stay exact and so does the root
+    moment's static deflection, which the pinned-free modes alone reach only like ``1 / n``.  The
+    residual shape's own resonance (``lambdas[-1]``) is not a boom mode.
+
+    Examples
+    --------
+    >>> modes, kept = residual_mode_set(3), mode_set("pinned-free", 3)
+    >>> bool(np.all(modes.lambdas[:2] == kept.lambdas[:2])), bool(modes.lambdas[2] > kept.lambdas[2])
+    (True, True)
+    """
+    return _residual_mode_set(_check_n(n), check_finite("mass_ratio", mass_ratio, nonnegative=True))
 
 
 def natural_frequencies(bc: str, n: int, *, length: float, mass_per_length: float, EI: float,

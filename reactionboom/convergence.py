@@ -53,9 +53,13 @@ class ModeConvergence:
     n_modes, reference_modes : int
         The model's mode count and the larger basis's (:func:`reference_mode_count`).
     resonance_change, antiresonance_change : ndarray (n_modes,)
-        ``f / f_larger - 1`` per flexible mode, gimbal free and locked.
+        ``f / f_larger - 1`` per flexible mode, gimbal free and locked; NaN for the residual shape's
+        resonance (``residual``), which has no counterpart in the larger basis.
     tolerance : float
         The flagging bound (:data:`CONVERGED_TOLERANCE`).
+    residual : bool
+        Whether the basis ends in a residual shape (:func:`reactionboom.beam.residual_mode_set`): the
+        top resonance is then that shape's own, not a boom mode's.
     """
 
     basis: str
@@ -64,11 +68,19 @@ class ModeConvergence:
     resonance_change: np.ndarray
     antiresonance_change: np.ndarray
     tolerance: float
+    residual: bool = False
 
     @property
     def resonance_converged(self) -> np.ndarray:
-        """``|change| <= tolerance`` per resonance (bool array)."""
+        """``|change| <= tolerance`` per resonance (bool array; False for the residual shape's)."""
         return np.abs(self.resonance_change) <= self.tolerance
+
+    @property
+    def resonance_flagged(self) -> np.ndarray:
+        """Per resonance: a boom mode not converged to ``tolerance`` (bool array)."""
+        boom_mode = np.ones(self.n_modes, dtype=bool)
+        boom_mode[-1] = not self.residual
+        return boom_mode & ~self.resonance_converged
 
     @property
     def antiresonance_converged(self) -> np.ndarray:
@@ -80,7 +92,8 @@ class ModeConvergence:
         return {
             "reference_modes": self.reference_modes,
             "tolerance": self.tolerance,
-            "resonance_change": [float(x) for x in self.resonance_change],
+            "residual": self.residual,
+            "resonance_change": [float(x) if np.isfinite(x) else None for x in self.resonance_change],
             "antiresonance_change": [float(x) for x in self.antiresonance_change],
             "resonance_converged": [bool(x) for x in self.resonance_converged],
             "antiresonance_converged": [bool(x) for x in self.antiresonance_converged],
@@ -107,7 +120,10 @@ def mode_convergence(dyn: BoomDynamics, *, reference_modes: int | None = None,
         ours = modal_frequencies(dyn, gimbal).flexible
         theirs = modal_frequencies(big, gimbal).flexible[: len(ours)]
         change[gimbal] = ours / theirs - 1
-    return ModeConvergence(dyn.basis, n, m, change["free"], change["locked"], float(tolerance))
+    residual = beam.modal_basis(dyn.basis).residual
+    if residual:  # the top resonance is the residual shape's: the larger basis has an exact mode there
+        change["free"][-1] = np.nan
+    return ModeConvergence(dyn.basis, n, m, change["free"], change["locked"], float(tolerance), residual)
 
 
 @dataclass(frozen=True, eq=False)

@@ -28,11 +28,15 @@ def registries():
         registry.update(saved)
 
 
-def test_the_four_bases_in_order():
+FIVE = ["pin-free", "cantilever", "pin-free-tip", "cantilever-tip", "pin-free-tip-residual"]
+
+
+def test_the_five_bases_in_order():
     # the CLI's --basis choices and the convergence table's rows follow this order
-    assert list(BASES) == ["pin-free", "cantilever", "pin-free-tip", "cantilever-tip"]
-    assert [(b.boundary_condition, b.tip_mass) for b in BASES.values()] == [
-        ("pinned-free", False), ("clamped-free", False), ("pinned-free", True), ("clamped-free", True)
+    assert list(BASES) == FIVE
+    assert [(b.boundary_condition, b.tip_mass, b.residual) for b in BASES.values()] == [
+        ("pinned-free", False, False), ("clamped-free", False, False), ("pinned-free", True, False),
+        ("clamped-free", True, False), ("pinned-free", True, True)
     ]
     assert list(beam.BOUNDARY_CONDITIONS) == ["pinned-free", "clamped-free"]
 
@@ -68,7 +72,7 @@ def test_a_registered_boundary_condition_is_usable_by_a_basis(registries):
 
 def test_an_unknown_basis_names_the_accepted_values(registries):
     register_basis(ModalBasis("toy", "clamped-free", tip_mass=False))
-    accepted = "'pin-free', 'cantilever', 'pin-free-tip', 'cantilever-tip', 'toy'"
+    accepted = "'pin-free', 'cantilever', 'pin-free-tip', 'cantilever-tip', 'pin-free-tip-residual', 'toy'"
     for call in (
         lambda: rb.BoomModel(NOMINAL, n_modes=4, basis="pinned"),
         lambda: model.BoomDynamics(NOMINAL, n_modes=4, basis="pinned"),
@@ -90,11 +94,16 @@ def test_bad_entries_are_refused(registries):
         ModalBasis("toy", "pinned", tip_mass=False)
     with pytest.raises(ParameterError, match="tip_mass must be True or False"):
         ModalBasis("toy", "pinned-free", tip_mass=1)
+    with pytest.raises(ParameterError, match="residual must be True or False"):
+        ModalBasis("toy", "pinned-free", tip_mass=True, residual="yes")
+    with pytest.raises(ParameterError, match="a residual shape is defined for the pinned-free root only, got "
+                                             "boundary_condition='clamped-free'"):
+        ModalBasis("toy", "clamped-free", tip_mass=True, residual=True)
     with pytest.raises(ParameterError, match="boundary condition 'clamped-free' is already registered"):
         beam.register_boundary_condition(beam.CLAMPED_FREE)
     with pytest.raises(ParameterError, match="a boundary condition must be a BoundaryCondition"):
         beam.register_boundary_condition("clamped-free")
-    assert list(BASES) == ["pin-free", "cantilever", "pin-free-tip", "cantilever-tip"]
+    assert list(BASES) == FIVE
 
 
 def test_the_default_of_the_convergence_study_is_the_registry_at_call_time(registries):

@@ -9,6 +9,7 @@ References
   lambda^2 = 1.557298, 16.25009, 50.89584.
 """
 
+import itertools
 import math
 
 import mpmath as mp
@@ -247,6 +248,103 @@ def test_orthogonality_with_the_tip_mass(bc, mu):
     if bc == "pinned-free":
         # orthogonal to the rigid rotation about the pin (shape xi, tip value 1)
         assert np.all(np.abs(modes.moment + mu) <= 1e-12 * np.sqrt(np.diag(composite)))
+
+
+# --- the residual shape (issue 12, item 2) ------------------------------------------------------------
+@pytest.mark.parametrize("mu", [0.0, 0.7, 8.91])
+def test_root_moment_deflection_solves_the_beam_equations(mu):
+    """The hand derivation of ``beam.root_moment_deflection`` against the beam's equations: the inertia
+    load ``G'''' = -alpha xi`` (alpha = 1), ``G(0) = G'(0) = 0``, the free tip ``G''(1) = 0`` with the
+    tip mass's inertia force ``G'''(1) = mu alpha``, and the root's bending moment balancing the
+    rigid rotation's angular acceleration, ``-G''(0) = (1/3 + mu) alpha``.  Coefficients of order
+    ``1 + mu``: polynomial arithmetic leaves a few eps of that."""
+    p = beam.root_moment_deflection(mu)
+    d = [np.polyder(p, k) if k else p for k in range(5)]
+    tol = 8 * np.finfo(float).eps * (1 + mu)
+    xi = np.linspace(0, 1, 11)
+    assert np.all(np.abs(np.polyval(d[4], xi) + xi) <= tol)
+    assert abs(np.polyval(d[0], 0.0)) <= tol and abs(np.polyval(d[1], 0.0)) <= tol
+    assert abs(np.polyval(d[2], 1.0)) <= tol and abs(np.polyval(d[3], 1.0) - mu) <= tol
+    assert abs(np.polyval(d[2], 0.0) + (1 / 3 + mu)) <= tol
+
+
+@pytest.mark.parametrize("mu", [0.0, 0.7, 8.91])
+def test_the_root_moments_deflection_is_every_modes_static_response(mu):
+    """Independent of the closed form: the modal series.  A root moment ``M0 = 1/3 + mu`` (alpha = 1)
+    loads pinned-free mode n by ``M0 F_n'(0)``; its static response is that over its stiffness
+    ``lambda_n^4 m_n`` (``m_n`` in the composite measure).  The sum over the first N modes must approach
+    the closed form less its rigid rotation, in the mass norm, like ``N^-5/2``: the terms fall like
+    ``lambda^-3`` (``F_n'(0) ~ lambda_n`` for tip-normalised shapes), so the tail's norm is
+    ``(sum_{n > N} n^-6)^(1/2) ~ N^-5/2``.  Asserted: each doubling of N divides the error by at least 4
+    (``2^2``; ``2^(5/2) = 5.7`` expected, 5.5 measured: 1.6e-4 to 9.5e-7 from N = 25 to 200 for mu = 0.7).
+    The slow convergence is why the residual shape is built from the closed form."""
+    errors = []
+    for n in (25, 50, 100, 200):
+        modes = beam.mode_set("pinned-free", n, mu)
+        nodes, weights = beam._gauss_legendre(math.ceil(modes.lambdas[-1] / 4) + 4)
+        x = np.r_[nodes, 1.0]
+        w = np.r_[weights, mu]  # the composite measure: int f g + mu f(1) g(1)
+        g = np.polyval(beam.root_moment_deflection(mu), x)
+        g = g - (g @ (w * x)) / (x @ (w * x)) * x  # less its rigid rotation
+        shapes = modes.shapes(x)
+        m_n = (shapes**2) @ w
+        series = (1 / 3 + mu) * (modes.root_slope / (modes.lambdas**4 * m_n)) @ shapes
+        errors.append(math.sqrt(((g - series) ** 2) @ w / ((g**2) @ w)))
+    assert all(b <= a / 4 for a, b in itertools.pairwise(errors)), errors
+
+
+@pytest.mark.parametrize("n", [1, 2, 17, 21, 40])
+@pytest.mark.parametrize("mu", [0.0, 8.91])
+def test_the_residual_set_keeps_the_pinned_free_modes_and_adds_what_they_leave_out(n, mu):
+    """``beam.residual_mode_set``: the first ``n - 1`` shapes are the pinned-free ones, bit for bit; the
+    last is tip-normalised (as the model's tip-mass terms assume) with zero root value and slope;
+    it is orthogonal to the kept modes in mass and in stiffness; the span holds the closed-form root
+    moment deflection; and its Rayleigh quotient lies above the n-th pinned-free mode (Rayleigh-Ritz:
+    a shape orthogonal to the first n - 1 modes has a quotient of at least the n-th eigenvalue).
+
+    Bounds: the residual is the difference of the closed form and its projection, which cancel to
+    about 1e-7 of their size; its rounding is eps times the sum of the magnitudes of the terms (kappa,
+    computed below) times the terms' count, in mass or stiffness, whichever is being checked."""
+    eps = np.finfo(float).eps
+    modes = beam.residual_mode_set(n, mu)
+    assert modes.n == n and len(modes.lambdas) == n
+    nodes, weights = beam._gauss_legendre(math.ceil(modes.lambdas[-1] / 4) + 4)
+    if n > 1:
+        exact = beam.mode_set("pinned-free", n - 1, mu)
+        for k in range(4):
+            assert np.array_equal(modes.shapes(nodes, k)[:-1], exact.shapes(nodes, k))
+        assert np.array_equal(modes.lambdas[:-1], exact.lambdas)
+    poly, proj = modes._polynomial, modes._projection
+    c0, c1 = modes.shapes([0.0])[-1, 0], modes.shapes([1.0])[-1, 0]
+    # the tip value is a sum of n + 1 terms (every kept shape is 1 there) and the root slope one of n
+    # terms of size |p_i F_i'(0)|: each within (n + 1) eps of the sum of their magnitudes
+    tip_terms = abs(np.polyval(poly, 1.0)) + np.abs(proj).sum()
+    slope_terms = abs(proj[0]) + (np.abs(proj[1:]) @ np.abs(modes.root_slope[:-1]) if n > 1 else 0.0)
+    assert abs(c1 - 1.0) <= (n + 1) * eps * tip_terms and abs(c0) <= (n + 1) * eps * tip_terms
+    assert abs(modes.root_slope[-1]) <= (n + 1) * eps * slope_terms
+    # orthogonality to the kept modes, with the cancellation's rounding as the bound
+    x = np.r_[nodes, 1.0]
+    for k, w in ((0, np.r_[weights, mu]), (2, np.r_[weights, 0.0])):  # mass (composite measure), stiffness
+
+        def norm(f, w=w):
+            return math.sqrt(f**2 @ w)
+
+        f = modes.shapes(x, k)
+        c, kept = f[-1], f[:-1]
+        g = np.polyval(np.polyder(poly, k) if k else poly, x)
+        rigid = (x, 0 * x, 0 * x)[k]
+        terms = norm(g) + abs(proj[0]) * norm(rigid) + sum(abs(p) * norm(fk) for p, fk in zip(proj[1:], kept,
+                                                                                              strict=True))
+        inner = (kept * w) @ c
+        bound = 4 * n * eps * terms * np.array([norm(fk) for fk in kept])
+        assert np.all(np.abs(inner) <= bound), (k, np.abs(inner) / bound)
+    # the span holds the closed form (it was built from it): a least-squares fit's residual is within
+    # eps cond(A) of the data (times the points' count's square root, 8 here for safety)
+    span = np.vstack([nodes, modes.shapes(nodes)]).T
+    g = np.polyval(beam.root_moment_deflection(mu), nodes)
+    fit, *_ = np.linalg.lstsq(span, g, rcond=None)
+    assert np.abs(span @ fit - g).max() <= 8 * math.sqrt(len(nodes)) * eps * np.linalg.cond(span) * np.abs(g).max()
+    assert modes.lambdas[-1] > beam.mode_set("pinned-free", n, mu).lambdas[-1]
 
 
 def test_uniform_clamped_free_classical_normalisation():

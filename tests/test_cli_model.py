@@ -63,21 +63,61 @@ def test_modes_table_lists_every_mode_with_its_gap(capsys):
 EXPOSED_BOUND = 1e-4
 
 
-def check_table_against_referee(data, free, locked):
+def check_table_against_referee(data, free, locked, mesh_error=(1e-7, 1e-7)):
     """Every resonance within EXPOSED_BOUND of the referee and not flagged; every antiresonance either
     within EXPOSED_BOUND or flagged not converged -- and a flag is never false: Rayleigh-Ritz converges
-    from above, so the change against the larger basis is at most the true error (plus the referee's
-    mesh error, below 1e-7 at its default meshes)."""
+    from above, so the change against the larger basis is at most the true error plus the referee's
+    mesh error (``mesh_error``, free and locked: below 1e-7 for the first 16 modes at the default
+    meshes; see :func:`tilted_mesh_error` beyond)."""
     conv = data["convergence"]
-    for name, ref in (("resonance", free), ("antiresonance", locked)):
-        error = np.asarray(data[f"{name}s_hz"]) * 2 * math.pi / ref[: data["n_modes"]] - 1
-        converged = np.asarray(conv[f"{name}_converged"])
-        change = np.asarray(conv[f"{name}_change"])
+    boom = data["n_modes"] - conv["residual"]  # a residual basis's top resonance is not a boom mode
+    for name, ref, mesh in (("resonance", free, mesh_error[0]), ("antiresonance", locked, mesh_error[1])):
+        k = boom if name == "resonance" else data["n_modes"]
+        error = np.asarray(data[f"{name}s_hz"][:k]) * 2 * math.pi / ref[:k] - 1
+        converged = np.asarray(conv[f"{name}_converged"][:k])
+        change = np.asarray(conv[f"{name}_change"][:k], dtype=float)
         assert np.all(converged | (np.abs(error) > EXPOSED_BOUND)), name
         assert np.all(np.abs(error[converged]) < EXPOSED_BOUND), name
-        assert np.all(change <= np.abs(error) + 1e-7), name
-    assert all(conv["resonance_converged"])  # the poles are the exposed modes: all of them
+        assert np.all(change <= np.abs(error) + (mesh[:k] if np.ndim(mesh) else mesh)), name
+    assert all(conv["resonance_converged"][:boom])  # the poles are the exposed modes: all of them
     return conv
+
+
+def tilted_mesh_error(ref, n_modes):
+    """A bound on the tilted referee's mesh error per mode (free, locked): its Hermite cubic elements
+    converge like ``h^4``, so the error at the default mesh is about ``|f(h) - f(2h)| / 15``; twice that.
+    (Modes 13 and 21 locked: 2.3e-6 and 1.7e-5, measured against twice the elements.)"""
+    from reactionboom.fem import tilted
+
+    coarse = tilted.tilted_frequencies(rb.nominal(), n_modes=n_modes, n_elements=tilted.DEFAULT_TILTED_ELEMENTS // 2)
+    return tuple(2 * np.abs(getattr(coarse, g) / getattr(ref, g) - 1) / 15 for g in ("free", "locked"))
+
+
+def test_the_residual_basis_modes_table_is_within_1e4_of_the_fe_referee(capsys):
+    """21 pin-free-tip-residual shapes (20 pinned-free-with-tip modes and the residual flexibility of the
+    rest, issue 12 item 2), orbit off and on: every boom resonance within 1e-4 of the referee and none
+    flagged (measured within 3e-8 and 7e-6, as the pin-free-tip basis); the 21st resonance is the
+    residual shape's own, labelled as such in the table and the JSON and not flagged; the antiresonances
+    are within 1e-4 or flagged (16-21 flagged: 1.8e-4 to 1.2e-2 against 29 shapes)."""
+    from reactionboom import fem
+    from reactionboom.fem import tilted
+
+    argv = ("modes", "--basis", "pin-free-tip-residual", "--modes", "21")
+    _, out, _ = run(capsys, *argv, "--orbit-rate", "0", "--json")
+    data = json.loads(out)
+    assert data["convergence"]["residual"] is True and data["convergence"]["resonance_change"][-1] is None
+    ref = fem.system_frequencies(dataclasses.replace(rb.nominal(), orbit=rb.params.Orbit(0.0)), n_modes=21)
+    check_table_against_referee(data, ref.free, ref.locked)
+    # the residual's resonance lies above every boom mode the basis holds, and above the referee's 21st
+    assert data["resonances_hz"][-1] * 2 * math.pi > ref.free[20]
+    _, out, _ = run(capsys, *argv, "--json")
+    ref = tilted.tilted_frequencies(rb.nominal(), n_modes=21)
+    check_table_against_referee(json.loads(out), ref.free, ref.locked, tilted_mesh_error(ref, 21))
+    status, out, _ = run(capsys, *argv)
+    rows = [line.split() for line in out.splitlines() if line.strip()[:1].isdigit()]
+    assert status == 0 and rows[-1][2] == "residual" and not any(row[2].endswith("!") for row in rows)
+    assert "resonance 21 is the residual shape's" in out
+    assert "0.0001: antiresonances " in out  # the flagged modes: antiresonances only, no resonance
 
 
 def test_pin_free_tip_modes_table_is_within_1e4_of_the_fe_referee(capsys):

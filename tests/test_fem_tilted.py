@@ -286,3 +286,16 @@ def test_the_default_basis_gives_every_closed_loop_pole_of_the_band(which):
     _, pinned_errors = errors("pin-free-tip")
     flexible = np.abs(band) >= 0.05
     assert np.all(pinned_errors[flexible] > _CLOSED_LOOP_BAND_TOLERANCE), pinned_errors
+
+    # 20 pinned-free-with-tip modes and the residual shape (issue 12, item 2): exact resonances and, with
+    # the residual carrying the root moment's deflection, every closed-loop pole of the band within the
+    # same tolerance (measured 1e-4 at the top of the band, both gain sets, as the referee reduced to its
+    # own first 22 gimbal-free modes and the residual vector: the residual's truncation, not the model's);
+    # the model's poles with no referee pole near them all lie above the band (the residual's real
+    # branch near -2100 1/s and three flexible pairs at 4.5 to 5.6 Hz, default gains).
+    ours = np.linalg.eigvals(closed_loop(BoomModel(config, n_modes=21, basis="pin-free-tip-residual"), gimbal,
+                                         wheel).A)
+    residual_errors = np.array([np.min(np.abs(ours - r)) / abs(r) for r in band])
+    assert np.all(residual_errors <= _CLOSED_LOOP_BAND_TOLERANCE), residual_errors
+    unmatched = [s for s in ours[ours.imag >= 0] if np.min(np.abs(ref - s)) > _CLOSED_LOOP_BAND_TOLERANCE * abs(s)]
+    assert unmatched and all(abs(s) > _BAND for s in unmatched), unmatched

@@ -102,10 +102,15 @@ def _libration_text(table, name) -> str:
 def _convergence_text(table) -> str:
     """The footnote on the convergence columns: what they compare and which modes are flagged."""
     conv = table["convergence"]
-    flagged = {name: [str(k) for k, ok in enumerate(conv[f"{name}_converged"], 1) if not ok]
+    flagged = {name: [str(k) for k, (ok, change) in enumerate(zip(conv[f"{name}_converged"],
+                                                                   conv[f"{name}_change"], strict=True), 1)
+                      if not ok and change is not None]
                for name in ("resonance", "antiresonance")}
     head = (f"conv.: change against {conv['reference_modes']} {table['basis']} modes (a lower bound of the "
             f"error); ! = not converged to {conv['tolerance']:g}")
+    if conv["residual"]:
+        head = (f"resonance {table['n_modes']} is the residual shape's (the static deflection of the modes left "
+                f"out), not a boom mode; " + head)
     if not any(flagged.values()):
         return head + ": every mode converged"
     parts = [f"{name}s {', '.join(ks)}" for name, ks in flagged.items() if ks]
@@ -129,8 +134,11 @@ def run_modes(args) -> int:
                table["antiresonances_hz"], conv["antiresonance_change"], conv["antiresonance_converged"],
                table["cantilever_hz"], strict=True)
     for k, (r, rc, rok, pf, a, ac, aok, cf) in enumerate(rows, 1):
-        print(f"{k:>4}  {r:>12.6g} {rc:>9.1e}{' ' if rok else '!'} {pf:>12.6g} {r / pf - 1:>+10.3e}   "
-              f"{a:>13.6g} {ac:>9.1e}{' ' if aok else '!'} {cf:>12.6g} {a / cf - 1:>+10.3e}")
+        if rc is None:  # the residual shape's own resonance: not a boom mode, no pinned-free counterpart
+            left = f"{r:>12.6g} {'residual':>9}  {pf:>12.6g} {'':>10}"
+        else:
+            left = f"{r:>12.6g} {rc:>9.1e}{' ' if rok else '!'} {pf:>12.6g} {r / pf - 1:>+10.3e}"
+        print(f"{k:>4}  {left}   {a:>13.6g} {ac:>9.1e}{' ' if aok else '!'} {cf:>12.6g} {a / cf - 1:>+10.3e}")
     print(_convergence_text(table))
     if table["librations_free_hz"]:
         print("gravity-gradient librations (Hz): gimbal free " + _libration_text(table, "free")

@@ -31,7 +31,7 @@ from .uncertainty import check_design_uncertainty, uncertainty_entries
 MODEL_KEYS = ("n_modes", "basis")
 #: The built-in modal bases by name (as :data:`reactionboom.beam.BASES` at import; tests/test_config.py
 #: checks they agree), for help texts and defaults.
-BASIS_NAMES = ("pin-free", "cantilever", "pin-free-tip", "cantilever-tip")
+BASIS_NAMES = ("pin-free", "cantilever", "pin-free-tip", "cantilever-tip", "pin-free-tip-residual")
 
 
 def known_bases() -> tuple[str, ...]:
