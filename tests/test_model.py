@@ -100,7 +100,7 @@ def test_kinetic_energy_matches_a_direct_sum_over_the_masses(basis):
     dyn = BoomDynamics(config, n_modes=n, basis=basis)
     rng = np.random.default_rng(1)
     entry = BASES[basis]
-    modes = beam.mode_set(entry.boundary_condition, n, config.tip_mass_ratio if entry.tip_mass else 0.0)
+    modes = entry.mode_set(n, config.tip_mass_ratio)  # the basis's own shapes (its residual one too)
     for _ in range(3):
         q = np.concatenate([[rng.uniform(-1, 1), rng.uniform(-2, 2)], np.zeros(n)])
         nu = rng.normal(size=n + 3) * np.r_[0.01, 0.01, 0.1 * np.ones(n), 1.0]
@@ -566,7 +566,12 @@ def test_gimbal_rate_and_torque_are_collocated(basis):
     np.testing.assert_array_equal(C[3, nq : 2 * nq], C[2, :nq])
     assert not np.any(C[3, :nq]) and not np.any(C[2, nq:])
     sys = model.linearize()
-    np.testing.assert_allclose(sys.B[nq:, 0], np.linalg.solve(dyn.linear_mechanics.M, b), rtol=1e-12)
+    # two solves of the same system agree norm-wise to the solve's bound, eps cond(M) (times 4); an
+    # element much smaller than the largest (pin-free-tip-residual: 7.6e-4 against 4.9e2) only to that
+    M = dyn.linear_mechanics.M
+    x = np.linalg.solve(M, b)
+    bound = 4 * np.finfo(float).eps * np.linalg.cond(M) * np.abs(x).max()
+    assert np.abs(sys.B[nq:, 0] - x).max() <= bound
 
 
 @pytest.mark.parametrize(("basis", "orbit"), [(b, o) for b in BASES for o in (0.0, None)])
