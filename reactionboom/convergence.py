@@ -54,7 +54,8 @@ class ModeConvergence:
         The model's mode count and the larger basis's (:func:`reference_mode_count`).
     resonance_change, antiresonance_change : ndarray (n_modes,)
         ``f / f_larger - 1`` per flexible mode, gimbal free and locked; NaN for the residual shape's
-        resonance (``residual``), which has no counterpart in the larger basis.
+        resonance (``residual``), which has no counterpart in the larger basis, and where the larger
+        model's frequency is zero or not finite (an unknown change, flagged).
     tolerance : float
         The flagging bound (:data:`CONVERGED_TOLERANCE`).
     residual : bool
@@ -94,7 +95,7 @@ class ModeConvergence:
             "tolerance": self.tolerance,
             "residual": self.residual,
             "resonance_change": [float(x) if np.isfinite(x) else None for x in self.resonance_change],
-            "antiresonance_change": [float(x) for x in self.antiresonance_change],
+            "antiresonance_change": [float(x) if np.isfinite(x) else None for x in self.antiresonance_change],
             "resonance_converged": [bool(x) for x in self.resonance_converged],
             "antiresonance_converged": [bool(x) for x in self.antiresonance_converged],
         }
@@ -119,7 +120,9 @@ def mode_convergence(dyn: BoomDynamics, *, reference_modes: int | None = None,
     for gimbal in ("free", "locked"):
         ours = modal_frequencies(dyn, gimbal).flexible
         theirs = modal_frequencies(big, gimbal).flexible[: len(ours)]
-        change[gimbal] = ours / theirs - 1
+        with np.errstate(divide="ignore", invalid="ignore"):
+            c = ours / theirs - 1
+        change[gimbal] = np.where(np.isfinite(c), c, np.nan)
     residual = beam.modal_basis(dyn.basis).residual
     if residual:  # the top resonance is the residual shape's: the larger basis has an exact mode there
         change["free"][-1] = np.nan

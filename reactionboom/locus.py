@@ -47,6 +47,7 @@ import control
 import numpy as np
 import scipy.linalg
 
+from . import beam
 from .errors import ParameterError, check_finite
 from .loops import (
     DEFAULT_GIMBAL_LOOP,
@@ -717,6 +718,9 @@ def _verdict(model: BoomModel, mode: str | None, frequency: float) -> tuple[bool
     n = model.n_modes
     top = (f"flexible {n - 1}", f"flexible {n}") if n > 1 else ("flexible 1",)
     where = f"{mode} at {frequency / HZ:.4g} Hz"
+    if mode == f"flexible {n}" and beam.modal_basis(model.basis).residual:
+        return True, (f"set by the residual shape's own resonance ({where}; not a boom mode, the flexibility of "
+                      f"the modes above n_modes = {n} in one shape): roll off, or add modes")
     if mode in top:
         return True, (f"set by the highest modelled modes ({where}): not converged in n_modes = {n}; add modes or "
                       "use basis pin-free-tip, or roll off")

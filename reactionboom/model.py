@@ -73,16 +73,16 @@ from .errors import ParameterError, check_finite
 from .gyroscopic import flexible_modes, gyroscopic_modes, undamped_gyroscopic_frequencies
 from .params import Config
 
-#: Default modal basis and mode count (docs/model.md, "Modal bases"): 16 clamped-free-with-tip shapes,
-#: whose antiresonances (the zeros of the collocated loop) are converged to 1e-7 and resonances 1-8 to
-#: 1e-4, but whose top resonances are not (the 16th at 6.0 Hz instead of 3.45 Hz with a gimbal-rate
-#: residue 51 times too large; ``reactionboom modes`` flags them).  ``basis="pin-free-tip"`` is the
-#: converse: every pole and residue converged (frequencies within 3e-8, residues within 3e-5 of the
-#: finite-element referee), the antiresonances 2-6 % high.  No N-mode model has both: N exact poles and
-#: residues miss the residual flexibility of the modes left out, which sets the zeros.  The paper's
-#: model is ``n_modes=4, basis="pin-free"``.
-DEFAULT_BASIS = "cantilever-tip"
-DEFAULT_N_MODES = 16
+#: Default modal basis and mode count (docs/model.md, "Modal bases"): 21 shapes, the first 20
+#: pinned-free-with-tip modes (every one a gimbal-free mode of the satellite, within 1e-8 of the
+#: finite-element referee in frequency) and the residual flexibility of the modes left out
+#: (:func:`reactionboom.beam.residual_mode_set`), which carries the gimbal torque's static deflection
+#: and so the zeros: every closed-loop pole below 3.3 Hz within 1e-4 of the referee.  The 21st
+#: resonance is the residual shape's own (12.7 Hz), not a boom mode; ``reactionboom modes`` says so.
+#: Until 2026-12-18 the default was 16 clamped-free-with-tip shapes (``basis="cantilever-tip"``), whose
+#: top resonance is an artefact (6.0 Hz for 3.45 Hz).  The paper's model is ``n_modes=4, basis="pin-free"``.
+DEFAULT_BASIS = "pin-free-tip-residual"
+DEFAULT_N_MODES = 21
 
 #: Inputs, in order, with units.
 INPUTS = ("T_B", "T_W", "F_J", "T_D")

@@ -52,11 +52,13 @@ class BoomModel:
     n_modes : int
         Number of flexible boom modes (default :data:`DEFAULT_N_MODES`).
     basis : str
-        ``"pin-free"``, ``"cantilever"``, ``"pin-free-tip"`` or ``"cantilever-tip"`` (default
-        :data:`DEFAULT_BASIS`, ``"cantilever-tip"``: converged antiresonances, its top resonances not
-        (the top mode about 70 % high)).  Any choice gives the plain Rayleigh-Ritz model of the first
-        ``n_modes`` shapes of that basis; ``"pin-free-tip"`` has every pole and residue converged and
-        its antiresonances a few per cent high.  :func:`reactionboom.convergence.mode_convergence` (and
+        ``"pin-free"``, ``"cantilever"``, ``"pin-free-tip"``, ``"cantilever-tip"`` or
+        ``"pin-free-tip-residual"`` (the default :data:`DEFAULT_BASIS`: ``n_modes - 1`` exact
+        gimbal-free modes and the residual flexibility of the rest, its top resonance the residual
+        shape's own).  Any choice gives the plain Rayleigh-Ritz model of the first ``n_modes`` shapes
+        of that basis; ``"pin-free-tip"`` has every pole and residue converged and its antiresonances
+        a few per cent high, ``"cantilever-tip"`` converged antiresonances and its top resonance an
+        artefact (about 70 % high).  :func:`reactionboom.convergence.mode_convergence` (and
         ``reactionboom modes``) says which modes are converged (docs/model.md, "Modal bases").
     beta0 : float
         Boom angle relative to the vehicle at the operating point (rad).

@@ -215,7 +215,7 @@ def test_options_override_the_file_which_overrides_the_defaults(tmp_path, capsys
     status, out, _ = run(capsys, "modes", "--config", f, "--modes", "3", "--json")
     assert status == 0 and (json.loads(out)["n_modes"], json.loads(out)["basis"]) == (3, "pin-free")
     status, out, _ = run(capsys, "modes", "--modes", "1", "--json")
-    assert status == 0 and json.loads(out)["basis"] == rb.DEFAULT_BASIS == "cantilever-tip"  # the default
+    assert status == 0 and json.loads(out)["basis"] == rb.DEFAULT_BASIS == "pin-free-tip-residual"  # the default
 
 
 @pytest.mark.parametrize("table, message", [

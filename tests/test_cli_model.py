@@ -93,18 +93,19 @@ def tilted_mesh_error(ref, n_modes):
     return tuple(2 * np.abs(getattr(coarse, g) / getattr(ref, g) - 1) / 15 for g in ("free", "locked"))
 
 
-def test_the_residual_basis_modes_table_is_within_1e4_of_the_fe_referee(capsys):
-    """21 pin-free-tip-residual shapes (20 pinned-free-with-tip modes and the residual flexibility of the
-    rest, issue 12 item 2), orbit off and on: every boom resonance within 1e-4 of the referee and none
-    flagged (measured within 3e-8 and 7e-6, as the pin-free-tip basis); the 21st resonance is the
+def test_the_default_modes_table_is_within_1e4_of_the_fe_referee(capsys):
+    """Issue 12's done-when for item 2.  The default model, 21 pin-free-tip-residual shapes (20
+    pinned-free-with-tip modes and the residual flexibility of the rest), orbit off and on: every boom
+    resonance within 1e-4 of the referee and none flagged (measured within 3e-8 and 7e-6, as the pin-free-tip basis); the 21st resonance is the
     residual shape's own, labelled as such in the table and the JSON and not flagged; the antiresonances
     are within 1e-4 or flagged (16-21 flagged: 1.8e-4 to 1.2e-2 against 29 shapes)."""
     from reactionboom import fem
     from reactionboom.fem import tilted
 
-    argv = ("modes", "--basis", "pin-free-tip-residual", "--modes", "21")
+    argv = ("modes",)  # the defaults
     _, out, _ = run(capsys, *argv, "--orbit-rate", "0", "--json")
     data = json.loads(out)
+    assert (data["basis"], data["n_modes"]) == ("pin-free-tip-residual", 21) == (rb.DEFAULT_BASIS, rb.DEFAULT_N_MODES)
     assert data["convergence"]["residual"] is True and data["convergence"]["resonance_change"][-1] is None
     ref = fem.system_frequencies(dataclasses.replace(rb.nominal(), orbit=rb.params.Orbit(0.0)), n_modes=21)
     check_table_against_referee(data, ref.free, ref.locked)
@@ -128,28 +129,28 @@ def test_pin_free_tip_modes_table_is_within_1e4_of_the_fe_referee(capsys):
     from reactionboom import fem
     from reactionboom.fem import tilted
 
-    _, out, _ = run(capsys, "modes", "--basis", "pin-free-tip", "--orbit-rate", "0", "--json")
+    _, out, _ = run(capsys, "modes", "--basis", "pin-free-tip", "--modes", "16", "--orbit-rate", "0", "--json")
     data = json.loads(out)
-    assert (data["n_modes"], data["basis"]) == (rb.DEFAULT_N_MODES, "pin-free-tip")
+    assert (data["n_modes"], data["basis"]) == (16, "pin-free-tip")
     ref = fem.system_frequencies(dataclasses.replace(rb.nominal(), orbit=rb.params.Orbit(0.0)), n_modes=16)
     conv = check_table_against_referee(data, ref.free, ref.locked)
     assert not any(conv["antiresonance_converged"])
-    _, out, _ = run(capsys, "modes", "--basis", "pin-free-tip", "--json")
+    _, out, _ = run(capsys, "modes", "--basis", "pin-free-tip", "--modes", "16", "--json")
     ref = tilted.tilted_frequencies(rb.nominal(), n_modes=16)
     check_table_against_referee(json.loads(out), ref.free, ref.locked)
 
 
-def test_modes_flags_the_defaults_artefact(capsys):
-    """16 cantilever-with-tip modes (the default): the top resonance (6.0 Hz for 3.45) and the ones below it
-    that are off by more than 1e-4 are flagged; the antiresonances (within 1e-7) are not."""
+def test_modes_flags_the_cantilever_bases_artefact(capsys):
+    """16 cantilever-with-tip modes (the default until 2026-12-18): the top resonance (6.0 Hz for 3.45) and
+    the ones below it that are off by more than 1e-4 are flagged; the antiresonances (within 1e-7) are not."""
     from reactionboom import fem
 
-    status, out, _ = run(capsys, "modes", "--basis", "cantilever-tip", "--orbit-rate", "0")
+    status, out, _ = run(capsys, "modes", "--basis", "cantilever-tip", "--modes", "16", "--orbit-rate", "0")
     assert status == 0
     rows = [line.split() for line in out.splitlines() if line.strip()[:1].isdigit()]
     assert rows[-1][2].endswith("!") and not any(row[6].endswith("!") for row in rows)
     assert "not converged to 0.0001: resonances 9, 10, 11, 12, 13, 14, 15, 16" in out
-    _, out, _ = run(capsys, "modes", "--basis", "cantilever-tip", "--orbit-rate", "0", "--json")
+    _, out, _ = run(capsys, "modes", "--basis", "cantilever-tip", "--modes", "16", "--orbit-rate", "0", "--json")
     ref = fem.system_frequencies(dataclasses.replace(rb.nominal(), orbit=rb.params.Orbit(0.0)), n_modes=16)
     data = json.loads(out)
     conv = data["convergence"]

@@ -165,8 +165,8 @@ def test_root_locus_map_is_wrong_at_40_modes_where_eigenvalues_are_right():
     right half-plane, at D_B = 100 N m s; the eigenvalues of the closed-loop state matrix agree with a direct eig of
     A - k b c^T and with an independent QZ route on the second-order mechanics to 1e-6 and are all
     stable (collocated rate feedback).  At 12 modes python-control is still right (1e-8; with slycot only
-    above 0.02 rad/s)."""
-    model = rb.BoomModel(rb.nominal(), n_modes=40)
+    above 0.02 rad/s).  The cantilever-tip basis (the default until 2026-12-18), whose matrix this is."""
+    model = rb.BoomModel(rb.nominal(), n_modes=40, basis="cantilever-tip")
     G = model.linearize()["eps_dot", "T_B"]
     k = 100.0
     with warnings.catch_warnings():
@@ -189,7 +189,7 @@ def test_root_locus_map_is_wrong_at_40_modes_where_eigenvalues_are_right():
     else:
         assert theirs.real.max() > 1e-1  # spurious instability
 
-    model12 = rb.BoomModel(rb.nominal(), n_modes=12)
+    model12 = rb.BoomModel(rb.nominal(), n_modes=12, basis="cantilever-tip")
     G12 = model12.linearize()["eps_dot", "T_B"]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -221,7 +221,10 @@ def test_truncation_flag_of_the_delay_study():
     at 0.1 s: flagged.  The 1 mHz roll-off moves the limit to the first mode, and 30 pin-free-tip modes
     converge it (0.068 N m s, set below their top two modes): neither flagged.  16 pin-free-tip modes (all
     converged) put it at 0.095 N m s, set by its top mode: flagged too, rightly (the
-    limit of the boom is set by mode 19, at 4.9 Hz, outside a 16-mode model)."""
+    limit of the boom is set by mode 19, at 4.9 Hz, outside a 16-mode model).  The default (20
+    pin-free-tip modes and the residual shape) puts it at 0.032 N m s, set by the residual shape's own
+    resonance: flagged, and named as the residual's; at 0.5 s it is 0.067 N m s, set by flexible 18, as 30
+    pin-free-tip modes give (0.068): not flagged."""
     model = rb.BoomModel(rb.nominal(), n_modes=16, basis="cantilever-tip")
     lim = max_rate_gain(model, 0.1)
     assert lim.truncation_limited and lim.mode == "flexible 16"
@@ -233,8 +236,16 @@ def test_truncation_flag_of_the_delay_study():
     converged = max_rate_gain(rb.BoomModel(rb.nominal(), n_modes=30, basis="pin-free-tip"), 0.1)
     assert not converged.truncation_limited and converged.mode not in ("flexible 29", "flexible 30")
     assert 0.065 < converged.value < 0.072 and converged.value > 20 * lim.value
-    default = max_rate_gain(rb.BoomModel(rb.nominal(), basis="pin-free-tip"), 0.1)
-    assert default.truncation_limited and default.mode == "flexible 16" and 0.09 < default.value < 0.1
+    pinned = max_rate_gain(rb.BoomModel(rb.nominal(), n_modes=16, basis="pin-free-tip"), 0.1)
+    assert pinned.truncation_limited and pinned.mode == "flexible 16" and 0.09 < pinned.value < 0.1
+    default_model = rb.BoomModel(rb.nominal())
+    default = max_rate_gain(default_model, 0.1)
+    n = default_model.n_modes
+    assert default.truncation_limited and default.mode == f"flexible {n}" and "residual shape's" in default.note
+    assert 0.3 * converged.value < default.value < converged.value  # 11 times closer than the old default
+    slow = max_rate_gain(default_model, 0.5)
+    converged = max_rate_gain(rb.BoomModel(rb.nominal(), n_modes=30, basis="pin-free-tip"), 0.5)
+    assert not slow.truncation_limited and abs(slow.value / converged.value - 1) < 0.03
 
 
 def first_order_rate_limits(model, delay):

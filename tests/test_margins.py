@@ -75,6 +75,19 @@ def dense_response(L, omega) -> tuple[np.ndarray, np.ndarray]:
     return g, eps_kappa
 
 
+def normwise_eps_kappa(L, omega) -> np.ndarray:
+    """``eps * kappa_N``, ``kappa_N = (|y| |M|_F |x| + |y| |b| + |c| |x|) / |L|`` (2-norms): the first-order
+    relative error bound of a normwise backward-stable solve (tests/test_frequency.py, normwise_condition)."""
+    A, b, c = L.A, L.B[:, 0], L.C[0]
+    out = []
+    for w in np.atleast_1d(omega):
+        M = 1j * w * np.eye(len(A)) - A
+        x, y = np.linalg.solve(M, b), np.linalg.solve(M.T, c)
+        ny, nx = np.linalg.norm(y), np.linalg.norm(x)
+        out.append((ny * np.linalg.norm(M) * nx + ny * np.linalg.norm(b) + np.linalg.norm(c) * nx) / abs(x @ c))
+    return EPS * np.array(out)
+
+
 def exact_response(L, omega, dps=34) -> np.ndarray:
     """``L(j w)`` in ``dps``-digit arithmetic (mpmath) on the same double matrices: an independent reference,
     exact to far below ``eps``, for the few points where the dense solve's ``eps * kappa`` is not small enough."""
@@ -156,13 +169,17 @@ def test_the_gain_range_is_exactly_the_stable_range(model, results, name):
 @pytest.mark.parametrize("name", ["gimbal default (roll-off, 0.1 s)", "gimbal roll-off, 0.5 s",
                                   "gimbal no roll-off, 0.5 s, D_B = 0.002", "wheel default", "wheel no roll-off"])
 def test_delay_margin_makes_the_loop_marginal_at_the_gain_crossover(model, results, name):
-    """With a Pade delay of order 10 (exact to 1e-20 at ``w DM < 1.5``) equal to the delay margin at the plant
-    input, the closed loop has a pole at ``j w_c``; 1 % less delay is stable, 1 % more unstable."""
+    """With a Pade delay of order 10 equal to the delay margin at the plant input, the closed loop has a pole
+    at ``j w_c``; 1 % less delay is stable, 1 % more unstable.  The [n/n] Pade approximant of ``exp(-x)`` is
+    off by about ``(n!)^2 / ((2n)! (2n + 1)!) x^(2n + 1)`` (Baker and Graves-Morris, *Pade Approximants*,
+    1996, sec. 1.2): below 1e-12 for ``x = w_c DM < 4`` at n = 10 (3.4 for the unfiltered loop with
+    D_B = 0.002, whose gain crossover is the default model's residual resonance, 12.7 Hz)."""
     loop, g, w = CASES[name]
     result = results[name]
     L = loop_transfer(model, loop, g, w)
     dm, wc = result.delay_margin, result.delay_margin_frequency
-    assert 0 < dm < math.inf and wc * dm < 1.5
+    x = wc * dm
+    assert 0 < dm < math.inf and math.factorial(10) ** 2 / (math.factorial(20) * math.factorial(21)) * x**21 < 1e-12
 
     def delayed(tau):
         return control.feedback(control.series(control.ss(*pade_delay(tau, 10)), L), 1).A
@@ -171,10 +188,12 @@ def test_delay_margin_makes_the_loop_marginal_at_the_gain_crossover(model, resul
     assert abs(s.real) <= 1e-6 * abs(s) and abs(abs(s.imag) / wc - 1) <= 1e-6
     assert strictly_stable(delayed(0.99 * dm))
     assert not strictly_stable(delayed(1.01 * dm))
-    # the exact delay in the frequency domain: L(j w_c) e^{-j w_c DM} = -1, to 1e-9.  L(j w_c) from 34 digits: a
-    # double-precision solve is only good to eps * kappa, up to 2e-9 here (and SLICOT's to 5e-8)
+    # the exact delay in the frequency domain: L(j w_c) e^{-j w_c DM} = -1, with L(j w_c) from 34 digits.  The
+    # margin was found on double-precision evaluations of L, each good to eps * kappa (dense_response: up to
+    # 2e-9 here; SLICOT's to 5e-8), so the crossing is exact to that: bound 10 eps * kappa at w_c
     g_c = exact_response(L, wc)[0]
-    assert abs(g_c * np.exp(-1j * wc * dm) + 1) < 1e-9
+    _, eps_kappa = dense_response(L, [wc])
+    assert abs(g_c * np.exp(-1j * wc * dm) + 1) <= 10 * eps_kappa[0]
 
 
 def test_phase_margin_and_delay_margin_agree(results):
@@ -235,13 +254,23 @@ def test_crossings_against_python_control_on_a_dense_grid(model, results):
     i = np.flatnonzero(np.sign(np.abs(g[:-1]) - 1) != np.sign(np.abs(g[1:]) - 1))
     reported = np.array([c.frequency for c in result.gain_crossings])
     assert len(i) == len(reported) == 1 and omega[i[0]] <= reported[0] <= omega[i[0] + 1]
-    # at each crossing the dense evaluation agrees: phase -180 deg, |L| = 1 / GM, to 1e-8 relative; its own
-    # error there, eps * kappa, is asserted <= 1e-9 (a tenth)
+    # at each crossing the dense evaluation agrees: phase -180 deg, |L| = 1 / GM.  The dense evaluation is
+    # good to eps * kappa (componentwise; up to 2e-9 here).  The package's (frequency.Resolvent: a Schur
+    # solve, normwise backward stable, and one step of refinement) is provably good to the normwise
+    # eps * kappa_N (Higham 2002, sec. 7.1 and 12.1); measured 1e-4 to 3e-3 of that at these crossings, and
+    # up to 600 eps * kappa at the deepest notches (gain margins near 1e5).  The root-finder puts the crossing
+    # within brentq's xtol + rtol (1e-15 + 4 eps relative) of where its evaluations change sign, which moves
+    # the phase by |d phase / d ln w| times that.  Bound: 10 times the sum.
     pc = [c for c in result.phase_crossings if c.gain_margin < 1e6]
-    gc, eps_kappa = dense_response(L, [c.frequency for c in pc])
-    assert eps_kappa.max() <= 1e-9
-    np.testing.assert_allclose(np.abs(np.angle(gc, deg=True)), 180.0, atol=1e-6)
-    np.testing.assert_allclose(1 / np.abs(gc), [c.gain_margin for c in pc], rtol=1e-8)
+    w_c = np.array([c.frequency for c in pc])
+    gc, eps_kappa = dense_response(L, w_c)
+    h = 1e-7
+    slope = np.abs(np.angle(dense_response(L, w_c * (1 + h))[0] / dense_response(L, w_c * (1 - h))[0])) / (2 * h)
+    located = (1e-15 + 4 * np.finfo(float).eps) * slope
+    bound = 10 * (eps_kappa + normwise_eps_kappa(L, w_c) + located)
+    assert np.all(np.abs(np.abs(np.angle(gc)) - np.pi) <= bound)
+    gm = np.array([c.gain_margin for c in pc])
+    assert np.all(np.abs(1 / np.abs(gc) - gm) <= bound * gm)
 
 
 # --- per-mode margins -----------------------------------------------------------------------------------
@@ -374,7 +403,7 @@ def test_cli_margins_json_equals_the_function(capsys, results):
     assert status == 0 and err == ""
     data = json.loads(out)
     result = results["gimbal default (roll-off, 0.1 s)"]
-    assert data["loop"] == "gimbal" and data["stable"] is True and data["n_modes"] == 16
+    assert data["loop"] == "gimbal" and data["stable"] is True and data["n_modes"] == rb.DEFAULT_N_MODES
     assert data["gain_margin"] == pytest.approx(result.gain_margin, rel=1e-12)
     assert data["delay_margin_s"] == pytest.approx(result.delay_margin, rel=1e-12)
     assert data["disk_margin"]["alpha"] == pytest.approx(result.disk.alpha, rel=1e-12)
@@ -404,12 +433,12 @@ def test_cli_margins_gains_delay_and_no_roll_off(capsys):
     # unfiltered, the old default basis's top mode (16 cantilever-tip modes: an artefact at 6 Hz) sets the
     # delay study: flagged where the study is printed
     status, out, _ = run(capsys, "margins", "--no-roll-off", "gimbal", "--gains", "D_B=0.002", "--delay", "0.5",
-                         "--basis", "cantilever-tip")
+                         "--basis", "cantilever-tip", "--modes", "16")
     assert status == 0 and "closed loop stable" in out
     assert "[truncation-limited]" in out and "flexible 16" in out and "pin-free-tip" in out
     # 16 pin-free-tip modes (converged) put it at flexible 9, 0.0702 N m s: not flagged
     status, out, _ = run(capsys, "margins", "--no-roll-off", "gimbal", "--gains", "D_B=0.002", "--delay", "0.5",
-                         "--basis", "pin-free-tip")
+                         "--basis", "pin-free-tip", "--modes", "16")
     assert status == 0 and "closed loop stable" in out
     assert "[truncation-limited]" not in out and "D_B < 0.0701" in out and "set by flexible 9" in out
     status, out, _ = run(capsys, "margins", "--no-roll-off", "gimbal", "--json")

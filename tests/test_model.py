@@ -475,19 +475,27 @@ def gimbal_rate_residues(dyn):
     return omega, (c @ w) ** 2
 
 
-def test_every_pole_of_the_pin_free_tip_model_is_converged():
-    """Issue 12: every gimbal-free mode of 16 pin-free-tip modes (the artefact-free model) within 1e-4 of the
-    FE referee in frequency and 1e-2 in gimbal-rate residue (the referee's residue: its mass-normalised shape's root
-    rotation relative to the vehicle, squared).  Measured: 2.6e-8 and 3.0e-5 at the top mode; the
-    default (16 cantilever-tip shapes) put its top mode 74 % high with a residue 51 times too large."""
-    omega_fe, shapes, (_, _, _, names) = fem.natural_modes(FREE_SPACE, "free", n_modes=16)
+def test_every_boom_mode_of_the_default_model_is_converged():
+    """Issue 12, item 2: every gimbal-free mode the default model exposes as a boom mode within 1e-4 of the
+    FE referee in frequency and 1e-2 in gimbal-rate residue (the referee's residue: its mass-normalised
+    shape's root rotation relative to the vehicle, squared).  The default (21 pin-free-tip-residual shapes):
+    modes 1-20, measured 6.4e-8 and 1.1e-5; its 21st is the residual shape's own resonance (twice the
+    referee's 21st mode, with a residue of about a hundred times its: the flexibility of every mode left
+    out), labelled by ``reactionboom modes`` and not a boom mode.  16 pin-free-tip shapes: all 16 (2.6e-8,
+    3.0e-5).  The default until 2026-12-18, 16 cantilever-tip shapes, put its top mode 74 % high with a
+    residue 51 times too large."""
+    omega_fe, shapes, (_, _, _, names) = fem.natural_modes(FREE_SPACE, "free", n_modes=rb.DEFAULT_N_MODES)
     residue_fe = (shapes[names.index("psi0")] - shapes[names.index("theta")]) ** 2
-    omega, residue = gimbal_rate_residues(rb.BoomModel(FREE_SPACE, basis="pin-free-tip").dynamics)
-    assert len(omega) == rb.DEFAULT_N_MODES == 16
-    np.testing.assert_allclose(omega, omega_fe, rtol=1e-4)
-    np.testing.assert_allclose(residue, residue_fe, rtol=1e-2)
+    omega, residue = gimbal_rate_residues(rb.BoomModel(FREE_SPACE).dynamics)
+    assert rb.DEFAULT_BASIS == "pin-free-tip-residual" and len(omega) == rb.DEFAULT_N_MODES
+    np.testing.assert_allclose(omega[:-1], omega_fe[:-1], rtol=1e-4)
+    np.testing.assert_allclose(residue[:-1], residue_fe[:-1], rtol=1e-2)
+    assert omega[-1] > omega_fe[-1] and residue[-1] > residue_fe[-1]  # the residual: above, and lumped
+    omega, residue = gimbal_rate_residues(rb.BoomModel(FREE_SPACE, n_modes=16, basis="pin-free-tip").dynamics)
+    np.testing.assert_allclose(omega, omega_fe[:16], rtol=1e-4)
+    np.testing.assert_allclose(residue, residue_fe[:16], rtol=1e-2)
     omega, residue = gimbal_rate_residues(BoomDynamics(FREE_SPACE, n_modes=16, basis="cantilever-tip"))
-    assert omega[-1] / omega_fe[-1] - 1 > 0.7 and residue[-1] / residue_fe[-1] > 40
+    assert omega[-1] / omega_fe[15] - 1 > 0.7 and residue[-1] / residue_fe[15] > 40
 
 
 def test_tip_mass_bases_beat_the_uniform_ones(referee):

@@ -72,6 +72,22 @@ def test_fast_orbits_are_one_line_errors(capsys, args):
     # Newton's method fails there in the cantilever-tip basis (beta and W nearly redundant in inertia);
     # the default pin-free-tip basis finds the tilted equilibrium (tip 9 mm and 7.5 mm, theta -0.26 and
     # -0.30 rad), so the failure path is exercised with the cantilever basis
-    assert main(["modes", "--basis", "cantilever-tip", *args]) == 2
+    assert main(["modes", "--basis", "cantilever-tip", "--modes", "16", *args]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no orbit equilibrium" in err[0]
+
+
+def test_a_convergence_change_the_larger_model_cannot_give_is_flagged_not_hidden(capsys):
+    """At 1000 rev/day the 21 cantilever-tip shapes find the tilted equilibrium but their 29-shape
+    comparison model gives no finite frequencies: every change is then unknown ("n/a", null in the JSON)
+    and flagged, never printed as a number or taken for a residual shape's row."""
+    args = ["modes", "--basis", "cantilever-tip", "--modes", "21", "--orbit-rate", "1000 rev/day"]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    rows = [line.split() for line in out.splitlines() if line.strip()[:1].isdigit()]
+    assert rows and all(row[2] == "n/a!" and row[6] == "n/a!" for row in rows)
+    assert "residual" not in out and "not converged to 0.0001: resonances 1, 2," in out
+    assert main([*args, "--json"]) == 0
+    conv = json.loads(capsys.readouterr().out)["convergence"]
+    assert conv["residual"] is False and set(conv["resonance_change"]) == {None}
+    assert not any(conv["resonance_converged"]) and not any(conv["antiresonance_converged"])

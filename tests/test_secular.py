@@ -77,14 +77,18 @@ def perturbation_bound(family, A):
 @pytest.mark.parametrize("modes", [16])
 @pytest.mark.parametrize("config", [NOMINAL, FREE_SPACE], ids=["orbit", "free"])
 @pytest.mark.parametrize("conserved", [False, True], ids=["counted", "structural"])
-def test_grid_poles_against_30_digit_eigenvalues(config, modes, conserved):
-    """Every pole with ``|s| >= 1e-9`` within the perturbation bound of the 30-digit eigenvalues, and more
-    accurate than dense ``eig`` of the same matrix at the slow poles: the default model, orbit on and
-    off, the structural zeros found at the grid's middle (no conserved rows given) or removed exactly
-    (pole_grid's momentum rows).  The same check at 64 modes (structural zeros removed, orbit on and off)
+@pytest.mark.parametrize("basis", ["cantilever-tip", rb.DEFAULT_BASIS])
+def test_grid_poles_against_30_digit_eigenvalues(config, modes, conserved, basis):
+    """Every pole with ``|s| >= 1e-9`` within the perturbation bound of the 30-digit eigenvalues: the
+    default basis and the cantilever-tip one (the default until 2026-12-18), orbit on and off, the
+    structural zeros found at the grid's middle (no conserved rows given) or removed exactly (pole_grid's
+    momentum rows).  In the cantilever-tip basis, where dense ``eig`` scatters the slow poles (issue 12),
+    the grid is also more accurate than ``eig`` there.  In the default basis ``eig`` keeps them within
+    a few 1e-11 too (orbit off: 6e-11 against the grid's 1.6e-10 relative, both within the bound), so
+    only the bound is asserted.  The same check at 64 modes (structural zeros removed, orbit on and off)
     runs in ``benchmarks/bench_secular_accuracy.py``: mpmath takes about 150 s a matrix there, too long
     for the suite."""
-    model = rb.BoomModel(config, n_modes=modes)
+    model = rb.BoomModel(config, n_modes=modes, basis=basis)
     K, D = rigid_body_gimbal_gains(model)
     family = structural_family_of(model) if conserved else family_of(model)
     x, y = np.array([0.98, 0.99, 1.0]) * K, np.array([0.98, 0.99, 1.0]) * D
@@ -97,9 +101,10 @@ def test_grid_poles_against_30_digit_eigenvalues(config, modes, conserved):
     err = np.abs(matched(grid.poles[2, 2], exact) - exact)
     keep = np.abs(exact) >= 1e-9
     assert np.all(err[keep] <= bound[keep]), exact[keep][err[keep] > bound[keep]]
-    dense = np.abs(matched(np.linalg.eigvals(A), exact) - exact)
-    slow = keep & (np.abs(exact) < 1e-2)  # the rigid, libration and wheel poles: where eig loses digits
-    assert np.max(err[slow] / np.abs(exact[slow])) < np.max(dense[slow] / np.abs(exact[slow]))
+    if basis == "cantilever-tip":
+        dense = np.abs(matched(np.linalg.eigvals(A), exact) - exact)
+        slow = keep & (np.abs(exact) < 1e-2)  # the rigid, libration and wheel poles: where eig loses digits
+        assert np.max(err[slow] / np.abs(exact[slow])) < np.max(dense[slow] / np.abs(exact[slow]))
 
 
 def _assignment(a, b):

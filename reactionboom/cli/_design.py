@@ -19,7 +19,7 @@ from ._common import OptionError, option_quantity
 
 #: Defaults of the model options (as :data:`reactionboom.model.DEFAULT_N_MODES` and ``DEFAULT_BASIS``,
 #: which importing would cost the start-up of every command; tests/test_cli_model.py checks they agree).
-DEFAULT_N_MODES, DEFAULT_BASIS = 16, "cantilever-tip"
+DEFAULT_N_MODES, DEFAULT_BASIS = 21, "pin-free-tip-residual"
 #: ``--gains`` names, from the declaration of the control law's parameters.
 GAINS = {p.name: p for p in law_parameters(kind="gain")}
 

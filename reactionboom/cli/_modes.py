@@ -99,12 +99,17 @@ def _libration_text(table, name) -> str:
     return ", ".join(parts)
 
 
+def _change_text(change) -> str:
+    """A convergence column entry: the relative change, or ``n/a`` where the larger model gave none."""
+    return f"{'n/a':>9}" if change is None else f"{change:>9.1e}"
+
+
 def _convergence_text(table) -> str:
     """The footnote on the convergence columns: what they compare and which modes are flagged."""
     conv = table["convergence"]
-    flagged = {name: [str(k) for k, (ok, change) in enumerate(zip(conv[f"{name}_converged"],
-                                                                   conv[f"{name}_change"], strict=True), 1)
-                      if not ok and change is not None]
+    residual = table["n_modes"] if conv["residual"] else None
+    flagged = {name: [str(k) for k, ok in enumerate(conv[f"{name}_converged"], 1)
+                      if not ok and not (name == "resonance" and k == residual)]
                for name in ("resonance", "antiresonance")}
     head = (f"conv.: change against {conv['reference_modes']} {table['basis']} modes (a lower bound of the "
             f"error); ! = not converged to {conv['tolerance']:g}")
@@ -133,12 +138,13 @@ def run_modes(args) -> int:
     rows = zip(table["resonances_hz"], conv["resonance_change"], conv["resonance_converged"], table["pin_free_hz"],
                table["antiresonances_hz"], conv["antiresonance_change"], conv["antiresonance_converged"],
                table["cantilever_hz"], strict=True)
+    residual = table["n_modes"] if conv["residual"] else None
     for k, (r, rc, rok, pf, a, ac, aok, cf) in enumerate(rows, 1):
-        if rc is None:  # the residual shape's own resonance: not a boom mode, no pinned-free counterpart
+        if k == residual:  # the residual shape's own resonance: not a boom mode, no pinned-free counterpart
             left = f"{r:>12.6g} {'residual':>9}  {pf:>12.6g} {'':>10}"
         else:
-            left = f"{r:>12.6g} {rc:>9.1e}{' ' if rok else '!'} {pf:>12.6g} {r / pf - 1:>+10.3e}"
-        print(f"{k:>4}  {left}   {a:>13.6g} {ac:>9.1e}{' ' if aok else '!'} {cf:>12.6g} {a / cf - 1:>+10.3e}")
+            left = f"{r:>12.6g} {_change_text(rc)}{' ' if rok else '!'} {pf:>12.6g} {r / pf - 1:>+10.3e}"
+        print(f"{k:>4}  {left}   {a:>13.6g} {_change_text(ac)}{' ' if aok else '!'} {cf:>12.6g} {a / cf - 1:>+10.3e}")
     print(_convergence_text(table))
     if table["librations_free_hz"]:
         print("gravity-gradient librations (Hz): gimbal free " + _libration_text(table, "free")

@@ -9,7 +9,7 @@ import sys
 
 from ..errors import ParameterError
 from ._common import OptionError, add_force_option, add_quiet_option, announce, check_outputs, print_json, progress_bar
-from ._design import add_config_option, check_model_args, design, model_options
+from ._design import DEFAULT_BASIS, DEFAULT_N_MODES, add_config_option, check_model_args, design, model_options
 
 #: Sampling methods of the command line (a user's list is the Python API's ``points=``).
 CLI_METHODS = ("mc", "lhs", "sobol", "corners")
@@ -50,8 +50,9 @@ def register(sub) -> None:
     p.add_argument("--min-pass", type=float, default=0.99, metavar="F",
                    help="required pass fraction of every requirement (default 0.99)")
     p.add_argument("--modes", type=int, metavar="N", default=None,
-                   help="flexible boom modes (default: the --config file's [model], else 16)")
-    p.add_argument("--basis", metavar="B", default=None, help="modal basis (default: the file's, else cantilever-tip)")
+                   help=f"boom shapes (default: the --config file's [model], else {DEFAULT_N_MODES})")
+    p.add_argument("--basis", metavar="B", default=None,
+                   help=f"modal basis (default: the file's, else {DEFAULT_BASIS})")
     p.add_argument("--no-margins", action="store_true",
                    help="skip the phase, delay and disk margins (about half the cost of a sample)")
     p.add_argument("--csv", metavar="FILE", default=None,

@@ -4,8 +4,8 @@ tables as plain values, and the ``[model]`` table.
 ``[model]`` records the model a design was made on, so a design file is complete::
 
     [model]
-    n_modes = 16                 # flexible boom modes (positive integer)
-    basis = "cantilever-tip"     # modal basis (reactionboom.model.BASES)
+    n_modes = 21                 # boom shapes (positive integer)
+    basis = "pin-free-tip-residual"  # modal basis (reactionboom.model.BASES)
 
 Every table of the file is checked here (an unknown table or key, a wrong unit, a bad value is one
 :class:`~reactionboom.errors.ConfigError`), so every command that reads a file refuses what any other
