@@ -174,7 +174,8 @@ class Resolvent:
       ``eps kappa_N``), and after the refinement a few ``eps kappa`` componentwise on the model's
       channels; on a loop transfer at its deepest notches (gain margins of 1e3 to 1e5) measured up to 600
       ``eps kappa`` (1e-4 to 3e-3 of ``eps kappa_N``), for Bode plots, grids and margins.  ``A, B, C``
-      are the balanced matrices (``A = S^-1 A_0 S``, ``B = S^-1 B_0``, ``C = C_0 S``, ``S`` diagonal powers of 2), ``T = Z^T A Z``.
+      are the balanced matrices (``A = S^-1 A_0 S``, ``B = S^-1 B_0``, ``C = C_0 S``, ``S`` diagonal
+      powers of 2), ``T = Z^T A Z``.
     * ``"dense"`` -- no set-up: per frequency a dense LU solve of ``(j w I - A) X = B`` (batched over
       the frequencies, :func:`numpy.linalg.solve`), the matrices as given.  Backward stable in the norm
       of ``A`` only (no refinement); the tuner's use, about 60 frequencies in a dozen calls for each of
