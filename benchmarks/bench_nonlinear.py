@@ -12,9 +12,10 @@ at one and eight steps per delay against the converged response.
 
 The previous integrator (the delayed rate held first-order between samples, before the delayed state)
 took 10.3-10.7 s at the default step with an error of 2.2e-5, and was 2.0e-3 off at 0.1 s
-(docs/performance.md, section 4).
+(docs/performance.md, section 4), on 16 cantilever-tip modes (the default until 2026-12-18).  Both the
+default model (21 pin-free-tip-residual shapes) and those 16 modes are measured.
 
-Run: ``OPENBLAS_NUM_THREADS=1 python benchmarks/bench_nonlinear.py`` (about 2 minutes).
+Run: ``OPENBLAS_NUM_THREADS=1 python benchmarks/bench_nonlinear.py`` (about 6 minutes).
 """
 
 import time
@@ -47,7 +48,12 @@ def run(model, step, repeat=1, rtol=None):
 
 
 def main():
-    model = rb.BoomModel(rb.nominal())
+    # the default model, and the one the previous integrator's figures are of (the default until 2026-12-18)
+    for model in (rb.BoomModel(rb.nominal()), rb.BoomModel(rb.nominal(), n_modes=16, basis="cantilever-tip")):
+        bench(model)
+
+
+def bench(model):
     model.linearize()  # assembled before the clock starts
     tau = DEFAULT_GIMBAL_LOOP.delay
     ref, _ = run(model, tau / 16, rtol=1e-10)

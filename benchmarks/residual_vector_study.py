@@ -1,5 +1,6 @@
-"""Study: which 16-mode model gets the closed loop right -- the default basis, the artefact-free one, or
-exact modes plus a residual-flexibility vector.
+"""Study: which model gets the closed loop right -- 16 cantilever-tip modes (the default until
+2026-12-18), the artefact-free 16 pin-free-tip ones, or exact modes plus a residual-flexibility vector
+(the ``pin-free-tip-residual`` basis, the default since then with 21 shapes).
 
 Issue 12, item 2 asks for a default model with no artefact mode (every gimbal-free mode within 1e-4
 of the finite-element referee).  16 pinned-free-with-tip shapes meet that, but the loops nearly lock
@@ -8,16 +9,15 @@ which that basis gets 2-6 % high (docs/model.md, "Poles against zeros").  This s
 the tilted Hill-frame referee (``reactionboom.fem.tilted``, 80 elements: its mesh error is below 8e-5
 on these poles), orbit on, ``g1 = 3 ft``, no structural damping, both loops closed (no delay or filters):
 
-* the package's two 16-mode models (``cantilever-tip``, the default; ``pin-free-tip``);
+* the package's two 16-mode models (``cantilever-tip``, the default until 2026-12-18; ``pin-free-tip``);
 * Ritz reductions of the referee itself: its first 18 gimbal-free modes (2 librations, 16 flexible; the
   exact counterpart of the artefact-free basis), and its first 18, 22 and 26 plus one residual-flexibility
   vector (the static response to the gimbal torque less its part in those modes: "modal truncation
   augmentation").  These show what a residual vector would buy before it is built into the model;
-* the package's own model with such a basis, built here (not registered in the package): the first
-  ``k`` pinned-free-with-tip shapes and one residual shape, the boom part of the static response to the
-  gimbal torque less its part in the first ``k + 2`` gimbal-free modes, computed in 48 clamped-free-with-tip
-  shapes (whose free root curvature carries a root moment's static deflection; the pinned-free shapes
-  converge to it only like ``1 / n``).  For it also the unfiltered delay limit (``max_rate_gain``, nominal
+* the package's own model in the ``pin-free-tip-residual`` basis (``reactionboom.beam.residual_mode_set``):
+  the first ``k`` pinned-free-with-tip shapes and one residual shape, the closed-form static deflection
+  under a root moment less its part in the kept modes (docs/model.md, "The residual shape"; this study
+  first computed it in 48 clamped-free-with-tip shapes, which agree to 1e-5).  For it also the unfiltered delay limit (``max_rate_gain``, nominal
   satellite) at 0.1 s and 0.5 s, against 30 pin-free-tip modes, and the default integrator step.
 
 Printed per model: the worst relative error of the closed-loop slow poles (below 0.05 1/s) and of the
