@@ -17,8 +17,9 @@ on these poles), orbit on, ``g1 = 3 ft``, no structural damping, both loops clos
 * the package's own model in the ``pin-free-tip-residual`` basis (``reactionboom.beam.residual_mode_set``):
   the first ``k`` pinned-free-with-tip shapes and one residual shape, the closed-form static deflection
   under a root moment less its part in the kept modes (docs/model.md, "The residual shape"; this study
-  first computed it in 48 clamped-free-with-tip shapes, which agree to 1e-5).  For it also the unfiltered delay limit (``max_rate_gain``, nominal
-  satellite) at 0.1 s and 0.5 s, against 30 pin-free-tip modes, and the default integrator step.
+  first computed it in 48 clamped-free-with-tip shapes, which agree to 1e-5).  For it also the
+  unfiltered delay limit (``max_rate_gain``, nominal satellite) at 0.1 s and 0.5 s, against 30
+  pin-free-tip modes, and the default integrator step.
 
 Printed per model: the worst relative error of the closed-loop slow poles (below 0.05 1/s) and of the
 closed-loop flexible poles below 3.3 Hz, the poles of the model with no referee pole within 1e-3, and
