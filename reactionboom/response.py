@@ -49,11 +49,13 @@ iterate, and the window is iterated until the outputs change by less than ``rtol
 iterate).  The stiff flexible modes cost nothing (their propagation is exact), so the step ``h``
 is set by the delay (``h = delay / m``) and by the remainder's hold at the fastest retained mode
 (``h omega_max <= 0.5`` by default).  Errors: the hold is second order in ``h`` on smooth signals and
-first order at each quantizer switch.  Default 16-mode model, the default attitude step over 2000 s,
-against the same at ``h = delay / 16``: 8e-9 of the peaks at the default step (0.0125 s; 2.2e-5 when
-the delayed rate was held first-order: its kink at the torque step entered the rate filter's integral
-as a one-off ``O(h^2)`` error), 2.0e-7 at ``h = delay = 0.1 s`` in 0.9 s of computing (the default step:
-8.9 s; docs/performance.md, section 4); with ``r = 0`` and ``q = 0`` the integrator *is*
+first order at each quantizer switch.  The default model (21 pin-free-tip-residual shapes), the default
+attitude step over 2000 s, against the same at ``h = delay / 16``: 6e-9 of the peaks at the default step
+(0.00625 s, set by the residual shape's 12.7 Hz resonance; 35 s of computing), 4.9e-8 at
+``h = delay = 0.1 s`` in 1.4-1.6 s; 16 cantilever-tip modes (the default until 2026-12-18): 8e-9 at their
+0.0125 s (2.2e-5 when the delayed rate was held first-order: its kink at the torque step entered the rate
+filter's integral as a one-off ``O(h^2)`` error) in 9-10 s, 2.0e-7 at 0.1 s in 0.9-1.0 s
+(docs/performance.md, section 4); with ``r = 0`` and ``q = 0`` the integrator *is*
 :func:`simulate` (tested to round-off), and against ``scipy.integrate.solve_ivp`` (DOP853,
 ``rtol = 1e-11``) on the nonlinear equations it agrees to 1e-7 of the motion (tested).  The window
 adapts (halved when the relaxation converges slowly, doubled when fast) and the plant is re-linearised
@@ -62,12 +64,13 @@ remainder stays second order.  Cost: about 3 us per step and sweep plus the batc
 point with four modes, 16 us with 16); a 30 deg slew of the four-mode pinned-free-with-tip model over
 2000 s takes about 1.4 s, and as many sweeps with four cantilever-tip modes.  A torque step at the joint
 whips the boom's root, which the cantilever shapes (zero slope at the root) carry as large, nearly
-cancelling ``beta`` and ``W`` motions; the mass matrix's condition (about 1e9 in the default model) then
+cancelling ``beta`` and ``W`` motions; the mass matrix's condition (about 1e9 with 16 of them) then
 puts the equations' round-off floor at 1e-10 to 2e-9 of the outputs, which a 30 deg slew's sweeps reach,
 partly above ``rtol``.  A window whose sweeps contracted and then stall is accepted at that floor
-(:data:`ROUND_OFF_LIMIT`; the response's ``method`` counts such windows): the default model's 30 deg
-slew runs at its default step, 1.4 s for 100 s, its departure from the linear loop within 0.2 % of the
-pin-free-tip model's (docs/model.md, "Large motions in the cantilever bases").
+(:data:`ROUND_OFF_LIMIT`; the response's ``method`` counts such windows): a 30 deg slew of 16
+cantilever-tip modes runs at its default step, 1.4 s for 100 s, its departure from the linear loop within
+0.2 % of the pin-free-tip model's (docs/model.md, "Large motions in the cantilever bases"); the default
+model's at its 6.25 ms in 3.3 s (2 windows at the floor).
 
 Linear against nonlinear (``tests/test_response.py``, notebook 05; four modes, the loops of
 :func:`reactionboom.tuning.tune_loops`, :func:`matching_linear` with the same delay line):

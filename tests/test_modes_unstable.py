@@ -77,17 +77,33 @@ def test_fast_orbits_are_one_line_errors(capsys, args):
     assert len(err) == 1 and "no orbit equilibrium" in err[0]
 
 
-def test_a_convergence_change_the_larger_model_cannot_give_is_flagged_not_hidden(capsys):
-    """At 1000 rev/day the 21 cantilever-tip shapes find the tilted equilibrium but their 29-shape
-    comparison model gives no finite frequencies: every change is then unknown ("n/a", null in the JSON)
-    and flagged, never printed as a number or taken for a residual shape's row."""
-    args = ["modes", "--basis", "cantilever-tip", "--modes", "21", "--orbit-rate", "1000 rev/day"]
-    assert main(args) == 0
-    out = capsys.readouterr().out
-    rows = [line.split() for line in out.splitlines() if line.strip()[:1].isdigit()]
-    assert rows and all(row[2] == "n/a!" and row[6] == "n/a!" for row in rows)
-    assert "residual" not in out and "not converged to 0.0001: resonances 1, 2," in out
-    assert main([*args, "--json"]) == 0
-    conv = json.loads(capsys.readouterr().out)["convergence"]
-    assert conv["residual"] is False and set(conv["resonance_change"]) == {None}
-    assert not any(conv["resonance_converged"]) and not any(conv["antiresonance_converged"])
+def test_a_convergence_change_the_larger_model_cannot_give_is_flagged_not_hidden(capsys, monkeypatch):
+    """Where the larger comparison model gives a zero frequency (a fast orbit can leave its equilibrium
+    unstable: 29 cantilever-tip shapes at 1000 rev/day report zeros), the change is unknown: printed
+    "n/a" (null in the JSON) and flagged, never a number, an inf, or taken for a residual shape's row.
+    The larger model's frequencies are replaced by zeros here, so the path does not hang on where a
+    Newton iteration lands."""
+    from reactionboom import convergence
+
+    real = convergence.modal_frequencies
+
+    def zero_for_the_larger(dyn, gimbal):
+        f = real(dyn, gimbal)
+        return dataclasses.replace(f, flexible=0 * f.flexible) if dyn.n_modes > 6 else f
+
+    monkeypatch.setattr(convergence, "modal_frequencies", zero_for_the_larger)
+    for basis in ("cantilever-tip", "pin-free-tip-residual"):
+        args = ["modes", "--basis", basis, "--modes", "6", "--orbit-rate", "0"]
+        assert main(args) == 0
+        out = capsys.readouterr().out
+        rows = [line.split() for line in out.splitlines() if line.strip()[:1].isdigit()]
+        residual = basis.endswith("residual")
+        assert len(rows) == 6 and all(row[-3] == "n/a!" for row in rows)  # the antiresonance column
+        assert all(row[2] == "n/a!" for row in (rows[:-1] if residual else rows))
+        assert (rows[-1][2] == "residual") is residual and "inf" not in out
+        flagged = "resonances 1, 2, 3, 4, 5" + ("" if residual else ", 6") + "; antiresonances 1, 2, 3, 4, 5, 6"
+        assert f"not converged to 0.0001: {flagged}" in out
+        assert main([*args, "--json"]) == 0
+        conv = json.loads(capsys.readouterr().out)["convergence"]
+        assert conv["residual"] is residual and set(conv["resonance_change"]) == {None}
+        assert set(conv["antiresonance_change"]) == {None} and not any(conv["antiresonance_converged"])

@@ -29,7 +29,7 @@ def framed_loci(locus: RootLocus, *, fraction: float = FRAME_FRACTION) -> list[i
     their start is at least ``fraction`` of the largest such distance over the loci (the Pade delay's
     far-away poles are never framed; their move is not counted either).
 
-    On the default gimbal loop in ``D_B`` (16 modes) these are the librations, the filter and the first
+    On the default gimbal loop in ``D_B`` (16 cantilever-tip modes) these are the librations, the filter and the first
     flexible mode, the one that crosses into the right half-plane; the fifteen other flexible modes
     move by less than 2.5 % of the filter's pole.  On the wheel loop in ``K_W``: the wheel, the
     librations and the filter (no flexible mode moves by more than 1e-9 rad/s).

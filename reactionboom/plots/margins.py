@@ -24,7 +24,7 @@ def default_band(result: Margins) -> tuple[float, float]:
     That matters: every gain crossing, the phase crossings and the flexible resonances (their
     :class:`~reactionboom.margins.ModeMargin`) whose gain margin lies within a factor
     :data:`RELEVANT_GAIN_MARGIN` (40 dB) of 1.  Clipped to the computed grid; the whole grid when nothing
-    matters.  On the default gimbal loop (16 modes): 5.7e-6 to 0.54 Hz (the decrease margin at 5.7e-5 Hz,
+    matters.  On the default gimbal loop (16 cantilever-tip modes): 5.7e-6 to 0.54 Hz (the decrease margin at 5.7e-5 Hz,
     flexible 2 at 0.054 Hz with GM 54); on the wheel loop: 2.2e-6 to 6.4e-4 Hz (no flexible mode
     crosses -180 deg there).
     """
