@@ -77,13 +77,6 @@ class ModeConvergence:
         return np.abs(self.resonance_change) <= self.tolerance
 
     @property
-    def resonance_flagged(self) -> np.ndarray:
-        """Per resonance: a boom mode not converged to ``tolerance`` (bool array)."""
-        boom_mode = np.ones(self.n_modes, dtype=bool)
-        boom_mode[-1] = not self.residual
-        return boom_mode & ~self.resonance_converged
-
-    @property
     def antiresonance_converged(self) -> np.ndarray:
         """``|change| <= tolerance`` per antiresonance (bool array)."""
         return np.abs(self.antiresonance_change) <= self.tolerance
