@@ -96,10 +96,10 @@ def tilted_mesh_error(ref, n_modes):
 def test_the_default_modes_table_is_within_1e4_of_the_fe_referee(capsys):
     """Issue 12's done-when for item 2.  The default model, 21 pin-free-tip-residual shapes (20
     pinned-free-with-tip modes and the residual flexibility of the rest), orbit off and on: every boom
-    resonance within 1e-4 of the referee and none flagged (measured within 3e-8 and 7e-6, as the
-    pin-free-tip basis); the 21st resonance is the residual shape's own, labelled as such in the table
-    and the JSON and not flagged; the antiresonances are within 1e-4 or flagged (16-21 flagged: 1.8e-4
-    to 1.2e-2 against 29 shapes)."""
+    resonance within 1e-4 of the referee and none flagged (measured within 6.4e-8 orbit off and 1.6e-5
+    orbit on, the tilted referee's mesh error at mode 20); the 21st resonance is the residual shape's
+    own, labelled as such in the table and the JSON and not flagged; the antiresonances are within 1e-4
+    or flagged (16-21 flagged: 1.8e-4 to 1.2e-2 against 29 shapes)."""
     from reactionboom import fem
     from reactionboom.fem import tilted
 
