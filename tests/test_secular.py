@@ -117,19 +117,28 @@ def _assignment(a, b):
 
 def test_pole_grid_takes_the_secular_path_and_matches_dense_eigenvalues(monkeypatch):
     """``pole_grid`` over ``(K_B, D_B)`` with every loop closed (delay, roll-offs, wheel loop): the
-    secular path, and at every grid point the dense eigenvalues' poles to 1e-9 relative (floored at 1e-3
-    1/s: both are within ``kappa_i n eps ||A||`` of the exact ones, 4 modes: below 1e-11)."""
+    secular path, and at every grid point the dense eigenvalues' poles within the sum of both methods'
+    bounds: each is within the perturbation bound ``10 n eps ||A|| kappa_i + 4 CERTIFY_RTOL |lambda_i|``
+    of the exact eigenvalue of its matrix (perturbation_bound, in the open loop's balanced coordinates),
+    and the grid's matrix (an affine family of corner matrices) and the dense one (the loop closed at
+    that point) differ by the rounding of their assembly, which the same bound covers.  Measured up to
+    1.3e-9 of a slow pole (floored at 1e-3 1/s) on another machine's rounding (tests/perturbed_rounding.py),
+    where a fixed 1e-9 had been asserted."""
     model = rb.BoomModel(NOMINAL, n_modes=4)
     kb, db = np.linspace(0, 1e-2, 6), np.linspace(0, 8.0, 7)
     calls = []
     monkeypatch.setattr(locus, "grid_poles", lambda *a: calls.append(a) or secular.grid_poles(*a))
     grid = locus.pole_grid(model, "K_B", kb, "D_B", db, gimbal=DEFAULT_GIMBAL_LOOP, wheel=DEFAULT_WHEEL_LOOP)
     assert len(calls) == 1
+    family = family_of(model, DEFAULT_GIMBAL_LOOP, DEFAULT_WHEEL_LOOP)
     for i, k in enumerate(kb):
         for j, d in enumerate(db):
             g = dataclasses.replace(DEFAULT_GIMBAL_LOOP, K_B=k, D_B=d)
-            dense = np.linalg.eigvals(closed_loop(model, g, DEFAULT_WHEEL_LOOP).A)
-            assert np.max(np.abs(matched(grid[i, j], dense) - dense) / np.maximum(np.abs(dense), 1e-3)) < 1e-9
+            A = closed_loop(model, g, DEFAULT_WHEEL_LOOP).A
+            w, bound = perturbation_bound(family, A)
+            dense = np.linalg.eigvals(A)
+            bound = bound[_assignment(w, dense)]
+            assert np.all(np.abs(matched(grid[i, j], dense) - dense) <= 2 * bound)
 
 
 def test_the_fallback_is_taken_counted_and_logged(monkeypatch, caplog):
