@@ -4,7 +4,7 @@ Prints, with the machine and which python-control path is the baseline (SLICOT's
 responses when slycot is importable, else numpy's dense LU per frequency):
 
 1. frequency response, ``reactionboom.frequency.freqresp`` against ``control.frequency_response``: the
-   default model (16 modes) on 10,000 log-spaced frequencies, all channels, orbit on and off; the
+   default model (21 pin-free-tip-residual shapes) on 10,000 log-spaced frequencies, all channels, orbit on and off; the
    error of each against 34-digit arithmetic (mpmath) at a sample of frequencies (two next to each
    libration), in units of ``eps * kappa`` (``kappa`` the componentwise condition number of the channel
    at that frequency; freqresp's bound is 10);
@@ -78,12 +78,14 @@ def worst(result, exact, eps_kappa) -> float:
 def frequency_section(frequencies: int, accuracy: bool) -> None:
     print(f"\n1. frequency response: {frequencies} log-spaced frequencies, 1e-5 to 1e3 rad/s, all channels")
     print(f"   baseline: control.frequency_response, {baseline_path()}")
-    print(f"   {'model':<26}{'ours (ms)':>10}{'control (ms)':>13}{'ratio':>7}"
+    print(f"   {'model':<38}{'ours (ms)':>10}{'control (ms)':>13}{'ratio':>7}"
           f"{'ours/(eps k)':>14}{'control/(eps k)':>16}")
     omega = np.logspace(-5, 3, frequencies)
     for orbit in ("on", "off"):
         config = rb.nominal() if orbit == "on" else dataclasses.replace(rb.nominal(), orbit=Orbit(0.0))
-        sys = rb.BoomModel(config).linearize()
+        model = rb.BoomModel(config)
+        label = f"{model.n_modes} {model.basis}"
+        sys = model.linearize()
         t_ours, ours = timed(freqresp, sys, omega, repeats=REPEATS)
         t_theirs, theirs = timed(lambda s, w: control.frequency_response(s, w).complex, sys, omega, repeats=REPEATS)
         errors = ("-", "-")
@@ -97,7 +99,7 @@ def frequency_section(frequencies: int, accuracy: bool) -> None:
             eps_kappa = EPS * condition(sys, omega[sample])
             errors = (f"{worst(ours[:, :, sample], exact, eps_kappa):.2g}",
                       f"{worst(theirs[:, :, sample], exact, eps_kappa):.2g}")
-        print(f"   {'16 modes, orbit ' + orbit:<26}{1e3 * t_ours:>10.1f}{1e3 * t_theirs:>13.1f}"
+        print(f"   {label + ', orbit ' + orbit:<38}{1e3 * t_ours:>10.1f}{1e3 * t_theirs:>13.1f}"
               f"{t_theirs / t_ours:>7.1f}{errors[0]:>14}{errors[1]:>16}")
 
 
@@ -146,11 +148,13 @@ def grid_run(model, n: int):
 def grid_section(n: int) -> None:
     print(f"\n2. closed-loop poles on a {n} x {n} grid of (K_B, D_B), 0 to 10x the rigid-body design, wheel free")
     print(f"   baseline: control.feedback + control.poles per point (timed on {BASELINE_POINTS} random points)")
-    print(f"   {'model':<26}{'ours (s)':>10}{'control (s)':>13}{'ratio':>7}{'fallbacks':>11}")
+    print(f"   {'model':<38}{'ours (s)':>10}{'control (s)':>13}{'ratio':>7}{'fallbacks':>11}")
     for orbit in ("on", "off"):
         config = rb.nominal() if orbit == "on" else dataclasses.replace(rb.nominal(), orbit=Orbit(0.0))
-        ours, base, fallbacks = grid_run(rb.BoomModel(config), n)
-        print(f"   {'16 modes, orbit ' + orbit:<26}{ours:>10.2f}{base:>13.2f}{base / ours:>7.1f}{fallbacks:>11}")
+        model = rb.BoomModel(config)
+        ours, base, fallbacks = grid_run(model, n)
+        label = f"{model.n_modes} {model.basis}, orbit {orbit}"
+        print(f"   {label:<38}{ours:>10.2f}{base:>13.2f}{base / ours:>7.1f}{fallbacks:>11}")
 
 
 def locus_section(repeats: int) -> None:
@@ -158,7 +162,7 @@ def locus_section(repeats: int) -> None:
           " end to end")
     print("   baseline: control.feedback + control.poles at the values the refinement produced; 'dense': the same")
     print("   root_locus with the secular equation switched off (dense eigenvalues per value)")
-    print(f"   {'model, gain':<26}{'values':>7}{'inserted':>9}{'ours (s)':>10}{'dense (s)':>10}{'control (s)':>12}"
+    print(f"   {'model, gain':<38}{'values':>7}{'inserted':>9}{'ours (s)':>10}{'dense (s)':>10}{'control (s)':>12}"
           f"{'ratio':>7}{'dense':>7}{'fallbacks':>10}")
     for orbit in ("on", "off"):
         config = rb.nominal() if orbit == "on" else dataclasses.replace(rb.nominal(), orbit=Orbit(0.0))
@@ -166,7 +170,8 @@ def locus_section(repeats: int) -> None:
         for parameter in ("D_B", "K_B"):
             r = locus_run(model, parameter, repeats)
             path = "" if r["secular"] else "  (dense path)"
-            print(f"   {'16 modes, orbit ' + orbit + ', ' + parameter:<26}{r['values']:>7}{r['inserted']:>9}"
+            label = f"{model.n_modes} {model.basis}, orbit {orbit}, {parameter}"
+            print(f"   {label:<38}{r['values']:>7}{r['inserted']:>9}"
                   f"{r['ours']:>10.3f}{r['dense']:>10.3f}{r['control']:>12.3f}{r['control'] / r['ours']:>7.2f}"
                   f"{r['control'] / r['dense']:>7.2f}{r['fallbacks']:>10}{path}")
 
