@@ -539,9 +539,9 @@ class ResidualModeSet(ModeSet):
     boom alone (pinned, without the vehicle), above the first pinned-free mode left out.
     """
 
-    exact: ModeSet | None = None
-    _polynomial: np.ndarray = field(default_factory=lambda: np.zeros(6))
-    _projection: np.ndarray = field(default_factory=lambda: np.zeros(1))
+    exact: ModeSet | None  # the n - 1 pinned-free modes (None for n = 1); the base's _shift, _delta, _coef are empty
+    _polynomial: np.ndarray  # the residual's closed-form part, tip-scaled (root_moment_deflection / C(1))
+    _projection: np.ndarray  # what is subtracted: the rigid rotation's and the exact modes' coefficients
 
     def shapes(self, xi, derivative: int = 0) -> np.ndarray:
         xi = _points(xi, derivative)
@@ -562,7 +562,7 @@ def root_moment_deflection(mu: float) -> np.ndarray:
     moment, and ``G'''(1) = mu alpha`` is the tip mass's inertia force.  Integrated with
     ``G(0) = G'(0) = 0``.  Its part orthogonal to the rigid rotation is the sum over every flexible
     mode of its static response to the moment, which the pinned-free modes approach only like
-    ``1 / n`` (each has ``F''(0) = 0``).
+    ``N^-5/2`` in the mass norm, and its root curvature not at all (each has ``F''(0) = 0``).
     """
     return -np.array([1.0 / 120.0, 0.0, -1.0 / 12.0 - mu / 6.0, 1.0 / 6.0 + mu / 2.0, 0.0, 0.0])
 
@@ -608,7 +608,7 @@ def residual_mode_set(n: int, mass_ratio: float = 0.0) -> ResidualModeSet:
     torque) with inertia relief (:func:`root_moment_deflection`), less its mass projection on the
     rigid rotation and on the ``n - 1`` modes kept: the deflection of every mode left out, in one
     shape (modal truncation augmentation).  With it the kept modes stay exact and so does the root
-    moment's static deflection, which the pinned-free modes alone reach only like ``1 / n``.  The
+    moment's static deflection, which the pinned-free modes alone reach only slowly.  The
     residual shape's own resonance (``lambdas[-1]``) is not a boom mode.
 
     Examples

@@ -11,6 +11,7 @@ import math
 import control
 import numpy as np
 import pytest
+from test_frequency import normwise_condition  # the normwise condition number, defined once
 
 import reactionboom as rb
 from reactionboom.cli import main
@@ -73,19 +74,6 @@ def dense_response(L, omega) -> tuple[np.ndarray, np.ndarray]:
         g[k:k + 500] = x @ c + d
         eps_kappa[k:k + 500] = EPS * np.einsum("fi,fij,fj->f", np.abs(y), np.abs(M), np.abs(x)) / np.abs(x @ c)
     return g, eps_kappa
-
-
-def normwise_eps_kappa(L, omega) -> np.ndarray:
-    """``eps * kappa_N``, ``kappa_N = (|y| |M|_F |x| + |y| |b| + |c| |x|) / |L|`` (2-norms): the first-order
-    relative error bound of a normwise backward-stable solve (tests/test_frequency.py, normwise_condition)."""
-    A, b, c = L.A, L.B[:, 0], L.C[0]
-    out = []
-    for w in np.atleast_1d(omega):
-        M = 1j * w * np.eye(len(A)) - A
-        x, y = np.linalg.solve(M, b), np.linalg.solve(M.T, c)
-        ny, nx = np.linalg.norm(y), np.linalg.norm(x)
-        out.append((ny * np.linalg.norm(M) * nx + ny * np.linalg.norm(b) + np.linalg.norm(c) * nx) / abs(x @ c))
-    return EPS * np.array(out)
 
 
 def exact_response(L, omega, dps=34) -> np.ndarray:
@@ -267,7 +255,7 @@ def test_crossings_against_python_control_on_a_dense_grid(model, results):
     h = 1e-7
     slope = np.abs(np.angle(dense_response(L, w_c * (1 + h))[0] / dense_response(L, w_c * (1 - h))[0])) / (2 * h)
     located = (1e-15 + 4 * np.finfo(float).eps) * slope
-    bound = 10 * (eps_kappa + normwise_eps_kappa(L, w_c) + located)
+    bound = 10 * (eps_kappa + EPS * normwise_condition(L, w_c, L.input_labels[0], L.output_labels[0]) + located)
     assert np.all(np.abs(np.abs(np.angle(gc)) - np.pi) <= bound)
     gm = np.array([c.gain_margin for c in pc])
     assert np.all(np.abs(1 / np.abs(gc) - gm) <= bound * gm)
