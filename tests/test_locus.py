@@ -242,7 +242,7 @@ def test_truncation_flag_of_the_delay_study():
     default = max_rate_gain(default_model, 0.1)
     n = default_model.n_modes
     assert default.truncation_limited and default.mode == f"flexible {n}" and "residual shape's" in default.note
-    assert 0.3 * converged.value < default.value < converged.value  # 11 times closer than the old default
+    assert 0.3 * converged.value < default.value < converged.value  # 0.032: 11 times the old default's 0.0028
     slow = max_rate_gain(default_model, 0.5)
     converged = max_rate_gain(rb.BoomModel(rb.nominal(), n_modes=30, basis="pin-free-tip"), 0.5)
     assert not slow.truncation_limited and abs(slow.value / converged.value - 1) < 0.03
